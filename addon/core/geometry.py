@@ -1,0 +1,202 @@
+"""Cameras, pixel rays onto the ocean plane, their footprints, reflection and lights.
+
+Everything is in the ocean object's local frame: the sea is the plane z = 0 and
++Z is up.  Cameras are given by an OpenGL view matrix and projection matrix,
+exactly what the viewport's ``region_data`` or a scene camera provides, so the
+numpy core, the GLSL and Blender all agree on what a pixel sees.  Images are
+(height, width) arrays whose row 0 is the *bottom* row, as OpenGL reads pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def normalize(v, axis=-1):
+    v = np.asarray(v)
+    n = np.linalg.norm(v, axis=axis, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """World-to-camera (view) matrix; the camera looks down its -Z axis."""
+    eye, target, up = (np.asarray(v, np.float64) for v in (eye, target, up))
+    f = normalize(target - eye)
+    if abs(np.dot(f, normalize(up))) > 0.999999:
+        up = np.array([0.0, 1.0, 0.0]) if abs(f[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    s = normalize(np.cross(f, up))
+    u = np.cross(s, f)
+    view = np.eye(4)
+    view[0, :3], view[1, :3], view[2, :3] = s, u, -f
+    view[:3, 3] = -view[:3, :3] @ eye
+    return view
+
+
+def perspective(fov_y, aspect, near=0.1, far=10000.0) -> np.ndarray:
+    """OpenGL perspective projection; ``fov_y`` is the vertical field of view in radians."""
+    f = 1.0 / np.tan(0.5 * fov_y)
+    proj = np.zeros((4, 4))
+    proj[0, 0], proj[1, 1] = f / aspect, f
+    proj[2, 2] = (far + near) / (near - far)
+    proj[2, 3] = 2.0 * far * near / (near - far)
+    proj[3, 2] = -1.0
+    return proj
+
+
+def orthographic(height, aspect, near=0.1, far=10000.0) -> np.ndarray:
+    """OpenGL orthographic projection showing ``height`` metres vertically."""
+    proj = np.eye(4)
+    proj[0, 0], proj[1, 1] = 2.0 / (height * aspect), 2.0 / height
+    proj[2, 2] = -2.0 / (far - near)
+    proj[2, 3] = -(far + near) / (far - near)
+    return proj
+
+
+@dataclass(frozen=True)
+class Camera:
+    view: np.ndarray
+    projection: np.ndarray
+    width: int
+    height: int
+
+    @staticmethod
+    def looking_at(eye, target, fov_y, width, height, up=(0.0, 0.0, 1.0), ortho_height=None):
+        aspect = width / height
+        proj = (orthographic(ortho_height, aspect) if ortho_height
+                else perspective(fov_y, aspect))
+        return Camera(look_at(eye, target, up), proj, int(width), int(height))
+
+    @property
+    def inverse_view_projection(self) -> np.ndarray:
+        return np.linalg.inv(self.projection @ self.view)
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.linalg.inv(self.view)[:3, 3]
+
+
+def unproject(inv_vp, ndc_x, ndc_y, ndc_z):
+    """World points of NDC coordinates (broadcast), shape (..., 3)."""
+    ndc_x, ndc_y = np.broadcast_arrays(np.asarray(ndc_x, np.float64), np.asarray(ndc_y, np.float64))
+    clip = np.stack([ndc_x, ndc_y, np.full_like(ndc_x, ndc_z), np.ones_like(ndc_x)], axis=-1)
+    world = clip @ inv_vp.T
+    return world[..., :3] / world[..., 3:4]
+
+
+@dataclass
+class PixelRays:
+    """Per-pixel ray, its hit on z = 0 and the footprint of the pixel there."""
+
+    origin: np.ndarray      # (..., 3) ray origin on the near plane
+    direction: np.ndarray   # (..., 3) unnormalised direction, near -> far
+    hit: np.ndarray         # (..., 3) point on z = 0
+    dpdx: np.ndarray        # (..., 3) d hit / d pixel x
+    dpdy: np.ndarray        # (..., 3) d hit / d pixel y
+    valid: np.ndarray       # (...,) the ray meets the sea from above, in front
+    extra: dict = field(default_factory=dict)
+
+
+def plane_hit(origin, direction):
+    """Hit of rays on z = 0 from above: (tau, valid).  Invalid rays get tau = 0."""
+    dz = direction[..., 2]
+    oz = origin[..., 2]
+    safe_dz = np.where(dz < 0, dz, -1.0)
+    tau = -oz / safe_dz
+    valid = (dz < 0) & (oz > 0)
+    return np.where(valid, tau, 0.0), valid
+
+
+def hit_footprint(origin, direction, d_origin, d_direction, tau):
+    """d hit / d pixel for P = O + tau D on z = 0, with O, D affine in the pixel coordinate."""
+    q = d_origin + tau[..., None] * d_direction
+    dz = direction[..., 2:3]
+    return q - (q[..., 2:3] / np.where(dz != 0, dz, -1.0)) * direction
+
+
+def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
+    """Rays through pixel positions (default: every pixel centre), row 0 at the bottom."""
+    if px is None:
+        py, px = np.meshgrid(np.arange(camera.height) + 0.5, np.arange(camera.width) + 0.5,
+                             indexing="ij")
+    inv_vp = camera.inverse_view_projection
+    sx, sy = 2.0 / camera.width, 2.0 / camera.height
+    nx, ny = np.asarray(px) * sx - 1.0, np.asarray(py) * sy - 1.0
+    near = unproject(inv_vp, nx, ny, -1.0)
+    far = unproject(inv_vp, nx, ny, 1.0)
+    d = far - near
+    # Near- and far-plane points are affine in NDC for both projections, so one
+    # pixel step is an exact difference.
+    o_x = unproject(inv_vp, nx + sx, ny, -1.0) - near
+    o_y = unproject(inv_vp, nx, ny + sy, -1.0) - near
+    d_x = unproject(inv_vp, nx + sx, ny, 1.0) - far - o_x
+    d_y = unproject(inv_vp, nx, ny + sy, 1.0) - far - o_y
+    tau, valid = plane_hit(near, d)
+    hit = near + tau[..., None] * d
+    return PixelRays(near, d, hit, hit_footprint(near, d, o_x, d_x, tau),
+                     hit_footprint(near, d, o_y, d_y, tau), valid)
+
+
+def reflect_dir(incident, normal):
+    """Mirror reflection of a unit incident direction about a unit normal (GLSL reflect)."""
+    return incident - 2.0 * np.sum(incident * normal, axis=-1, keepdims=True) * normal
+
+
+@dataclass(frozen=True)
+class Light:
+    """A sphere light (``kind='POINT'``) or a sun (``kind='SUN'``), possibly moving.
+
+    ``position`` is the sphere's centre (POINT) or the unit direction towards
+    the sun (SUN) at the start of the interval; ``position_end`` at its end
+    (None: static).  ``size`` is the sphere's radius in metres or the sun's
+    angular *diameter* in radians (Blender's ``angle``).  ``radiance`` is RGB.
+    """
+
+    kind: str
+    position: tuple
+    size: float
+    radiance: tuple = (1.0, 1.0, 1.0)
+    position_end: tuple | None = None
+
+    def validate(self) -> None:
+        if self.kind not in ("POINT", "SUN"):
+            raise ValueError(f"light kind must be POINT or SUN, got {self.kind!r}")
+        for name in ("position", "position_end", "radiance"):
+            value = getattr(self, name)
+            if value is not None and not np.all(np.isfinite(value)):
+                raise ValueError(f"light {name} is not finite")
+        if not np.isfinite(self.size) or self.size < 0:
+            raise ValueError(f"light size must be >= 0, got {self.size!r}")
+        if self.kind == "SUN" and np.linalg.norm(self.position) == 0:
+            raise ValueError("sun direction is the zero vector")
+
+    def at(self, s):
+        """Position or direction at shutter fraction s in [0, 1] (broadcast, (..., 3))."""
+        p0 = np.asarray(self.position, np.float64)
+        p1 = p0 if self.position_end is None else np.asarray(self.position_end, np.float64)
+        s = np.asarray(s, np.float64)[..., None]
+        p = p0 + (p1 - p0) * s
+        return normalize(p) if self.kind == "SUN" else p
+
+    @property
+    def moves(self) -> bool:
+        return self.position_end is not None and not np.allclose(self.position, self.position_end)
+
+
+def light_cone(light: Light, point, s):
+    """(unit direction from ``point`` to the light centre, angular radius) at fraction s.
+
+    For a sphere this cone is exact: a ray from outside the sphere hits it iff
+    it lies inside the tangent cone of half-angle asin(R / d).  Inside the
+    sphere the cone is the whole sky (pi).
+    """
+    p = light.at(s)
+    if light.kind == "SUN":
+        direction = np.broadcast_to(p, np.shape(point)).copy()
+        return direction, np.full(np.shape(point)[:-1], 0.5 * light.size)
+    delta = p - point
+    dist = np.linalg.norm(delta, axis=-1)
+    ratio = light.size / np.maximum(dist, 1e-300)
+    alpha = np.where(ratio < 1.0, np.arcsin(np.minimum(ratio, 1.0)), np.pi)
+    return normalize(delta), alpha

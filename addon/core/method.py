@@ -1,0 +1,206 @@
+"""The per-pixel antialiased glint: the paper's method, its variants, and point sampling.
+
+For each pixel (sections 3.1-3.3 of the paper):
+
+1. the pixel's ray meets the plane z = 0 at P, with footprint dP/dx, dP/dy;
+2. each wave gets its weight w in the point-sampled band (``rdf.nyquist_weight``);
+3. the point-sampled band gives the mean normal, hence the mean reflection
+   r(t), at the ends of the shutter interval (or of each of ``segments`` parts);
+4. the aliasing band (and, in the elliptical variant, the footprint spread of
+   the point-sampled band) gives a slope covariance, mapped into a reflection
+   distribution (RDF) around r(t);
+5. with no covariance the light's time fraction is the exact arc integral
+   (``arc.arc_fraction``); otherwise it is the table's line integral of the
+   blurred disk along the same arc (``table.line_integral``), circular as in
+   the paper or through ``rdf.elliptical_rescale``.
+
+``coverage`` is the fraction of pixel area x shutter interval whose mirror
+reflection hits the light; ``glint`` is coverage x Fresnel x light radiance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import arc, rdf
+from .geometry import Camera, Light, light_cone, normalize, pixel_rays, reflect_dir
+from .table import DEFAULT_SHAPE, line_integral, load_table
+from .waves import Waves, fold_phases, surface_normal
+
+MODES = ("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL")
+WATER_F0 = ((1.333 - 1.0) / (1.333 + 1.0)) ** 2
+COVARIANCE_EPS = 1e-14  # slope variance below which a pixel has no aliasing band
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What the method does per pixel.  ``mode`` picks defaults; the flags override them.
+
+    OFF             one ray through the pixel centre at the frame time
+    SPATIAL         band split and RDF at the frame time, no temporal integral
+    TEMPORAL        every wave point-sampled, analytic arc over the interval
+    FULL            the paper: band split, arc integral, circular RDF
+    FULL_ELLIPTICAL FULL with the elliptical RDF and the footprint variance
+    """
+
+    mode: str = "FULL"
+    elliptical: bool | None = None
+    footprint: bool | None = None
+    segments: int = 1
+    nyquist_lo: float = rdf.NYQUIST_LO
+    nyquist_hi: float = rdf.NYQUIST_HI
+    fresnel: bool = True
+    table_shape: tuple = DEFAULT_SHAPE
+
+    def validate(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if not 1 <= int(self.segments) <= 64:
+            raise ValueError("segments must be between 1 and 64")
+        if not 0.0 <= self.nyquist_lo < self.nyquist_hi:
+            raise ValueError("need 0 <= nyquist_lo < nyquist_hi")
+
+    @property
+    def classify(self) -> bool:
+        return self.mode in ("SPATIAL", "FULL", "FULL_ELLIPTICAL")
+
+    @property
+    def temporal(self) -> bool:
+        return self.mode in ("TEMPORAL", "FULL", "FULL_ELLIPTICAL")
+
+    @property
+    def use_elliptical(self) -> bool:
+        return self.mode == "FULL_ELLIPTICAL" if self.elliptical is None else self.elliptical
+
+    @property
+    def use_footprint(self) -> bool:
+        on = self.mode == "FULL_ELLIPTICAL" if self.footprint is None else self.footprint
+        return on and self.classify
+
+
+def fresnel_schlick(cos_theta, f0=WATER_F0):
+    c = np.clip(cos_theta, 0.0, 1.0)
+    return f0 + (1.0 - f0) * (1.0 - c) ** 5
+
+
+def sample_times(t0, t1, settings: Settings, frame_time=None):
+    """(times, shutter fractions) at which the point-sampled band is evaluated."""
+    if settings.temporal and t1 > t0:
+        s = np.linspace(0.0, 1.0, int(settings.segments) + 1)
+        return t0 + (t1 - t0) * s, s
+    tf = t1 if frame_time is None else frame_time
+    s = 1.0 if t1 <= t0 else (tf - t0) / (t1 - t0)
+    return np.array([tf]), np.array([s])
+
+
+def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table):
+    """Time fraction in the light over one segment, per pixel."""
+    l_a, alpha_a = light_cone(light, point, s_a)
+    l_b, alpha_b = light_cone(light, point, s_b)
+    alpha = 0.5 * (alpha_a + alpha_b)
+    r_b = arc.relative_to_light(r_b, l_a, l_b) if light.moves else r_b
+    axis, theta = arc.arc_from_endpoints(r_a, r_b)
+    exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
+    if slope_cov is None:
+        return exact, np.zeros_like(exact)
+    h, u0, u1 = arc.arc_coordinates(r_a, axis, theta, l_a)
+    foot = arc.rotate_about(r_a, axis, -u0)
+    e_along = np.cross(axis, foot)
+    cov = 0.5 * (rdf.rdf_covariance(jac_a, slope_cov, e_along, axis)
+                 + rdf.rdf_covariance(jac_b, slope_cov, e_along, axis))
+    variance = rdf.circular_variance(cov)
+    if settings.use_elliptical:
+        p0 = np.stack([u0, -h], -1)
+        p1 = np.stack([u1, -h], -1)
+        sigma2, alpha_e, q0, q1 = rdf.elliptical_rescale(cov, alpha, p0, p1)
+        h, u0, u1 = rdf.segment_coordinates(q0, q1)
+        blurred = line_integral(table.values, h, u0, u1, sigma2, alpha_e)
+    else:
+        blurred = line_integral(table.values, h, u0, u1, variance, alpha)
+    has_band = np.trace(slope_cov, axis1=-2, axis2=-1) > COVARIANCE_EPS
+    return np.where(has_band, blurred, exact), np.where(has_band, variance, 0.0)
+
+
+def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
+                 frame_time=None, origin=(0.0, 0.0)):
+    """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3)."""
+    n_pix = rays.hit.shape[0]
+    coverage = np.zeros(n_pix)
+    variance = np.zeros(n_pix)
+    times, fractions = sample_times(t0, t1, settings, frame_time)
+    t_ref = float(times[-1])
+    k, omega, amp = waves.k, waves.omega, waves.amplitude
+    phase0 = fold_phases(waves, origin, t_ref)
+    local = rays.hit[:, :2] - np.asarray(origin, np.float64)
+    incident = normalize(rays.direction)
+    if settings.classify and len(waves):
+        freq = rdf.screen_frequency(k, rays.dpdx, rays.dpdy)
+        weight = rdf.nyquist_weight(freq, settings.nyquist_lo, settings.nyquist_hi)
+        slope_cov = rdf.aliasing_covariance(k, amp, weight)
+    else:
+        weight = np.ones((n_pix, len(waves)))
+        slope_cov = None
+    reflections, jacobians = [], []
+    spatial = local @ k.T if len(waves) else np.zeros((n_pix, 0))
+    for t in times:
+        phase = spatial - omega * (t - t_ref) + phase0
+        slopes = (weight * amp * np.cos(phase)) @ k if len(waves) else np.zeros((n_pix, 2))
+        normal = surface_normal(slopes)
+        reflections.append(reflect_dir(incident, normal))
+        if slope_cov is not None:
+            jacobians.append(rdf.rdf_jacobian(incident, slopes))
+    if settings.use_footprint and len(waves):
+        slope_cov = slope_cov + rdf.footprint_covariance(
+            k, amp, weight, np.sin(phase), rays.dpdx, rays.dpdy)
+    if len(times) == 1:
+        reflections.append(reflections[0])
+        jacobians = jacobians + jacobians
+        fractions = np.array([fractions[0], fractions[0]])
+    for j in range(len(reflections) - 1):
+        cov_j, var_j = segment_coverage(
+            reflections[j], reflections[j + 1], fractions[j], fractions[j + 1], rays.hit, light,
+            slope_cov, jacobians[j] if jacobians else None,
+            jacobians[j + 1] if jacobians else None, settings, table)
+        coverage += cov_j
+        variance += var_j
+    segments = len(reflections) - 1
+    coverage /= segments
+    variance /= segments
+    fres = fresnel_schlick(-np.sum(incident * normal, -1)) if settings.fresnel else np.ones(n_pix)
+    valid = rays.valid
+    return (np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0), np.where(valid, variance, 0.0),
+            np.where(valid, fres, 0.0))
+
+
+def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
+           settings: Settings = Settings(), frame_time=None, chunk=8192):
+    """Render the glint passes of a frame: a dict of (height, width[, 3]) float arrays.
+
+    ``t0``, ``t1`` is the shutter interval in seconds; ``frame_time`` is the
+    time point sampling uses (default ``t1``: Blender's shutter position END).
+    """
+    settings.validate()
+    waves.validate()
+    light.validate()
+    if not t1 >= t0:
+        raise ValueError(f"shutter interval is reversed: t0={t0!r} > t1={t1!r}")
+    table = load_table(settings.table_shape)
+    rays = pixel_rays(camera)
+    shape = rays.hit.shape[:2]
+    flat = {name: getattr(rays, name).reshape(-1, 3)
+            for name in ("origin", "direction", "hit", "dpdx", "dpdy")}
+    valid = rays.valid.reshape(-1)
+    origin = tuple(camera.position[:2])
+    out = {name: np.zeros(valid.shape[0]) for name in ("coverage", "variance", "fresnel")}
+    for lo in range(0, valid.shape[0], chunk):
+        part = slice(lo, lo + chunk)
+        sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])
+        c, v, f = shade_points(waves, sub, light, t0, t1, settings, table, frame_time, origin)
+        out["coverage"][part], out["variance"][part], out["fresnel"][part] = c, v, f
+    result = {name: value.reshape(shape) for name, value in out.items()}
+    result["alpha"] = rays.valid.astype(np.float64)
+    result["glint"] = (result["coverage"] * result["fresnel"])[..., None] * np.asarray(
+        light.radiance, np.float64)
+    return result

@@ -1,0 +1,143 @@
+"""Per-pixel band split and the aliasing band's reflection distribution (sections 3.1, 3.3).
+
+Classification.  A wave whose phase changes by k . dP per pixel step aliases
+once it has more than half a cycle per pixel.  Its screen frequency is taken
+along the pixel grid's worst direction, ``c = |(k . dP/dx, k . dP/dy)| / 2 pi``
+cycles per pixel.  The non-aliasing weight ``w = 1 - smoothstep(lo, hi, c)``
+fades a wave out of the point-sampled band before the Nyquist limit (paper:
+"a smooth amplitude transition starting before the Nyquist limit").
+
+Conservation.  A wave of amplitude a has slope covariance a^2 k k^T / 2 over
+its period.  The point-sampled band keeps amplitude w a; the aliasing band's
+covariance gets the rest, (1 - w^2) a^2 k k^T / 2, so the pixel's total slope
+variance is the same for every w.
+
+Footprint variance (beyond the paper).  The non-aliasing slopes also change
+across the pixel: to first order by H dP, H the Hessian of the point-sampled
+height.  Over a box pixel, dP = J u with u uniform in [-1/2, 1/2]^2, which adds
+H J J^T H^T / 12 to the slope covariance.
+
+RDF.  Reflection r = v - 2 (v . n) n of the normal n(s) of slopes s.  Its
+Jacobian dr/ds maps the slope Gaussian into the tangent plane of the sphere of
+directions (the EWA splatting idea): Sigma_r = M Sigma_s M^T.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+NYQUIST_LO = 0.2   # cycles per pixel where a wave starts leaving the point-sampled band
+NYQUIST_HI = 0.45  # cycles per pixel where it has left it
+
+
+def smoothstep(lo, hi, x):
+    t = np.clip((np.asarray(x) - lo) / (hi - lo), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def screen_frequency(k, dpdx, dpdy):
+    """Cycles per pixel of each wave (..., N) for footprints (..., 3)."""
+    fx = dpdx[..., None, 0] * k[:, 0] + dpdx[..., None, 1] * k[:, 1]
+    fy = dpdy[..., None, 0] * k[:, 0] + dpdy[..., None, 1] * k[:, 1]
+    return np.sqrt(fx * fx + fy * fy) / (2.0 * np.pi)
+
+
+def nyquist_weight(freq, lo=NYQUIST_LO, hi=NYQUIST_HI):
+    """Weight of each wave in the point-sampled (non-aliasing) band."""
+    return 1.0 - smoothstep(lo, hi, freq)
+
+
+def sym2(xx, xy, yy):
+    """Stack a symmetric 2x2 as (..., 2, 2)."""
+    return np.stack([np.stack([xx, xy], -1), np.stack([xy, yy], -1)], -2)
+
+
+def aliasing_covariance(k, amplitude, weight):
+    """Slope covariance (..., 2, 2) of the aliasing band: sum (1 - w^2) a^2 k k^T / 2."""
+    e = 0.5 * (1.0 - weight * weight) * amplitude * amplitude
+    return sym2(e @ (k[:, 0] * k[:, 0]), e @ (k[:, 0] * k[:, 1]), e @ (k[:, 1] * k[:, 1]))
+
+
+def footprint_covariance(k, amplitude, weight, sin_phase, dpdx, dpdy):
+    """Slope covariance (..., 2, 2) that the point-sampled band spans across a box pixel."""
+    c = -weight * amplitude * sin_phase  # Hessian = sum c k k^T
+    hxx, hxy, hyy = c @ (k[:, 0] * k[:, 0]), c @ (k[:, 0] * k[:, 1]), c @ (k[:, 1] * k[:, 1])
+    hess = sym2(hxx, hxy, hyy)
+    jac = np.stack([dpdx[..., :2], dpdy[..., :2]], axis=-1)  # columns dP/dx, dP/dy
+    d = hess @ jac
+    return d @ np.swapaxes(d, -1, -2) / 12.0
+
+
+def rdf_jacobian(incident, slopes):
+    """dr/ds, shape (..., 3, 2), of r = reflect(v, n(s)) at slopes s."""
+    m = np.concatenate([-slopes, np.ones_like(slopes[..., :1])], axis=-1)
+    inv_len = 1.0 / np.linalg.norm(m, axis=-1, keepdims=True)
+    n = m * inv_len
+    vn = np.sum(incident * n, axis=-1, keepdims=True)
+    cols = []
+    for j in range(2):
+        dm = np.zeros_like(m)
+        dm[..., j] = -1.0
+        dn = (dm - n * np.sum(n * dm, axis=-1, keepdims=True)) * inv_len
+        vdn = np.sum(incident * dn, axis=-1, keepdims=True)
+        cols.append(-2.0 * (vdn * n + vn * dn))
+    return np.stack(cols, axis=-1)
+
+
+def rdf_covariance(jacobian, slope_cov, e_along, e_across):
+    """Sigma_r (..., 2, 2) in the tangent frame (e_along, e_across) at the light's foot point."""
+    basis = np.stack([e_along, e_across], axis=-2)  # (..., 2, 3)
+    m = basis @ jacobian                              # (..., 2, 2)
+    return m @ slope_cov @ np.swapaxes(m, -1, -2)
+
+
+def circular_variance(cov):
+    """The paper's circular Gaussian: the mean of the two principal variances."""
+    return 0.5 * (cov[..., 0, 0] + cov[..., 1, 1])
+
+
+def principal_axes(cov):
+    """(lambda_max, lambda_min, unit major axis (..., 2)) of symmetric 2x2 matrices."""
+    a, b, c = cov[..., 0, 0], cov[..., 0, 1], cov[..., 1, 1]
+    mean = 0.5 * (a + c)
+    r = np.sqrt(0.25 * (a - c) ** 2 + b * b)
+    lmax, lmin = mean + r, np.maximum(mean - r, 0.0)
+    angle = 0.5 * np.arctan2(2.0 * b, a - c)
+    return lmax, lmin, np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+
+
+def elliptical_rescale(cov, alpha, p0, p1):
+    """Moment-matched reduction of an elliptical lobe to the circular table.
+
+    Compress the plane along the lobe's major axis e by kappa, chosen so that
+    the blurred disk's total covariance Sigma + alpha^2 / 4 I becomes isotropic
+    (a uniform disk of radius alpha has covariance alpha^2 / 4 I).  Coverage is
+    invariant under the change of variables; the disk becomes an ellipse, which
+    is replaced by the circle of equal area (radius alpha sqrt(kappa)), and the
+    Gaussian by the circular one that keeps the total covariance:
+    sigma'^2 = lambda_min + alpha^2 (1 - kappa) / 4.  Exact when the blur is far
+    smaller or far larger than the disk; moment-matched in between.
+
+    Returns (sigma2', alpha', q0, q1) with the segment ends q0, q1 mapped.
+    """
+    lmax, lmin, e = principal_axes(cov)
+    disk = 0.25 * alpha * alpha
+    kappa = np.sqrt((lmin + disk) / np.maximum(lmax + disk, 1e-300))
+
+    def squeeze(p):
+        along = np.sum(p * e, axis=-1, keepdims=True)
+        return p - (1.0 - kappa[..., None]) * along * e
+
+    return lmin + disk * (1.0 - kappa), alpha * np.sqrt(kappa), squeeze(p0), squeeze(p1)
+
+
+def segment_coordinates(q0, q1):
+    """(h, u0, u1) of the straight segment q0 -> q1 about the origin, in the table's terms."""
+    delta = q1 - q0
+    length = np.linalg.norm(delta, axis=-1)
+    moving = length > 1e-12
+    safe = np.where(moving[..., None], delta / np.where(moving, length, 1.0)[..., None], 0.0)
+    direction = np.where(moving[..., None], safe, np.stack(
+        [np.ones_like(length), np.zeros_like(length)], -1))
+    h = np.abs(direction[..., 0] * q0[..., 1] - direction[..., 1] * q0[..., 0])
+    return h, np.sum(q0 * direction, -1), np.sum(q1 * direction, -1)

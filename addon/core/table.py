@@ -1,0 +1,221 @@
+"""The precomputed line integral of a Gaussian-blurred light disk (paper section 3.3).
+
+With the disk's angular radius alpha as the unit, C(rho, sigma) is the chance
+that a reflection drawn from a circular Gaussian of standard deviation sigma
+around a point at distance rho from the disk's centre lands inside the disk.
+Along a straight segment at perpendicular distance h from the centre, running
+from along-line distance u0 to u1 (measured from the foot of that
+perpendicular), the time fraction spent in the light is
+
+    fraction = (F(h, u1, sigma) - F(h, u0, sigma)) / (u1 - u0),
+    F(h, u, sigma) = integral_0^u C(sqrt(h^2 + x^2), sigma) dx   (odd in u).
+
+The table stores F in coordinates that keep every cell useful for every sigma:
+
+    s   = sigma / (1 + sigma)                    in [0, 1]   (s = 1: sigma = inf)
+    R   = 1 + K sigma                            support radius of C, K = 5
+    x_h = h / R,  x_u = u / R                    in [0, 1]   (x_u < 0 by oddness)
+    T   = (1 + sigma^2) / R * F                  finite as sigma -> inf
+
+so ``fraction = (T(x_u1) - T(x_u0)) / ((1 + sigma^2) (x_u1 - x_u0))``.  Inputs
+beyond the table clamp, which is exact up to C's tail (exp(-K^2 / 2) = 4e-6).
+Array layout is [s, x_h, x_u] (C order), i.e. a 3-D texture of width N_u,
+height N_h and depth N_s; grid points sit on both ends of each axis.
+
+:func:`table_lookup` interpolates trilinearly from the eight neighbouring grid
+values in float32 arithmetic, which is exactly what the GLSL does with
+texelFetch (hardware filtering would round the weights to 8 bits).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+TABLE_VERSION = 1
+SUPPORT_K = 5.0
+DEFAULT_SHAPE = (64, 64, 128)  # (N_s, N_h, N_u)
+
+
+def erfc(x):
+    """Complementary error function, fractional error < 1.2e-7 (Numerical Recipes' erfcc)."""
+    x = np.asarray(x, dtype=np.float64)
+    z = np.abs(x)
+    t = 1.0 / (1.0 + 0.5 * z)
+    poly = -z * z - 1.26551223 + t * (1.00002368 + t * (0.37409196 + t * (0.09678418 + t * (
+        -0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (
+            -0.82215223 + t * 0.17087277))))))))
+    ans = t * np.exp(poly)
+    return np.where(x >= 0, ans, 2.0 - ans)
+
+
+def normal_cdf(x):
+    return 0.5 * erfc(-np.asarray(x) / np.sqrt(2.0))
+
+
+def sigma_of_s(s):
+    s = np.asarray(s, dtype=np.float64)
+    return np.where(s < 1.0, s / np.maximum(1.0 - s, 1e-300), np.inf)
+
+
+def blurred_disk(rho, sigma, nodes=160):
+    """C(rho, sigma) for a unit disk, sigma > 0: a 1-D integral of normal CDFs.
+
+    With the Gaussian centred at (rho, 0), integrate over the disk's chord
+    coordinate y = a sin(theta), a = min(1, 9 sigma), which is smooth in theta.
+    """
+    rho = np.asarray(rho, dtype=np.float64)[..., None]
+    a = min(1.0, 9.0 * float(sigma))
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    theta = 0.5 * np.pi * x
+    y = a * np.sin(theta)
+    half_chord = np.sqrt(np.maximum(1.0 - y * y, 0.0))
+    dens = np.exp(-0.5 * (y / sigma) ** 2) / (np.sqrt(2.0 * np.pi) * sigma)
+    inside = normal_cdf((half_chord - rho) / sigma) - normal_cdf((-half_chord - rho) / sigma)
+    return np.sum(w * 0.5 * np.pi * a * np.cos(theta) * dens * inside, axis=-1)
+
+
+def _level(s, x_h, x_u, oversample=8):
+    """T[x_h, x_u] at one s."""
+    sigma = float(sigma_of_s(s))
+    if sigma == 0.0:  # a hard disk: F = clamp(u, -w, w), w = sqrt(1 - h^2)
+        half = np.sqrt(np.maximum(1.0 - x_h**2, 0.0))[:, None]
+        return np.minimum(x_u[None, :], half)
+    if not np.isfinite(sigma):  # the limit (1/2) exp(-K^2 x^2 / 2) integrated in x_u
+        k = SUPPORT_K
+        return (0.5 * np.exp(-0.5 * (k * x_h[:, None]) ** 2) * np.sqrt(np.pi / 2.0) / k
+                * (1.0 - erfc(k * x_u[None, :] / np.sqrt(2.0))))
+    radius = 1.0 + SUPPORT_K * sigma
+    rho_grid = np.linspace(0.0, radius * np.sqrt(2.0), 4097)
+    c_grid = blurred_disk(rho_grid, sigma)
+    fine = np.linspace(0.0, 1.0, (len(x_u) - 1) * oversample + 1)
+    rho = radius * np.sqrt(x_h[:, None] ** 2 + fine[None, :] ** 2)
+    c = np.interp(rho, rho_grid, c_grid)
+    step = fine[1] - fine[0]
+    cumulative = np.concatenate([np.zeros((len(x_h), 1)),
+                                 np.cumsum(0.5 * step * (c[:, 1:] + c[:, :-1]), axis=1)], axis=1)
+    return (1.0 + sigma**2) * cumulative[:, ::oversample]
+
+
+@dataclass(frozen=True)
+class LineTable:
+    values: np.ndarray  # float32, shape (N_s, N_h, N_u)
+
+    @property
+    def shape(self):
+        return self.values.shape
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.values.nbytes)
+
+
+def compute_table(shape=DEFAULT_SHAPE) -> LineTable:
+    n_s, n_h, n_u = shape
+    s = np.linspace(0.0, 1.0, n_s)
+    x_h = np.linspace(0.0, 1.0, n_h)
+    x_u = np.linspace(0.0, 1.0, n_u)
+    values = np.stack([_level(si, x_h, x_u) for si in s]).astype(np.float32)
+    return LineTable(values)
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("GLINT_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "glint")
+    return Path(root)
+
+
+def cache_key(shape) -> str:
+    tag = f"v{TABLE_VERSION}-K{SUPPORT_K}-{'x'.join(map(str, shape))}"
+    return f"line_table_{tag}_{hashlib.sha1(tag.encode()).hexdigest()[:8]}.npy"
+
+
+_MEMO: dict = {}
+
+
+def load_table(shape=DEFAULT_SHAPE, directory: Path | None = None) -> LineTable:
+    """The table for ``shape``: from memory, the disk cache, or computed and cached.
+
+    The cache file is written to a temporary name and renamed, so a crash never
+    leaves a partial table; an unreadable or mis-shaped file is recomputed.
+    """
+    shape = tuple(int(n) for n in shape)
+    if shape in _MEMO:
+        return _MEMO[shape]
+    directory = Path(directory) if directory else cache_dir()
+    path = directory / cache_key(shape)
+    table = None
+    try:
+        values = np.load(path, allow_pickle=False)
+        if values.shape == shape and values.dtype == np.float32 and np.isfinite(values).all():
+            table = LineTable(values)
+    except (OSError, ValueError):
+        table = None
+    if table is None:
+        table = compute_table(shape)
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
+            with os.fdopen(fd, "wb") as handle:
+                np.save(handle, table.values)
+            os.replace(tmp, path)
+        except OSError:
+            pass  # a read-only cache only costs the recomputation next time
+    _MEMO[shape] = table
+    return table
+
+
+def table_lookup(values, x_h, x_u, s):
+    """Trilinear interpolation of T, float32 throughout like the GLSL twin.
+
+    x_h and s clamp to [0, 1]; x_u is odd (T(-x) = -T(x)) and clamps to [-1, 1].
+    """
+    n_s, n_h, n_u = values.shape
+    f32 = np.float32
+    sign = np.where(np.asarray(x_u) < 0, f32(-1), f32(1))
+    coords = []
+    for x, n in ((s, n_s), (x_h, n_h), (np.abs(x_u), n_u)):
+        f = np.clip(np.asarray(x, f32), f32(0), f32(1)) * f32(n - 1)
+        i = np.minimum(np.floor(f), f32(n - 2)).astype(np.int32)
+        coords.append((i, (f - i).astype(f32)))
+    (i_s, f_s), (i_h, f_h), (i_u, f_u) = coords
+    result = np.zeros(np.broadcast_shapes(i_s.shape, i_h.shape, i_u.shape), f32)
+    for ds in (0, 1):
+        ws = f_s if ds else f32(1) - f_s
+        for dh in (0, 1):
+            wh = f_h if dh else f32(1) - f_h
+            for du in (0, 1):
+                wu = f_u if du else f32(1) - f_u
+                result = result + ws * wh * wu * values[i_s + ds, i_h + dh, i_u + du]
+    return sign * result
+
+
+def line_integral(values, h, u0, u1, sigma2, alpha):
+    """Fraction of the segment (h, u0 -> u1) inside the disk of radius alpha blurred by sigma2.
+
+    All lengths are angles in radians.  A segment shorter than one table cell
+    is widened to one cell about its midpoint, the table's own resolution
+    (the static limit is then C blurred over 1/(N_u - 1) of R along the line).
+    """
+    f32 = np.float32
+    alpha = np.maximum(np.asarray(alpha, f32), f32(1e-9))
+    sigma = np.minimum(np.sqrt(np.maximum(np.asarray(sigma2, f32), f32(0))) / alpha, f32(1e9))
+    radius = f32(1) + f32(SUPPORT_K) * sigma
+    x_h = np.abs(np.asarray(h, f32)) / (alpha * radius)
+    x0 = np.asarray(u0, f32) / (alpha * radius)
+    x1 = np.asarray(u1, f32) / (alpha * radius)
+    cell = f32(1.0 / (values.shape[2] - 1))
+    mid = f32(0.5) * (x0 + x1)
+    short = np.abs(x1 - x0) < cell
+    x0 = np.where(short, mid - f32(0.5) * cell, x0)
+    x1 = np.where(short, mid + f32(0.5) * cell, x1)
+    s = sigma / (f32(1) + sigma)
+    t0 = table_lookup(values, x_h, x0, s)
+    t1 = table_lookup(values, x_h, x1, s)
+    frac = (t1 - t0) / ((f32(1) + sigma * sigma) * (x1 - x0))
+    return np.clip(frac, f32(0), f32(1))
