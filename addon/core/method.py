@@ -32,6 +32,7 @@ from .waves import Waves, fold_phases, surface_normal
 MODES = ("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL")
 WATER_F0 = ((1.333 - 1.0) / (1.333 + 1.0)) ** 2
 COVARIANCE_EPS = 1e-14  # slope variance below which a pixel has no aliasing band
+BLEND_SIGMA = 2.0 / 63.0  # blur (in light radii) below which the exact arc takes over
 
 
 @dataclass(frozen=True)
@@ -117,10 +118,16 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
         sigma2, alpha_e, q0, q1 = rdf.elliptical_rescale(cov, alpha, p0, p1)
         h, u0, u1 = rdf.segment_coordinates(q0, q1)
         blurred = line_integral(table.values, h, u0, u1, sigma2, alpha_e)
+        blur = np.sqrt(sigma2) / np.maximum(alpha_e, 1e-12)
     else:
         blurred = line_integral(table.values, h, u0, u1, variance, alpha)
+        blur = np.sqrt(variance) / np.maximum(alpha, 1e-12)
+    # Below two s cells of blur the table's hard-disk level would smear the
+    # rim over an h cell; fade into the exact arc integral instead.
+    weight = np.clip(blur / BLEND_SIGMA, 0.0, 1.0)
     has_band = np.trace(slope_cov, axis1=-2, axis2=-1) > COVARIANCE_EPS
-    return np.where(has_band, blurred, exact), np.where(has_band, variance, 0.0)
+    weight = np.where(has_band, weight, 0.0)
+    return exact + weight * (blurred - exact), np.where(has_band, variance, 0.0)
 
 
 def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,

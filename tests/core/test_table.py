@@ -1,0 +1,157 @@
+"""The line-integral table against direct numerical integration, and its cache.
+
+Measured accuracy (this file's hypothesis sweep, 1e-3 < alpha < 0.2 rad, blur
+sigma from 0.02 to 3 alpha, inputs out of range on both sides): the table's
+fraction is within 2.5e-3 of a direct quadrature for sigma >= 0.05 alpha, and
+within 1.5e-2 for sigma down to 0.02 alpha, where the blurred rim is only about
+one h cell wide; 2e-4 on average.
+
+The hard-disk level (sigma = 0) is exact in u but its rim, h = alpha, falls
+between two h nodes: within one h cell (alpha / 63) of the rim the fraction is
+interpolated towards 0.  The method therefore never relies on that level
+alone: below two s cells of blur it blends towards the exact arc integral
+(``method.BLEND_SIGMA``).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from addon.core import table as tbl
+from addon.core.table import (
+    blurred_disk,
+    compute_table,
+    erfc,
+    line_integral,
+    load_table,
+    table_lookup,
+)
+
+TOL = 2.5e-3
+
+
+def direct_blurred_disk(rho, sigma, n=500):
+    """C by midpoint quadrature over the unit disk in polar coordinates."""
+    r = (np.arange(n) + 0.5) / n
+    phi = (np.arange(2 * n) + 0.5) / (2 * n) * 2 * np.pi
+    rr, pp = np.meshgrid(r, phi, indexing="ij")
+    rho = np.atleast_1d(rho)[:, None, None]
+    g = np.exp(-((rr * np.cos(pp) - rho) ** 2 + (rr * np.sin(pp)) ** 2) / (2 * sigma**2))
+    return (g * rr).sum(axis=(1, 2)) / (2 * np.pi * sigma**2) * (1 / n) * (np.pi / n)
+
+
+def direct_fraction(h, u0, u1, sigma, n=400):
+    """Time fraction in the unit disk along the segment, with no table."""
+    if sigma == 0.0:
+        half = math.sqrt(max(1.0 - h * h, 0.0))
+        lo, hi = min(u0, u1), max(u0, u1)
+        if hi - lo < 1e-12:
+            return float(h * h + u0 * u0 < 1)
+        return max(0.0, min(hi, half) - max(lo, -half)) / (hi - lo)
+    u = u0 + (u1 - u0) * (np.arange(n) + 0.5) / n
+    return float(direct_blurred_disk(np.sqrt(h * h + u * u), sigma).mean())
+
+
+@pytest.fixture(scope="module")
+def values():
+    return load_table().values
+
+
+def test_erfc_matches_the_standard_library():
+    xs = np.linspace(-6, 6, 2001)
+    expected = np.array([math.erfc(x) for x in xs])
+    np.testing.assert_allclose(erfc(xs), expected, rtol=1.2e-7, atol=1e-300)
+
+
+@pytest.mark.parametrize("rho,sigma", [(0.0, 0.05), (0.9, 0.05), (1.1, 0.2), (0.5, 1.0),
+                                       (3.0, 2.0)])
+def test_blurred_disk_matches_polar_quadrature(rho, sigma):
+    assert blurred_disk(rho, sigma) == pytest.approx(direct_blurred_disk(rho, sigma)[0],
+                                                     abs=2e-4)
+
+
+@pytest.mark.parametrize("sigma", [0.003, 0.01, 0.1, 0.7, 4.0])
+def test_blurred_disk_at_the_centre_is_the_rayleigh_cdf(sigma):
+    assert blurred_disk(0.0, sigma) == pytest.approx(1 - math.exp(-0.5 / sigma**2), abs=1e-7)
+
+
+def test_large_blur_tends_to_disk_area_times_density():
+    sigma = 50.0
+    assert blurred_disk(0.0, sigma) == pytest.approx(1 / (2 * sigma**2), rel=1e-3)
+
+
+@settings(max_examples=120, deadline=None)
+@given(st.floats(0, 2.5), st.floats(-3.5, 3.5), st.floats(-3.5, 3.5),
+       st.sampled_from([0.02, 0.1, 0.4, 1.0, 3.0]), st.floats(1e-3, 0.2))
+def test_line_integral_matches_direct_integration(values, h, u0, u1, sigma, alpha):
+    if abs(u1 - u0) < 0.05:  # the static limit is covered below
+        u1 = u0 + 0.05
+    got = float(line_integral(values, h * alpha, u0 * alpha, u1 * alpha,
+                              (sigma * alpha) ** 2, alpha))
+    tol = TOL if sigma >= 0.05 else 1.5e-2
+    assert got == pytest.approx(direct_fraction(h, u0, u1, sigma), abs=tol)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.floats(0, 2.5), st.floats(-3.5, 3.5), st.floats(0.05, 3.0), st.floats(1e-3, 0.2))
+def test_hard_disk_level_is_exact_away_from_its_rim(values, h, u0, length, alpha):
+    cell = 1.0 / (values.shape[1] - 1)
+    if 1.0 - cell <= h <= 1.0:
+        h = 1.0 - cell
+    got = float(line_integral(values, h * alpha, u0 * alpha, (u0 + length) * alpha, 0.0, alpha))
+    assert got == pytest.approx(direct_fraction(h, u0, u0 + length, 0.0), abs=1e-5)
+
+
+def test_static_limit_is_the_blurred_disk(values):
+    for rho, sigma in [(0.3, 0.1), (1.0, 0.3), (2.0, 1.0)]:
+        got = float(line_integral(values, rho * 0.01, 0.0, 0.0, (sigma * 0.01) ** 2, 0.01))
+        assert got == pytest.approx(direct_blurred_disk(rho, sigma)[0], abs=5e-3)
+
+
+def test_out_of_range_inputs_clamp_to_the_right_limits(values):
+    far = line_integral(values, 1e3, -1e4, 1e4, 1e-8, 1e-3)
+    assert float(far) < 1e-12
+    # sigma -> infinity: the light's share of an infinitely wide lobe is zero
+    assert float(line_integral(values, 0.0, -1e-3, 1e-3, 1e30, 1e-3)) < 1e-6
+    # alpha -> 0 with no blur: a zero-area light is never hit
+    assert float(line_integral(values, 0.0, -1.0, 1.0, 0.0, 0.0)) < 1e-8
+    # huge segment through the centre: the disk takes 2 alpha of its length
+    got = float(line_integral(values, 0.0, -1.0, 1.0, 0.0, 1e-3))
+    assert got == pytest.approx(2e-3 / 2.0, rel=0.02)
+    arr = line_integral(values, np.array([np.inf, -1e9]), np.array([-np.inf, 0]),
+                        np.array([np.inf, 1e9]), np.array([np.inf, 0]), np.array([1e-3, 1e-3]))
+    assert np.isfinite(arr).all() and (arr >= 0).all() and (arr <= 1).all()
+
+
+def test_lookup_is_exact_at_nodes_and_trilinear_between():
+    rng = np.random.default_rng(0)
+    vals = rng.random((3, 4, 5)).astype(np.float32)
+    assert table_lookup(vals, 1 / 3, 0.5, 0.5) == pytest.approx(vals[1, 1, 2], abs=1e-6)
+    # halfway between two nodes along each axis: the mean of the 8 corners
+    got = table_lookup(vals, 0.5, 0.125, 0.25)
+    assert got == pytest.approx(vals[0:2, 1:3, 0:2].mean(), abs=1e-6)
+    assert table_lookup(vals, 0.5, -0.125, 0.25) == pytest.approx(-got)  # odd in x_u
+    assert table_lookup(vals, 7.0, -9.0, -3.0) == pytest.approx(-vals[0, -1, -1])
+
+
+def test_cache_round_trip_and_recovery(tmp_path, monkeypatch):
+    monkeypatch.setattr(tbl, "_MEMO", {})
+    shape = (5, 6, 9)
+    first = load_table(shape, tmp_path)
+    files = list(tmp_path.glob("line_table_v*"))
+    assert len(files) == 1 and "5x6x9" in files[0].name
+    assert not list(tmp_path.glob("*.tmp"))
+    monkeypatch.setattr(tbl, "_MEMO", {})
+    np.testing.assert_array_equal(load_table(shape, tmp_path).values, first.values)
+    files[0].write_bytes(b"not a numpy file")
+    monkeypatch.setattr(tbl, "_MEMO", {})
+    np.testing.assert_array_equal(load_table(shape, tmp_path).values, compute_table(shape).values)
+
+
+def test_table_is_float32_and_finite(values):
+    assert values.dtype == np.float32 and values.shape == tbl.DEFAULT_SHAPE
+    assert np.isfinite(values).all()
+    assert (np.diff(values, axis=2) >= -1e-6).all()  # F grows along the line
