@@ -32,7 +32,7 @@ from .waves import Waves, fold_phases, surface_normal
 MODES = ("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL")
 WATER_F0 = ((1.333 - 1.0) / (1.333 + 1.0)) ** 2
 COVARIANCE_EPS = 1e-14  # slope variance below which a pixel has no aliasing band
-BLEND_SIGMA = 2.0 / 63.0  # blur (in light radii) below which the exact arc takes over
+BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
 
 
 @dataclass(frozen=True)

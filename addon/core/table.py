@@ -10,17 +10,21 @@ perpendicular), the time fraction spent in the light is
     fraction = (F(h, u1, sigma) - F(h, u0, sigma)) / (u1 - u0),
     F(h, u, sigma) = integral_0^u C(sqrt(h^2 + x^2), sigma) dx   (odd in u).
 
-The table stores F in coordinates that keep every cell useful for every sigma:
+The table stores F in coordinates that keep every cell useful for every sigma
+and keep the disk's rim on the same nodes at every blur level, so that
+interpolating between blur levels never blends a rim with a shifted copy:
 
-    s   = sigma / (1 + sigma)                    in [0, 1]   (s = 1: sigma = inf)
-    R   = 1 + K sigma                            support radius of C, K = 5
-    x_h = h / R,  x_u = u / R                    in [0, 1]   (x_u < 0 by oddness)
-    T   = (1 + sigma^2) / R * F                  finite as sigma -> inf
+    s   = sigma / (1 + sigma)                      in [0, 1]   (s = 1: sigma = inf)
+    x(v) = v / 2                   for v <= 1      (inside the disk: fixed map)
+         = 1/2 + (v - 1) / (2 K sigma)  for v > 1  (C's tail, K = 5), clamped to 1
+    x_h = x(h),  x_u = x(|u|)  (F is odd in u)
+    T   = (1 + sigma^2) / (1 + K sigma) * F        finite as sigma -> inf
 
-so ``fraction = (T(x_u1) - T(x_u0)) / ((1 + sigma^2) (x_u1 - x_u0))``.  Inputs
-beyond the table clamp, which is exact up to C's tail (exp(-K^2 / 2) = 4e-6).
-Array layout is [s, x_h, x_u] (C order), i.e. a 3-D texture of width N_u,
-height N_h and depth N_s; grid points sit on both ends of each axis.
+so ``fraction = (1 + K sigma) (T(u1) - T(u0)) / ((1 + sigma^2) (u1 - u0))``.
+Inputs beyond the table clamp, which is exact up to C's tail (exp(-K^2 / 2) =
+4e-6).  Array layout is [s, x_h, x_u] (C order), i.e. a 3-D texture of width
+N_u, height N_h and depth N_s; grid points sit on both ends of each axis and,
+with N_h and N_u odd, on x = 1/2, the rim.
 
 :func:`table_lookup` interpolates trilinearly from the eight neighbouring grid
 values in float32 arithmetic, which is exactly what the GLSL does with
@@ -37,9 +41,9 @@ from pathlib import Path
 
 import numpy as np
 
-TABLE_VERSION = 1
+TABLE_VERSION = 2
 SUPPORT_K = 5.0
-DEFAULT_SHAPE = (64, 64, 128)  # (N_s, N_h, N_u)
+DEFAULT_SHAPE = (64, 129, 257)  # (N_s, N_h, N_u): 8.5 MB of float32
 
 
 def erfc(x):
@@ -80,26 +84,40 @@ def blurred_disk(rho, sigma, nodes=160):
     return np.sum(w * 0.5 * np.pi * a * np.cos(theta) * dens * inside, axis=-1)
 
 
+def table_coordinate(v, sigma):
+    """The table axis coordinate x(v) of a non-negative distance v (in light radii)."""
+    v = np.asarray(v)
+    tail = np.maximum(SUPPORT_K * np.asarray(sigma), 1e-30)
+    return np.minimum(np.where(v <= 1, 0.5 * v, 0.5 + 0.5 * (v - 1) / tail), 1)
+
+
+def coordinate_inverse(x, sigma):
+    """The distance v at axis coordinate x (x in [0, 1], sigma finite)."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.where(x <= 0.5, 2.0 * x, 1.0 + (2.0 * x - 1.0) * SUPPORT_K * sigma)
+
+
 def _level(s, x_h, x_u, oversample=8):
     """T[x_h, x_u] at one s."""
     sigma = float(sigma_of_s(s))
-    if sigma == 0.0:  # a hard disk: F = clamp(u, -w, w), w = sqrt(1 - h^2)
-        half = np.sqrt(np.maximum(1.0 - x_h**2, 0.0))[:, None]
-        return np.minimum(x_u[None, :], half)
-    if not np.isfinite(sigma):  # the limit (1/2) exp(-K^2 x^2 / 2) integrated in x_u
+    if not np.isfinite(sigma):  # the limit (1/2) exp(-(h^2 + u^2)/(2 sigma^2)), u, h ~ K sigma
         k = SUPPORT_K
-        return (0.5 * np.exp(-0.5 * (k * x_h[:, None]) ** 2) * np.sqrt(np.pi / 2.0) / k
-                * (1.0 - erfc(k * x_u[None, :] / np.sqrt(2.0))))
+        m_h = np.maximum(2.0 * x_h - 1.0, 0.0)[:, None]
+        m_u = np.maximum(2.0 * x_u - 1.0, 0.0)[None, :]
+        return (np.exp(-0.5 * (k * m_h) ** 2) * np.sqrt(np.pi / 2.0) / (2.0 * k)
+                * (1.0 - erfc(k * m_u / np.sqrt(2.0))))
+    h = coordinate_inverse(x_h, sigma)[:, None]
+    if sigma == 0.0:  # a hard disk: F = clamp(u, -w, w), w = sqrt(1 - h^2)
+        half = np.sqrt(np.maximum(1.0 - h**2, 0.0))
+        return np.minimum(coordinate_inverse(x_u, 0.0)[None, :], half)
     radius = 1.0 + SUPPORT_K * sigma
-    rho_grid = np.linspace(0.0, radius * np.sqrt(2.0), 4097)
+    rho_grid = np.linspace(0.0, radius * np.sqrt(2.0), 8193)
     c_grid = blurred_disk(rho_grid, sigma)
-    fine = np.linspace(0.0, 1.0, (len(x_u) - 1) * oversample + 1)
-    rho = radius * np.sqrt(x_h[:, None] ** 2 + fine[None, :] ** 2)
-    c = np.interp(rho, rho_grid, c_grid)
-    step = fine[1] - fine[0]
-    cumulative = np.concatenate([np.zeros((len(x_h), 1)),
-                                 np.cumsum(0.5 * step * (c[:, 1:] + c[:, :-1]), axis=1)], axis=1)
-    return (1.0 + sigma**2) * cumulative[:, ::oversample]
+    fine = coordinate_inverse(np.linspace(0.0, 1.0, (len(x_u) - 1) * oversample + 1), sigma)
+    c = np.interp(np.sqrt(h**2 + fine[None, :] ** 2), rho_grid, c_grid)
+    cumulative = np.concatenate([np.zeros((len(x_h), 1)), np.cumsum(
+        0.5 * np.diff(fine)[None, :] * (c[:, 1:] + c[:, :-1]), axis=1)], axis=1)
+    return (1.0 + sigma**2) / radius * cumulative[:, ::oversample]
 
 
 @dataclass(frozen=True)
@@ -198,24 +216,30 @@ def table_lookup(values, x_h, x_u, s):
 def line_integral(values, h, u0, u1, sigma2, alpha):
     """Fraction of the segment (h, u0 -> u1) inside the disk of radius alpha blurred by sigma2.
 
-    All lengths are angles in radians.  A segment shorter than one table cell
-    is widened to one cell about its midpoint, the table's own resolution
-    (the static limit is then C blurred over 1/(N_u - 1) of R along the line).
+    All lengths are angles in radians.  A segment shorter than one inner table
+    cell (2 / (N_u - 1) light radii) is widened to one cell about its midpoint:
+    the static limit is C averaged over that cell along the line.
     """
     f32 = np.float32
     alpha = np.maximum(np.asarray(alpha, f32), f32(1e-9))
     sigma = np.minimum(np.sqrt(np.maximum(np.asarray(sigma2, f32), f32(0))) / alpha, f32(1e9))
-    radius = f32(1) + f32(SUPPORT_K) * sigma
-    x_h = np.abs(np.asarray(h, f32)) / (alpha * radius)
-    x0 = np.asarray(u0, f32) / (alpha * radius)
-    x1 = np.asarray(u1, f32) / (alpha * radius)
-    cell = f32(1.0 / (values.shape[2] - 1))
-    mid = f32(0.5) * (x0 + x1)
-    short = np.abs(x1 - x0) < cell
-    x0 = np.where(short, mid - f32(0.5) * cell, x0)
-    x1 = np.where(short, mid + f32(0.5) * cell, x1)
+    tail = np.maximum(f32(SUPPORT_K) * sigma, f32(1e-30))
+    u0 = np.asarray(u0, f32) / alpha
+    u1 = np.asarray(u1, f32) / alpha
+    cell = f32(2.0 / (values.shape[2] - 1))
+    mid = f32(0.5) * (u0 + u1)
+    short = np.abs(u1 - u0) < cell
+    u0 = np.where(short, mid - f32(0.5) * cell, u0)
+    u1 = np.where(short, mid + f32(0.5) * cell, u1)
+
+    def axis(v):
+        v = np.abs(v)
+        return np.minimum(np.where(v <= f32(1), f32(0.5) * v,
+                                   f32(0.5) + f32(0.5) * (v - f32(1)) / tail), f32(1))
+
+    x_h = axis(np.asarray(h, f32) / alpha)
     s = sigma / (f32(1) + sigma)
-    t0 = table_lookup(values, x_h, x0, s)
-    t1 = table_lookup(values, x_h, x1, s)
-    frac = (t1 - t0) / ((f32(1) + sigma * sigma) * (x1 - x0))
+    t0 = table_lookup(values, x_h, np.sign(u0) * axis(u0), s)
+    t1 = table_lookup(values, x_h, np.sign(u1) * axis(u1), s)
+    frac = (f32(1) + tail) * (t1 - t0) / ((f32(1) + sigma * sigma) * (u1 - u0))
     return np.clip(frac, f32(0), f32(1))
