@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-NYQUIST_LO = 0.2   # cycles per pixel where a wave starts leaving the point-sampled band
-NYQUIST_HI = 0.45  # cycles per pixel where it has left it
+NYQUIST_LO = 0.3   # cycles per pixel where a wave starts leaving the point-sampled band
+NYQUIST_HI = 0.6   # cycles per pixel where it has left it
 
 
 def smoothstep(lo, hi, x):

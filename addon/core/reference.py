@@ -123,7 +123,7 @@ def _sample_pixels(waves, camera, light, t0, t1, ix, iy, spatial, temporal, rng,
 
 def reference(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
               spatial=48, temporal=8, replicas=4, pilot=16, seed=0,
-              budget=3_000_000) -> Reference:
+              budget=3_000_000, prune=True) -> Reference:
     """Stratified reference coverage of a frame.
 
     A pilot pass of ``pilot``^2 samples runs on every candidate pixel; pixels
@@ -131,9 +131,11 @@ def reference(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     samples (``temporal`` time strata), and their mean replaces the pilot's, so
     the decision never biases the estimate it feeds.  A pixel whose pilot found
     nothing keeps 0: its coverage is below 3 / pilot^2 with 95 % confidence.
+    ``prune=False`` skips the conservative pass and pilots every pixel.
     """
     rng = np.random.default_rng(seed)
-    keep = candidate_pixels(waves, camera, light, t0, t1)
+    keep = (candidate_pixels(waves, camera, light, t0, t1) if prune
+            else pixel_rays(camera).valid)
     phase0 = fold_phases(waves, camera.position[:2], t1)
     iy, ix = np.nonzero(keep)
     coverage = np.zeros((camera.height, camera.width))

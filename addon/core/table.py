@@ -216,18 +216,22 @@ def table_lookup(values, x_h, x_u, s):
 def line_integral(values, h, u0, u1, sigma2, alpha):
     """Fraction of the segment (h, u0 -> u1) inside the disk of radius alpha blurred by sigma2.
 
-    All lengths are angles in radians.  A segment shorter than one inner table
-    cell (2 / (N_u - 1) light radii) is widened to one cell about its midpoint:
-    the static limit is C averaged over that cell along the line.
+    All lengths are angles in radians.  A segment shorter than one table cell
+    along u is widened to one cell about its midpoint: the static limit is C
+    averaged over that cell along the line.
     """
     f32 = np.float32
     alpha = np.maximum(np.asarray(alpha, f32), f32(1e-9))
     sigma = np.minimum(np.sqrt(np.maximum(np.asarray(sigma2, f32), f32(0))) / alpha, f32(1e9))
-    tail = np.maximum(f32(SUPPORT_K) * sigma, f32(1e-30))
-    u0 = np.asarray(u0, f32) / alpha
-    u1 = np.asarray(u1, f32) / alpha
-    cell = f32(2.0 / (values.shape[2] - 1))
+    tail = np.maximum(f32(SUPPORT_K) * sigma, f32(1e-6))
+    big = f32(1e15)  # far past the table at any blur; keeps inf - inf out
+    u0 = np.clip(np.asarray(u0, f32) / alpha, -big, big)
+    u1 = np.clip(np.asarray(u1, f32) / alpha, -big, big)
     mid = f32(0.5) * (u0 + u1)
+    # One table cell along u: 2 / (N_u - 1) light radii inside the disk, K sigma
+    # times that in the tail; never below float32 resolution at the midpoint.
+    cell = (f32(2.0 / (values.shape[2] - 1)) * np.maximum(f32(1), tail)
+            + np.abs(mid) * f32(2.0**-20))
     short = np.abs(u1 - u0) < cell
     u0 = np.where(short, mid - f32(0.5) * cell, u0)
     u1 = np.where(short, mid + f32(0.5) * cell, u1)
@@ -237,7 +241,7 @@ def line_integral(values, h, u0, u1, sigma2, alpha):
         return np.minimum(np.where(v <= f32(1), f32(0.5) * v,
                                    f32(0.5) + f32(0.5) * (v - f32(1)) / tail), f32(1))
 
-    x_h = axis(np.asarray(h, f32) / alpha)
+    x_h = axis(np.clip(np.asarray(h, f32) / alpha, -big, big))
     s = sigma / (f32(1) + sigma)
     t0 = table_lookup(values, x_h, np.sign(u0) * axis(u0), s)
     t1 = table_lookup(values, x_h, np.sign(u1) * axis(u1), s)

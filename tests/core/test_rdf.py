@@ -104,7 +104,7 @@ def test_affine_map_matches_monte_carlo_reflections():
 def test_principal_axes_match_eigh(a, b, c):
     m = np.array([[a, b * np.sqrt(a * c)], [b * np.sqrt(a * c), c]])
     lmax, lmin, e = principal_axes(m)
-    vals, vecs = np.linalg.eigh(m)
+    vals = np.linalg.eigvalsh(m)
     assert lmax == pytest.approx(vals[1], abs=1e-12)
     assert lmin == pytest.approx(max(vals[0], 0.0), abs=1e-12)
     np.testing.assert_allclose(m @ e, lmax * e, atol=1e-10)

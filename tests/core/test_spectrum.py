@@ -1,3 +1,5 @@
+import itertools
+
 import numpy as np
 import pytest
 
@@ -30,7 +32,7 @@ def test_band_energy_matches_an_independent_fine_trapezoid():
     cfg = SpectrumSettings(count=12, wave_scale_min=0.1, wave_scale_max=150.0)
     w_edges = dispersion_omega(band_edges(cfg))
     trapz = []
-    for lo, hi in zip(w_edges[:-1], w_edges[1:], strict=True):
+    for lo, hi in itertools.pairwise(w_edges):
         w = np.linspace(lo, hi, 20001)
         s = spectral_density(cfg, w)
         trapz.append(np.sum(0.5 * (s[1:] + s[:-1]) * np.diff(w)))

@@ -1,0 +1,85 @@
+"""Named test scenes of the method, shared by the tests, the benchmark and the demo.
+
+Each scene is a sea, a camera, a light and a shutter interval, chosen to load
+one part of the method: the point-sampled band and its arc (``calm``), the
+aliasing band (``glitter``), a light that moves during the shutter
+(``moving_light``) and the grazing limit (``grazing``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import Camera, Light
+from .spectrum import SpectrumSettings, generate_waves
+from .waves import Waves
+
+FPS = 24.0
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    waves: Waves
+    light: Light
+    eye: tuple
+    target: tuple
+    fov: float
+    t1: float
+    shutter: float = 1.0 / FPS
+
+    @property
+    def t0(self) -> float:
+        return self.t1 - self.shutter
+
+    def camera(self, width, height) -> Camera:
+        return Camera.looking_at(self.eye, self.target, self.fov, width, height)
+
+    def at_frame(self, frame: int) -> Scene:
+        """The same scene ``frame`` frames later."""
+        from dataclasses import replace
+        return replace(self, t1=self.t1 + frame / FPS)
+
+
+def sun(elevation_deg, azimuth_deg=0.0, diameter_deg=0.53, radiance=1.0):
+    e, a = np.radians(elevation_deg), np.radians(azimuth_deg)
+    return Light("SUN", (np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)),
+                 np.radians(diameter_deg), (radiance,) * 3)
+
+
+def calm() -> Scene:
+    """Long gentle swell close to the camera, a sphere light low over the sea."""
+    waves = generate_waves(SpectrumSettings(count=8, wind_velocity=4.0, wave_scale_min=1.5,
+                                            wave_scale_max=25.0, spread=0.6, random_seed=11))
+    light = Light("POINT", (60.0, 8.0, 6.0), 0.8, (1.0, 1.0, 1.0))
+    return Scene("calm", waves, light, (0.0, 0.0, 2.0), (12.0, 1.5, 0.0), np.radians(50), 10.0)
+
+
+def glitter() -> Scene:
+    """A broad wind sea down to 6 cm under a low sun: the glitter path."""
+    waves = generate_waves(SpectrumSettings(count=32, wind_velocity=9.0, wave_scale_min=0.06,
+                                            wave_scale_max=60.0, spread=0.7, random_seed=3))
+    return Scene("glitter", waves, sun(5.0, diameter_deg=1.2), (0.0, 0.0, 8.0),
+                 (80.0, 0.0, 0.0), np.radians(40), 20.0)
+
+
+def moving_light() -> Scene:
+    """A sphere light sweeping sideways fast enough to streak within one frame."""
+    waves = generate_waves(SpectrumSettings(count=12, wind_velocity=6.0, wave_scale_min=0.3,
+                                            wave_scale_max=30.0, spread=0.8, random_seed=5))
+    light = Light("POINT", (50.0, -6.0, 8.0), 1.0, (1.0, 1.0, 1.0), position_end=(50.0, 6.0, 8.0))
+    return Scene("moving_light", waves, light, (0.0, 0.0, 3.0), (25.0, 0.0, 0.0),
+                 np.radians(45), 5.0)
+
+
+def grazing() -> Scene:
+    """The sun 1.5 degrees above the horizon, seen almost along the sea."""
+    waves = generate_waves(SpectrumSettings(count=24, wind_velocity=8.0, wave_scale_min=0.08,
+                                            wave_scale_max=40.0, spread=0.6, random_seed=8))
+    return Scene("grazing", waves, sun(1.5, diameter_deg=0.8), (0.0, 0.0, 3.0),
+                 (100.0, 0.0, 1.0), np.radians(35), 30.0)
+
+
+SCENES = {"calm": calm, "glitter": glitter, "moving_light": moving_light, "grazing": grazing}

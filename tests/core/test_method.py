@@ -1,0 +1,141 @@
+"""The per-pixel method: invariants, limits, and agreement with the brute-force reference."""
+
+import numpy as np
+import pytest
+
+from addon.core import Camera, Light, Settings, Waves, reference, relative_l2, render
+from addon.core.geometry import normalize, pixel_rays, reflect_dir
+from addon.core.method import MODES
+from addon.core.scenes import SCENES, sun
+
+SMALL = (48, 27)
+
+
+@pytest.fixture(scope="module", params=sorted(SCENES))
+def scene(request):
+    return SCENES[request.param]()
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_every_mode_is_finite_and_bounded(scene, mode):
+    out = render(scene.waves, scene.camera(*SMALL), scene.light, scene.t0, scene.t1,
+                 Settings(mode=mode))
+    for name in ("coverage", "variance", "glint", "alpha"):
+        assert np.isfinite(out[name]).all(), name
+    assert (out["coverage"] >= 0).all() and (out["coverage"] <= 1).all()
+    assert (out["variance"] >= 0).all()
+    assert out["glint"].shape == (*SMALL[::-1], 3)
+
+
+def flat_sea_scene():
+    light = sun(10.0, diameter_deg=8.0)
+    cam = Camera.looking_at((0, 0, 5), (40, 0, 0), np.radians(60), 64, 36)
+    return light, cam
+
+
+def test_flat_sea_is_an_exact_mirror_in_every_mode():
+    light, cam = flat_sea_scene()
+    rays = pixel_rays(cam)
+    r = reflect_dir(normalize(rays.direction), np.array([0.0, 0.0, 1.0]))
+    expected = (np.degrees(np.arccos(np.clip(r @ light.at(0.0), -1, 1))) <= 4.0) & rays.valid
+    assert expected.sum() > 10
+    for mode in MODES:
+        out = render(Waves.empty(), cam, light, 0.0, 0.04, Settings(mode=mode))
+        np.testing.assert_array_equal(out["coverage"], expected.astype(float), err_msg=mode)
+
+
+def test_zero_shutter_makes_temporal_integration_a_point_sample(scene):
+    cam = scene.camera(*SMALL)
+    a = render(scene.waves, cam, scene.light, scene.t1, scene.t1, Settings(mode="TEMPORAL"))
+    b = render(scene.waves, cam, scene.light, scene.t1, scene.t1, Settings(mode="OFF"))
+    np.testing.assert_array_equal(a["coverage"], b["coverage"])
+
+
+def test_segments_split_the_interval_consistently():
+    scene = SCENES["moving_light"]()
+    cam = scene.camera(*SMALL)
+    one = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings(segments=1))
+    four = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings(segments=4))
+    # A finer path changes the answer a little, never the total much.
+    assert four["coverage"].sum() == pytest.approx(one["coverage"].sum(), rel=0.2)
+
+
+def test_small_time_steps_change_the_antialiased_image_smoothly():
+    scene = SCENES["glitter"]()
+    cam = scene.camera(*SMALL)
+    a = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
+    b = render(scene.waves, cam, scene.light, scene.t0 + 1e-4, scene.t1 + 1e-4,
+               Settings("FULL_ELLIPTICAL"))
+    assert np.abs(a["coverage"] - b["coverage"]).max() < 0.02
+
+
+def test_glint_is_coverage_times_fresnel_times_radiance():
+    scene = SCENES["calm"]()
+    light = Light("POINT", scene.light.position, scene.light.size, (2.0, 1.0, 0.5))
+    out = render(scene.waves, scene.camera(*SMALL), light, scene.t0, scene.t1)
+    cov, fres = out["coverage"], out["fresnel"]
+    assert ((fres >= 0.0204) | (out["alpha"] == 0)).all() and (fres <= 1).all()
+    np.testing.assert_allclose(out["glint"], (cov * fres)[..., None] * [2.0, 1.0, 0.5])
+    no_fresnel = render(scene.waves, scene.camera(*SMALL), light, scene.t0, scene.t1,
+                        Settings(fresnel=False))
+    np.testing.assert_allclose(no_fresnel["glint"][..., 0], 2.0 * no_fresnel["coverage"])
+
+
+def test_camera_below_the_water_sees_no_glint():
+    light = sun(20.0)
+    cam = Camera.looking_at((0, 0, -3), (30, 0, -10), np.radians(60), 32, 18)
+    out = render(SCENES["calm"]().waves, cam, light, 0.0, 0.04)
+    assert out["coverage"].max() == 0.0 and out["alpha"].max() == 0.0
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({"settings": Settings(mode="BEST")}, "mode"),
+    ({"settings": Settings(segments=0)}, "segments"),
+    ({"t0": 2.0, "t1": 1.0}, "reversed"),
+])
+def test_bad_input_is_refused_with_a_message(kwargs, match):
+    scene = SCENES["calm"]()
+    args = {"t0": scene.t0, "t1": scene.t1, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        render(scene.waves, scene.camera(8, 8), scene.light, **args)
+
+
+def test_default_run_beats_point_sampling_on_a_small_glitter_frame():
+    """A quick version of the slow check below, with a coarse reference."""
+    scene = SCENES["glitter"]()
+    cam = scene.camera(96, 54)
+    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=24, temporal=4)
+    point = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("OFF"))
+    glint = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
+    assert relative_l2(glint["coverage"], ref.coverage) * 5 < relative_l2(
+        point["coverage"], ref.coverage)
+
+
+# The converged comparison.  Measured here (96 x 54, reference 96^2 x 4 samples a
+# pixel in 8 time strata) and printed with -s; the bound asserted is the issue's:
+# the full method is at least 5x better than point sampling in relative L2.
+VARIANTS = {
+    "point": Settings("OFF"),
+    "temporal": Settings("TEMPORAL"),
+    "spatial": Settings("SPATIAL"),
+    "paper": Settings("FULL"),
+    "paper+footprint": Settings("FULL", footprint=True),
+    "paper+elliptical": Settings("FULL", elliptical=True),
+    "full_elliptical": Settings("FULL_ELLIPTICAL"),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["calm", "glitter", "moving_light"])
+def test_method_against_converged_reference(name):
+    scene = SCENES[name]()
+    cam = scene.camera(96, 54)
+    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=96, temporal=8)
+    errors = {label: relative_l2(render(scene.waves, cam, scene.light, scene.t0, scene.t1,
+                                        st)["coverage"], ref.coverage)
+              for label, st in VARIANTS.items()}
+    print(f"\n{name}: reference noise {ref.noise:.3f}, "
+          + ", ".join(f"{k} {v:.3f}" for k, v in errors.items()))
+    assert ref.noise < 0.06  # measured 0.012, 0.054, 0.034
+    assert errors["full_elliptical"] * 5 <= errors["point"]
+    assert errors["full_elliptical"] < errors["paper"]
