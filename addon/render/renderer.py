@@ -1,0 +1,190 @@
+"""One renderer for the viewport, the offscreen bake and the tests.
+
+Callers pass the view and projection matrices explicitly, in the ocean
+object's local frame: the viewport takes them from ``region_data``, the bake
+and the tests from the scene camera.  Everything else (the sea, the light, the
+shutter interval, the settings) is the same core objects the numpy twin takes.
+
+Precision: the camera's position on the plane is the local origin x0.  Phases
+are folded at x0 and the reference time in float64 on the CPU
+(``core.waves.fold_phases``), and the matrices are rebased on x0, so the GPU's
+float32 only sees local coordinates and times within the shutter interval.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gpu
+import numpy as np
+from gpu_extras.batch import batch_for_shader
+
+from ..core.method import BLEND_SIGMA, Settings, sample_times
+from ..core.table import load_table
+from ..core.waves import Waves, fold_phases
+from . import shader
+
+FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
+         "light_moves": 32}
+
+
+@dataclass
+class Frame:
+    """What one draw needs, in the ocean's local frame."""
+
+    waves: Waves
+    light: object          # core.geometry.Light
+    t0: float
+    t1: float
+    settings: Settings
+    view: np.ndarray       # 4x4 world(local) -> camera
+    projection: np.ndarray
+    width: int
+    height: int
+    frame_time: float | None = None
+    extent: tuple | None = None   # (x0, y0, x1, y1) of the ocean quad; None: the whole plane
+    displacement: float = 0.0
+
+
+class Resources:
+    """GPU textures created lazily, reused while their inputs are unchanged, and freed."""
+
+    def __init__(self):
+        self._table = None
+        self._table_shape = None
+        self._waves = None
+        self._waves_key = None
+
+    def table(self, shape):
+        if self._table is None or self._table_shape != tuple(shape):
+            values = load_table(shape).values  # (N_s, N_h, N_u)
+            n_s, n_h, n_u = values.shape
+            data = gpu.types.Buffer("FLOAT", values.size, values.ravel())
+            self._table = gpu.types.GPUTexture((n_u, n_h, n_s), format="R32F", data=data)
+            self._table_shape = tuple(shape)
+        return self._table
+
+    def waves(self, packed: np.ndarray):
+        key = packed.tobytes()
+        if self._waves is None or key != self._waves_key:
+            width = packed.shape[1]
+            data = gpu.types.Buffer("FLOAT", packed.size, packed.ravel())
+            self._waves = gpu.types.GPUTexture((width, 2), format="RGBA32F", data=data)
+            self._waves_key = key
+        return self._waves
+
+    @property
+    def table_bytes(self) -> int:
+        return 0 if self._table_shape is None else 4 * int(np.prod(self._table_shape))
+
+    def free(self):
+        self._table = self._waves = None
+        self._table_shape = self._waves_key = None
+
+
+RESOURCES = Resources()
+
+
+def rebase(view, origin):
+    """View matrix acting on coordinates relative to (x0, y0, 0)."""
+    shift = np.eye(4)
+    shift[0, 3], shift[1, 3] = origin
+    return view @ shift
+
+
+def pack_waves(waves: Waves, origin, t_ref) -> np.ndarray:
+    """(2, N, 4) float32 texels: (k.x, k.y, omega, a) and (phase0, 0, 0, 0)."""
+    n = max(len(waves), 1)
+    packed = np.zeros((2, n, 4), np.float32)
+    if len(waves):
+        packed[0, :, :2] = waves.k
+        packed[0, :, 2] = waves.omega
+        packed[0, :, 3] = waves.amplitude
+        packed[1, :, 0] = fold_phases(waves, origin, t_ref)
+    return packed
+
+
+def uniforms(frame: Frame):
+    """The uniform block (float32, std140 order of ``shader.PARAMS_FIELDS``), the packed
+    waves and the quad's vertices for a frame.  Pure numpy: testable alone."""
+    settings = frame.settings
+    if int(settings.segments) != 1:
+        raise ValueError("the GPU renderer integrates one shutter segment (segments=1)")
+    inv_view = np.linalg.inv(frame.view)
+    origin = (float(inv_view[0, 3]), float(inv_view[1, 3]))
+    times, fractions = sample_times(frame.t0, frame.t1, settings, frame.frame_time)
+    t_ref = float(times[-1])
+    t_a, t_b = float(times[0]) - t_ref, 0.0
+    s_a, s_b = float(fractions[0]), float(fractions[-1])
+    view = rebase(frame.view, origin)
+    vp = frame.projection @ view
+    light = frame.light
+    start = np.asarray(light.at(0.0), np.float64)
+    end = np.asarray(light.at(1.0), np.float64)
+    if light.kind == "POINT":
+        start[:2] -= origin
+        end[:2] -= origin
+    flags = 0
+    flags |= FLAGS["classify"] * settings.classify
+    flags |= FLAGS["temporal"] * settings.temporal
+    flags |= FLAGS["elliptical"] * settings.use_elliptical
+    flags |= FLAGS["footprint"] * settings.use_footprint
+    flags |= FLAGS["fresnel"] * settings.fresnel
+    flags |= FLAGS["light_moves"] * light.moves
+    if frame.extent is None:
+        mvp = np.eye(4)
+        quad = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], np.float32)
+    else:
+        x0, y0, x1, y1 = frame.extent
+        mvp = vp
+        quad = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], np.float64)
+        quad = (quad - np.asarray(origin)).astype(np.float32)
+    params = np.concatenate([
+        np.linalg.inv(vp).T.ravel(), mvp.T.ravel(),  # column-major, as GLSL reads a mat4
+        [frame.width, frame.height, len(frame.waves), flags],
+        [t_a, t_b, s_a, s_b],
+        [*start, 1.0 if light.kind == "SUN" else 0.0],
+        [*end, light.size],
+        [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
+        [*light.radiance, 1.0],
+    ]).astype(np.float32)
+    return params, pack_waves(frame.waves, origin, t_ref), quad
+
+
+def draw(frame: Frame, variant="viewport", resources=RESOURCES):
+    """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's)."""
+    params, packed, quad = uniforms(frame)
+    sh = shader.get(variant)
+    batch = batch_for_shader(sh, "TRI_FAN", {"pos": [tuple(map(float, v)) for v in quad]})
+    ubo = gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
+    sh.bind()
+    sh.uniform_block("u_params", ubo)
+    sh.uniform_sampler("u_waves", resources.waves(packed))
+    sh.uniform_sampler("u_table", resources.table(frame.settings.table_shape))
+    batch.draw(sh)
+
+
+def read_rgba(framebuffer, width, height, slot=0) -> np.ndarray:
+    """(height, width, 4) float32 of a colour attachment, row 0 at the bottom."""
+    buf = framebuffer.read_color(0, 0, width, height, 4, slot, "FLOAT")
+    buf.dimensions = width * height * 4  # a flat view exports correct strides
+    return np.array(buf, dtype=np.float32).reshape(height, width, 4)
+
+
+def render_offscreen(frame: Frame, resources=RESOURCES) -> dict:
+    """Render the data variant into float textures; the passes as numpy arrays."""
+    w, h = int(frame.width), int(frame.height)
+    glint_tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
+    data_tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
+    fb = gpu.types.GPUFrameBuffer(color_slots=(glint_tex, data_tex))
+    with fb.bind():
+        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+        gpu.state.depth_test_set("NONE")
+        gpu.state.blend_set("NONE")
+        draw(frame, "data", resources)
+        glint = read_rgba(fb, w, h, 0)
+        data = read_rgba(fb, w, h, 1)
+    return {"glint": glint[..., :3].astype(np.float64), "alpha": glint[..., 3].astype(np.float64),
+            "coverage": data[..., 0].astype(np.float64),
+            "variance": data[..., 1].astype(np.float64),
+            "fresnel": data[..., 2].astype(np.float64)}

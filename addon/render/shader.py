@@ -1,0 +1,81 @@
+"""Load the GLSL twin through GPUShaderCreateInfo, compile lazily, cache, free.
+
+The stages are assembled from ``shaders/``: the ``*_lib.glsl`` files in
+dependency order, then ``glint_vert.glsl`` or ``glint_frag.glsl``.  Two variants
+exist: ``viewport`` (one premultiplied output for additive blending) and
+``data`` (the bake's passes in two colour attachments).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import gpu
+
+LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "method_lib.glsl")
+# The per-draw parameters travel in one std140 uniform block (224 bytes, past
+# the 128 bytes of push constants every backend guarantees).  The macros keep
+# the GLSL's names for them.
+PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
+                 ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"))
+PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
+    f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
+PARAMS_MACROS = """
+#define u_inv_vp u_params.inv_vp
+#define u_mvp u_params.mvp
+#define u_size u_params.size_count.xy
+#define u_wave_count int(u_params.size_count.z)
+#define u_flags int(u_params.size_count.w)
+#define u_times u_params.times
+#define u_light_a u_params.light_a
+#define u_light_b u_params.light_b
+#define u_band u_params.band
+#define u_radiance u_params.radiance
+"""
+
+
+def shader_dir() -> Path:
+    """``shaders/`` beside the package when installed, or at the repository's top."""
+    here = Path(__file__).resolve().parent.parent
+    for candidate in (here / "shaders", here.parent / "shaders"):
+        if (candidate / "glint_frag.glsl").is_file():
+            return candidate
+    raise FileNotFoundError("Glint's shaders/ folder is missing from the installation")
+
+
+@cache
+def source(name: str) -> str:
+    return (shader_dir() / name).read_text()
+
+
+def stage_source(main: str) -> str:
+    return PARAMS_MACROS + "\n".join(source(lib) for lib in LIBS) + "\n" + source(main)
+
+
+_CACHE: dict = {}
+
+
+def get(variant: str = "viewport"):
+    """The compiled shader of a variant, built on first use."""
+    if variant not in _CACHE:
+        info = gpu.types.GPUShaderCreateInfo()
+        info.typedef_source(PARAMS_TYPEDEF)
+        info.uniform_buf(0, "GlintParams", "u_params")
+        info.sampler(0, "FLOAT_2D", "u_waves")
+        info.sampler(1, "FLOAT_3D", "u_table")
+        info.vertex_in(0, "VEC2", "pos")
+        info.fragment_out(0, "VEC4", "out_glint")
+        if variant == "data":
+            info.fragment_out(1, "VEC4", "out_data")
+            info.define("GLINT_DATA")
+        info.vertex_source(stage_source("glint_vert.glsl"))
+        info.fragment_source(stage_source("glint_frag.glsl"))
+        _CACHE[variant] = gpu.shader.create_from_info(info)
+    return _CACHE[variant]
+
+
+def free() -> None:
+    """Drop every compiled shader (Blender frees them with the last reference)."""
+    _CACHE.clear()
+    source.cache_clear()

@@ -1,0 +1,83 @@
+/* Twin of addon/core/arc.py: the non-aliasing band's exact arc integral. */
+
+#define ZERO_ARC 1e-9
+
+vec3 perpendicular(vec3 v)
+{
+  float sign_z = v.z >= 0.0 ? 1.0 : -1.0;
+  float a = -1.0 / (sign_z + v.z);
+  float b = v.x * v.y * a;
+  return vec3(1.0 + sign_z * v.x * v.x * a, sign_z * b, -sign_z * v.x);
+}
+
+void arc_from_endpoints(vec3 r0, vec3 r1, out vec3 axis, out float theta)
+{
+  vec3 c = cross(r0, r1);
+  float s = length(c);
+  theta = atan(s, dot(r0, r1));
+  bool tiny = s <= 1e-12 * max(1.0, abs(theta));
+  axis = tiny ? perpendicular(r0) : c / s;
+}
+
+vec3 rotate_about(vec3 v, vec3 axis, float angle)
+{
+  float c = cos(angle), s = sin(angle);
+  return v * c + cross(axis, v) * s + axis * dot(axis, v) * (1.0 - c);
+}
+
+vec3 relative_to_light(vec3 r1, vec3 light0, vec3 light1)
+{
+  vec3 axis;
+  float angle;
+  arc_from_endpoints(light1, light0, axis, angle);
+  return rotate_about(r1, axis, angle);
+}
+
+void arc_light_frame(vec3 r0, vec3 axis, vec3 light, out float phi_l, out float d)
+{
+  vec3 e2 = cross(axis, r0);
+  phi_l = atan(dot(e2, light), dot(r0, light));
+  d = dot(axis, light);
+}
+
+float cone_half_width(float d, float alpha)
+{
+  float sin_a = sin(alpha);
+  return atan(sqrt(max(sin_a * sin_a - d * d, 0.0)), cos(alpha));
+}
+
+float interval_overlap(float len, float centre, float half_width)
+{
+  float total = 0.0;
+  for (int m = -1; m <= 1; m++) {
+    float lo = max(0.0, centre - half_width + 2.0 * M_PI * float(m));
+    float hi = min(len, centre + half_width + 2.0 * M_PI * float(m));
+    total += max(hi - lo, 0.0);
+  }
+  return total;
+}
+
+float arc_fraction(vec3 r0, vec3 axis, float theta, vec3 light, float alpha)
+{
+  if (!(theta > ZERO_ARC)) {
+    return dot(r0, light) >= cos(alpha) ? 1.0 : 0.0;
+  }
+  float phi_l, d;
+  arc_light_frame(r0, axis, light, phi_l, d);
+  float beta = cone_half_width(d, alpha);
+  float turns = floor(theta / (2.0 * M_PI));
+  float rest = theta - turns * 2.0 * M_PI;
+  float covered = turns * min(2.0 * beta, 2.0 * M_PI) + interval_overlap(rest, phi_l, beta);
+  return covered / theta;
+}
+
+void arc_coordinates(vec3 r0, vec3 axis, float theta, vec3 light,
+                     out float h, out float u0, out float u1)
+{
+  float phi_l, d;
+  arc_light_frame(r0, axis, light, phi_l, d);
+  phi_l += 2.0 * M_PI * round((0.5 * theta - phi_l) / (2.0 * M_PI));
+  h = asin(clamp(d, -1.0, 1.0));
+  u0 = -phi_l;
+  u1 = theta - phi_l;
+}

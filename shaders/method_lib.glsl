@@ -1,0 +1,119 @@
+/* Twin of addon/core/method.py (and light_cone from geometry.py): one pixel. */
+
+#define FLAG_CLASSIFY 1
+#define FLAG_TEMPORAL 2
+#define FLAG_ELLIPTICAL 4
+#define FLAG_FOOTPRINT 8
+#define FLAG_FRESNEL 16
+#define FLAG_LIGHT_MOVES 32
+#define COVARIANCE_EPS 1e-14
+#define WATER_F0 0.020373
+
+bool has_flag(int flag)
+{
+  return (u_flags & flag) != 0;
+}
+
+/* Unit direction to the light centre and its angular radius at shutter fraction s. */
+float light_cone(vec3 point, float s, out vec3 direction)
+{
+  vec3 p = mix(u_light_a.xyz, u_light_b.xyz, s);
+  float size = u_light_b.w;
+  if (u_light_a.w > 0.5) { /* SUN */
+    direction = normalize(p);
+    return 0.5 * size;
+  }
+  vec3 delta = p - point;
+  float dist = length(delta);
+  float ratio = size / max(dist, 1e-30);
+  direction = delta / max(dist, 1e-30);
+  return ratio < 1.0 ? asin(ratio) : M_PI;
+}
+
+float fresnel_schlick(float cos_theta)
+{
+  float c = clamp(cos_theta, 0.0, 1.0);
+  return WATER_F0 + (1.0 - WATER_F0) * pow(1.0 - c, 5.0);
+}
+
+float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slopes_a,
+                       vec2 slopes_b, mat2 slope_cov, bool blurred_path, out float variance)
+{
+  vec3 l_a, l_b;
+  float alpha_a = light_cone(point, u_times.z, l_a);
+  float alpha_b = light_cone(point, u_times.w, l_b);
+  float alpha = 0.5 * (alpha_a + alpha_b);
+  if (has_flag(FLAG_LIGHT_MOVES)) {
+    r_b = relative_to_light(r_b, l_a, l_b);
+  }
+  vec3 axis;
+  float theta;
+  arc_from_endpoints(r_a, r_b, axis, theta);
+  float exact = arc_fraction(r_a, axis, theta, l_a, alpha);
+  variance = 0.0;
+  if (!blurred_path) {
+    return exact;
+  }
+  float h, u0, u1;
+  arc_coordinates(r_a, axis, theta, l_a, h, u0, u1);
+  vec3 foot = rotate_about(r_a, axis, -u0);
+  vec3 e_along = cross(axis, foot);
+  vec3 ja0, ja1, jb0, jb1;
+  rdf_jacobian(incident, slopes_a, ja0, ja1);
+  rdf_jacobian(incident, slopes_b, jb0, jb1);
+  mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)
+                    + rdf_covariance(jb0, jb1, slope_cov, e_along, axis));
+  variance = circular_variance(cov);
+  float blurred, blur;
+  if (has_flag(FLAG_ELLIPTICAL)) {
+    vec2 p0 = vec2(u0, -h), p1 = vec2(u1, -h);
+    float sigma2, alpha_e;
+    elliptical_rescale(cov, alpha, p0, p1, sigma2, alpha_e);
+    segment_coordinates(p0, p1, h, u0, u1);
+    blurred = line_integral(h, u0, u1, sigma2, alpha_e);
+    blur = sqrt(sigma2) / max(alpha_e, 1e-12);
+  }
+  else {
+    blurred = line_integral(h, u0, u1, variance, alpha);
+    blur = sqrt(variance) / max(alpha, 1e-12);
+  }
+  float weight = clamp(blur / u_band.z, 0.0, 1.0);
+  return exact + weight * (blurred - exact);
+}
+
+/* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points). */
+vec3 shade_points(PixelRay ray)
+{
+  vec3 incident = normalize(ray.direction);
+  vec2 local = ray.hit.xy;
+  bool classify = has_flag(FLAG_CLASSIFY);
+  vec2 slopes_a = vec2(0.0), slopes_b = vec2(0.0);
+  mat2 slope_cov = mat2(0.0), hessian = mat2(0.0);
+  for (int i = 0; i < u_wave_count; i++) {
+    vec2 k;
+    float omega, amplitude, phase0;
+    wave_fetch(i, k, omega, amplitude, phase0);
+    float weight = 1.0;
+    if (classify) {
+      weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
+      slope_cov += aliasing_covariance(k, amplitude, weight);
+    }
+    float phase_b = local_phase(k, omega, phase0, local, u_times.y);
+    float phase_a = local_phase(k, omega, phase0, local, u_times.x);
+    slopes_a += weight * amplitude * cos(phase_a) * k;
+    slopes_b += weight * amplitude * cos(phase_b) * k;
+    hessian += -weight * amplitude * sin(phase_b) * outerProduct(k, k);
+  }
+  if (classify && has_flag(FLAG_FOOTPRINT)) {
+    slope_cov += footprint_covariance(hessian, ray.dpdx, ray.dpdy);
+  }
+  vec3 normal_b = surface_normal(slopes_b);
+  vec3 r_a = reflect_dir(incident, surface_normal(slopes_a));
+  vec3 r_b = reflect_dir(incident, normal_b);
+  bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1]) > COVARIANCE_EPS;
+  float variance;
+  float coverage = segment_coverage(r_a, r_b, ray.hit, incident, slopes_a, slopes_b,
+                                    slope_cov, blurred_path, variance);
+  float fres = has_flag(FLAG_FRESNEL) ? fresnel_schlick(-dot(incident, normal_b)) : 1.0;
+  return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
+}

@@ -1,0 +1,93 @@
+/* Twin of addon/core/rdf.py: band split, slope covariances, the affine map
+ * into reflection space and the elliptical reduction.  Symmetric 2x2 matrices
+ * are mat2; GLSL's built-in smoothstep is the core's smoothstep. */
+
+float screen_frequency(vec2 k, vec3 dpdx, vec3 dpdy)
+{
+  float fx = dot(dpdx.xy, k);
+  float fy = dot(dpdy.xy, k);
+  return sqrt(fx * fx + fy * fy) / (2.0 * M_PI);
+}
+
+float nyquist_weight(float freq, float lo, float hi)
+{
+  return 1.0 - smoothstep(lo, hi, freq);
+}
+
+/* One wave's term of aliasing_covariance: (1 - w^2) a^2 k k^T / 2. */
+mat2 aliasing_covariance(vec2 k, float amplitude, float weight)
+{
+  float e = 0.5 * (1.0 - weight * weight) * amplitude * amplitude;
+  return e * outerProduct(k, k);
+}
+
+/* footprint_covariance from the accumulated Hessian of the point-sampled band. */
+mat2 footprint_covariance(mat2 hessian, vec3 dpdx, vec3 dpdy)
+{
+  mat2 jac = mat2(dpdx.xy, dpdy.xy); /* columns dP/dx, dP/dy */
+  mat2 d = hessian * jac;
+  return d * transpose(d) / 12.0;
+}
+
+
+void rdf_jacobian(vec3 incident, vec2 slopes, out vec3 col0, out vec3 col1)
+{
+  vec3 m = vec3(-slopes, 1.0);
+  float inv_len = 1.0 / length(m);
+  vec3 n = m * inv_len;
+  float vn = dot(incident, n);
+  vec3 dm0 = vec3(-1.0, 0.0, 0.0);
+  vec3 dm1 = vec3(0.0, -1.0, 0.0);
+  vec3 dn0 = (dm0 - n * dot(n, dm0)) * inv_len;
+  vec3 dn1 = (dm1 - n * dot(n, dm1)) * inv_len;
+  col0 = -2.0 * (dot(incident, dn0) * n + vn * dn0);
+  col1 = -2.0 * (dot(incident, dn1) * n + vn * dn1);
+}
+
+mat2 rdf_covariance(vec3 col0, vec3 col1, mat2 slope_cov, vec3 e_along, vec3 e_across)
+{
+  /* m[row][col] = basis_row . jacobian_col; GLSL mat2 is column-major */
+  mat2 m = mat2(dot(e_along, col0), dot(e_across, col0),
+                dot(e_along, col1), dot(e_across, col1));
+  return m * slope_cov * transpose(m);
+}
+
+float circular_variance(mat2 cov)
+{
+  return 0.5 * (cov[0][0] + cov[1][1]);
+}
+
+void principal_axes(mat2 cov, out float lmax, out float lmin, out vec2 e)
+{
+  float a = cov[0][0], b = cov[1][0], c = cov[1][1];
+  float mean = 0.5 * (a + c);
+  float r = sqrt(0.25 * (a - c) * (a - c) + b * b);
+  lmax = mean + r;
+  lmin = max(mean - r, 0.0);
+  float angle = 0.5 * atan(2.0 * b, a - c);
+  e = vec2(cos(angle), sin(angle));
+}
+
+void elliptical_rescale(mat2 cov, float alpha, inout vec2 p0, inout vec2 p1,
+                        out float sigma2, out float alpha_e)
+{
+  float lmax, lmin;
+  vec2 e;
+  principal_axes(cov, lmax, lmin, e);
+  float disk = 0.25 * alpha * alpha;
+  float kappa = sqrt((lmin + disk) / max(lmax + disk, 1e-30));
+  p0 -= (1.0 - kappa) * dot(p0, e) * e;
+  p1 -= (1.0 - kappa) * dot(p1, e) * e;
+  sigma2 = lmin + disk * (1.0 - kappa);
+  alpha_e = alpha * sqrt(kappa);
+}
+
+void segment_coordinates(vec2 q0, vec2 q1, out float h, out float u0, out float u1)
+{
+  vec2 delta = q1 - q0;
+  float len = length(delta);
+  vec2 dir = len > 1e-12 ? delta / len : vec2(1.0, 0.0);
+  h = abs(dir.x * q0.y - dir.y * q0.x);
+  u0 = dot(q0, dir);
+  u1 = dot(q1, dir);
+}

@@ -1,0 +1,99 @@
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* Twin of addon/core/waves.py and the pixel geometry of addon/core/geometry.py.
+ *
+ * Waves live in the texture u_waves (width = wave count, height 2):
+ *   row 0: (k.x, k.y, omega, amplitude)     row 1: (phase0, 0, 0, 0)
+ * phase0 is fold_phases(): k . x0 - omega t_ref + phi reduced mod 2 pi in
+ * float64 on the CPU, so float32 here only sees local positions and times.
+ */
+
+vec3 surface_normal(vec2 slopes)
+{
+  return normalize(vec3(-slopes, 1.0));
+}
+
+vec3 reflect_dir(vec3 incident, vec3 normal)
+{
+  return incident - 2.0 * dot(incident, normal) * normal;
+}
+
+vec3 unproject(vec2 ndc, float z)
+{
+  vec4 p = u_inv_vp * vec4(ndc, z, 1.0);
+  return p.xyz / p.w;
+}
+
+/* A ray through a pixel position (window coordinates, bottom-left origin):
+ * near-plane origin, direction, its hit on z = 0, and the footprint. */
+struct PixelRay {
+  vec3 origin;
+  vec3 direction;
+  vec3 hit;
+  vec3 dpdx;
+  vec3 dpdy;
+  bool valid;
+};
+
+float plane_hit(vec3 origin, vec3 direction, out bool valid)
+{
+  valid = direction.z < 0.0 && origin.z > 0.0;
+  return valid ? -origin.z / direction.z : 0.0;
+}
+
+vec3 hit_footprint(vec3 origin, vec3 direction, vec3 d_origin, vec3 d_direction, float tau)
+{
+  vec3 q = d_origin + tau * d_direction;
+  float dz = direction.z != 0.0 ? direction.z : -1.0;
+  return q - (q.z / dz) * direction;
+}
+
+PixelRay pixel_rays(vec2 pixel)
+{
+  vec2 step_ndc = 2.0 / u_size;
+  vec2 ndc = pixel * step_ndc - 1.0;
+  PixelRay ray;
+  vec3 near = unproject(ndc, -1.0);
+  vec3 far = unproject(ndc, 1.0);
+  vec3 d = far - near;
+  vec3 o_x = unproject(ndc + vec2(step_ndc.x, 0.0), -1.0) - near;
+  vec3 o_y = unproject(ndc + vec2(0.0, step_ndc.y), -1.0) - near;
+  vec3 d_x = unproject(ndc + vec2(step_ndc.x, 0.0), 1.0) - far - o_x;
+  vec3 d_y = unproject(ndc + vec2(0.0, step_ndc.y), 1.0) - far - o_y;
+  float tau = plane_hit(near, d, ray.valid);
+  ray.origin = near;
+  ray.direction = d;
+  ray.hit = near + tau * d;
+  ray.dpdx = hit_footprint(near, d, o_x, d_x, tau);
+  ray.dpdy = hit_footprint(near, d, o_y, d_y, tau);
+  return ray;
+}
+
+void wave_fetch(int i, out vec2 k, out float omega, out float amplitude, out float phase0)
+{
+  vec4 a = texelFetch(u_waves, ivec2(i, 0), 0);
+  k = a.xy;
+  omega = a.z;
+  amplitude = a.w;
+  phase0 = texelFetch(u_waves, ivec2(i, 1), 0).x;
+}
+
+float local_phase(vec2 k, float omega, float phase0, vec2 xy, float t)
+{
+  return k.x * xy.x + k.y * xy.y - omega * t + phase0;
+}
+
+/* Height for the displaced viewport surface: the point-sampled band only. */
+float wave_height(vec2 xy, float t)
+{
+  float h = 0.0;
+  for (int i = 0; i < u_wave_count; i++) {
+    vec2 k;
+    float omega, amplitude, phase0;
+    wave_fetch(i, k, omega, amplitude, phase0);
+    h += amplitude * sin(local_phase(k, omega, phase0, xy, t));
+  }
+  return h;
+}
