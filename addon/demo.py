@@ -12,8 +12,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from .core import Settings, render
 from .core.scenes import SCENES
 from .preview import side_by_side, stack, tone_map, write_png

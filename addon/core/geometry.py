@@ -184,6 +184,17 @@ class Light:
         return self.position_end is not None and not np.allclose(self.position, self.position_end)
 
 
+def point_light_radiance(power, radius):
+    """Radiance of a sphere light of ``power`` watts: P = L * pi * 4 pi R^2 (Lambertian sphere)."""
+    return power / (4.0 * np.pi**2 * max(radius, 1e-6) ** 2)
+
+
+def sun_radiance(strength, angle):
+    """Radiance of a sun disk of angular diameter ``angle`` giving ``strength`` W/m^2 at normal
+    incidence: E = L * pi sin^2(angle / 2)."""
+    return strength / (np.pi * max(np.sin(0.5 * angle), 1e-6) ** 2)
+
+
 def light_cone(light: Light, point, s):
     """(unit direction from ``point`` to the light centre, angular radius) at fraction s.
 

@@ -182,11 +182,12 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
 
 
 def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
-           settings: Settings = Settings(), frame_time=None, chunk=8192):
+           settings: Settings = Settings(), frame_time=None, extent=None, chunk=8192):
     """Render the glint passes of a frame: a dict of (height, width[, 3]) float arrays.
 
     ``t0``, ``t1`` is the shutter interval in seconds; ``frame_time`` is the
     time point sampling uses (default ``t1``: Blender's shutter position END).
+    ``extent`` (x0, y0, x1, y1) limits the sea to a rectangle of the plane.
     """
     settings.validate()
     waves.validate()
@@ -198,7 +199,12 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     shape = rays.hit.shape[:2]
     flat = {name: getattr(rays, name).reshape(-1, 3)
             for name in ("origin", "direction", "hit", "dpdx", "dpdy")}
-    valid = rays.valid.reshape(-1)
+    valid = rays.valid
+    if extent is not None:
+        x, y = rays.hit[..., 0], rays.hit[..., 1]
+        valid = valid & (x >= extent[0]) & (x <= extent[2]) & (y >= extent[1]) & (y <= extent[3])
+    rays.valid = valid
+    valid = valid.reshape(-1)
     origin = tuple(camera.position[:2])
     out = {name: np.zeros(valid.shape[0]) for name in ("coverage", "variance", "fresnel")}
     for lo in range(0, valid.shape[0], chunk):

@@ -142,7 +142,19 @@ def compute_table(shape=DEFAULT_SHAPE) -> LineTable:
     return LineTable(values)
 
 
+_CACHE_DIR: Path | None = None
+
+
+def set_cache_dir(path) -> None:
+    """Where tables are cached (the add-on points this at its user folder); None: default."""
+    global _CACHE_DIR
+    _CACHE_DIR = None if path is None else Path(path)
+
+
 def cache_dir() -> Path:
+    """``set_cache_dir``'s folder, else $GLINT_CACHE_DIR, else ~/.cache/glint."""
+    if _CACHE_DIR is not None:
+        return _CACHE_DIR
     root = os.environ.get("GLINT_CACHE_DIR") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "glint")
     return Path(root)

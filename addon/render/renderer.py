@@ -133,11 +133,11 @@ def uniforms(frame: Frame):
     flags |= FLAGS["light_moves"] * light.moves
     if frame.extent is None:
         mvp = np.eye(4)
-        quad = np.array([(-1, -1), (1, -1), (1, 1), (-1, 1)], np.float32)
+        quad = np.array([(-1, -1), (1, -1), (-1, 1), (1, 1)], np.float32)
     else:
         x0, y0, x1, y1 = frame.extent
         mvp = vp
-        quad = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)], np.float64)
+        quad = np.array([(x0, y0), (x1, y0), (x0, y1), (x1, y1)], np.float64)
         quad = (quad - np.asarray(origin)).astype(np.float32)
     params = np.concatenate([
         np.linalg.inv(vp).T.ravel(), mvp.T.ravel(),  # column-major, as GLSL reads a mat4
@@ -155,7 +155,7 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's)."""
     params, packed, quad = uniforms(frame)
     sh = shader.get(variant)
-    batch = batch_for_shader(sh, "TRI_FAN", {"pos": [tuple(map(float, v)) for v in quad]})
+    batch = batch_for_shader(sh, "TRI_STRIP", {"pos": [tuple(map(float, v)) for v in quad]})
     ubo = gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
     sh.bind()
     sh.uniform_block("u_params", ubo)

@@ -1,0 +1,127 @@
+"""The viewport draw handler and the handlers that keep it healthy.
+
+``draw_oceans`` is the one drawing function: the viewport's callback passes
+``region_data``'s matrices, the bake and the tests pass the scene camera's into
+an offscreen.  Problems are never raised from a draw callback; they are kept
+per object and shown in the ocean's panel.
+"""
+
+from __future__ import annotations
+
+import bpy
+import gpu
+import numpy as np
+from bpy.app.handlers import persistent
+
+from . import scene as glint_scene
+from .render import renderer
+
+_STATE = {"handle": None}
+_ERRORS: dict[str, str] = {}
+
+
+def errors_for(obj) -> list[str]:
+    message = _ERRORS.get(obj.name)
+    return [message] if message else []
+
+
+def visible_oceans(scene, view_layer=None):
+    layer = view_layer or scene.view_layers[0]
+    return [obj for obj in scene.objects
+            if obj.glint.is_ocean and obj.visible_get(view_layer=layer)]
+
+
+def frame_for(obj, scene, view_world, projection, width, height) -> renderer.Frame:
+    """The renderer's Frame for an ocean seen through a view (world-space matrices)."""
+    waves = glint_scene.ocean_waves(obj)
+    light = glint_scene.ocean_light(obj, scene)
+    t0, t1, frame_time = glint_scene.shutter_interval(obj, scene)
+    view_local = np.asarray(view_world, np.float64) @ np.array(obj.matrix_world, np.float64)
+    return renderer.Frame(waves, light, t0, t1, glint_scene.ocean_settings(obj), view_local,
+                          np.asarray(projection, np.float64), int(width), int(height),
+                          frame_time, glint_scene.ocean_extent(obj), obj.glint.displacement)
+
+
+def draw_oceans(scene, view_world, projection, width, height, variant="viewport",
+                view_layer=None):
+    """Draw every visible ocean into the bound framebuffer; returns how many were drawn."""
+    drawn = 0
+    for obj in visible_oceans(scene, view_layer):
+        try:
+            renderer.draw(frame_for(obj, scene, view_world, projection, width, height),
+                          variant)
+        except (ValueError, ReferenceError) as err:
+            _ERRORS[obj.name] = str(err)
+        else:
+            _ERRORS.pop(obj.name, None)
+            drawn += 1
+    return drawn
+
+
+def draw_viewport(scene, view_world, projection, width, height, view_layer=None):
+    """What the viewport callback does, callable inside any bound framebuffer:
+    additive premultiplied glint, depth-tested against the scene, no depth writes."""
+    gpu.state.blend_set("ADDITIVE_PREMULT")
+    gpu.state.depth_test_set("LESS_EQUAL")
+    gpu.state.depth_mask_set(False)
+    try:
+        return draw_oceans(scene, view_world, projection, width, height, "viewport", view_layer)
+    finally:
+        gpu.state.depth_mask_set(True)
+        gpu.state.depth_test_set("NONE")
+        gpu.state.blend_set("NONE")
+
+
+def viewport_callback():
+    context = bpy.context
+    region, region_data = context.region, context.region_data
+    if region is None or region_data is None or not context.scene.glint.show_viewport:
+        return
+    try:
+        draw_viewport(context.scene, np.array(region_data.view_matrix),
+                      np.array(region_data.window_matrix), region.width, region.height,
+                      context.view_layer)
+    except Exception as err:  # a draw callback must never take the viewport down
+        _ERRORS["<viewport>"] = f"Glint viewport drawing failed: {err}"
+
+
+def tag_redraw():
+    wm = bpy.context.window_manager
+    for window in getattr(wm, "windows", ()):
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
+
+
+@persistent
+def on_load_post(*_args):
+    """A new file: forget the old file's messages; the draw handler stays, once."""
+    _ERRORS.clear()
+
+
+@persistent
+def on_frame_change_post(*_args):
+    tag_redraw()
+
+
+HANDLERS = ((bpy.app.handlers.load_post, on_load_post),
+            (bpy.app.handlers.frame_change_post, on_frame_change_post))
+
+
+def register():
+    for handlers, fn in HANDLERS:
+        if fn not in handlers:
+            handlers.append(fn)
+    if _STATE["handle"] is None:
+        _STATE["handle"] = bpy.types.SpaceView3D.draw_handler_add(
+            viewport_callback, (), "WINDOW", "POST_VIEW")
+
+
+def unregister():
+    if _STATE["handle"] is not None:
+        bpy.types.SpaceView3D.draw_handler_remove(_STATE["handle"], "WINDOW")
+        _STATE["handle"] = None
+    for handlers, fn in reversed(HANDLERS):
+        while fn in handlers:
+            handlers.remove(fn)
+    _ERRORS.clear()

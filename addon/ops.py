@@ -1,0 +1,146 @@
+"""Operators: add an ocean, edit its wave list, regenerate the waves from the spectrum."""
+
+from __future__ import annotations
+
+import bpy
+from bpy.props import EnumProperty, FloatProperty
+
+from .core.spectrum import SpectrumSettings, generate_waves
+
+
+def active_ocean(context):
+    obj = context.active_object
+    return obj if obj is not None and obj.glint.is_ocean else None
+
+
+def fill_waves(obj) -> int:
+    """Replace the ocean's waves with those of its spectrum settings; raise ValueError."""
+    spec = obj.glint.spectrum
+    waves = generate_waves(SpectrumSettings(
+        spectrum=spec.spectrum, wind_velocity=spec.wind_velocity,
+        fetch_jonswap=spec.fetch_jonswap, sharpen_peak_jonswap=spec.sharpen_peak_jonswap,
+        wave_direction=spec.wave_direction, spread=spec.spread,
+        wave_scale_min=spec.wave_scale_min, wave_scale_max=spec.wave_scale_max,
+        count=spec.count, random_seed=spec.random_seed, gravity=obj.glint.gravity))
+    obj.glint.waves.clear()
+    for a, lam, th, ph in zip(waves.amplitude, waves.wavelength, waves.direction, waves.phase,
+                              strict=True):
+        item = obj.glint.waves.add()
+        item.amplitude, item.wavelength, item.direction, item.phase = a, lam, th, ph
+    obj.glint.active_wave = 0
+    return len(waves)
+
+
+class GLINT_OT_add_ocean(bpy.types.Operator):
+    """Add a Glint ocean: a plane at the 3D cursor whose waves come from a wind spectrum"""
+
+    bl_idname = "glint.add_ocean"
+    bl_label = "Add Glint Ocean"
+    bl_options = {"REGISTER", "UNDO"}
+
+    size: FloatProperty(name="Size", description="Side of the ocean plane", unit="LENGTH",
+                        default=200.0, min=0.01, max=1e6)
+
+    def execute(self, context):
+        half = 0.5 * self.size
+        mesh = bpy.data.meshes.new("Ocean")
+        mesh.from_pydata([(-half, -half, 0), (half, -half, 0), (half, half, 0), (-half, half, 0)],
+                         [], [(0, 1, 2, 3)])
+        mesh.update()
+        obj = bpy.data.objects.new("Ocean", mesh)
+        obj.location = context.scene.cursor.location
+        context.collection.objects.link(obj)
+        for other in context.view_layer.objects:
+            other.select_set(False)
+        obj.select_set(True)
+        context.view_layer.objects.active = obj
+        obj.glint.is_ocean = True
+        fill_waves(obj)
+        return {"FINISHED"}
+
+
+class OceanOperator(bpy.types.Operator):
+    @classmethod
+    def poll(cls, context):
+        return active_ocean(context) is not None
+
+
+class GLINT_OT_generate_waves(OceanOperator):
+    """Replace the ocean's waves with new ones drawn from its spectrum settings"""
+
+    bl_idname = "glint.generate_waves"
+    bl_label = "Generate Glint Waves"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        obj = active_ocean(context)
+        try:
+            count = fill_waves(obj)
+        except ValueError as err:
+            self.report({"ERROR"}, f"Ocean '{obj.name}': {err}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Generated {count} waves")
+        return {"FINISHED"}
+
+
+class GLINT_OT_wave_add(OceanOperator):
+    """Add a wave after the active one, copying it"""
+
+    bl_idname = "glint.wave_add"
+    bl_label = "Add Glint Wave"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        props = active_ocean(context).glint
+        item = props.waves.add()
+        if len(props.waves) > 1:
+            source = props.waves[min(props.active_wave, len(props.waves) - 2)]
+            for name in ("amplitude", "wavelength", "direction", "phase"):
+                setattr(item, name, getattr(source, name))
+            props.waves.move(len(props.waves) - 1, props.active_wave + 1)
+            props.active_wave += 1
+        else:
+            props.active_wave = 0
+        return {"FINISHED"}
+
+
+class GLINT_OT_wave_remove(OceanOperator):
+    """Remove the active wave"""
+
+    bl_idname = "glint.wave_remove"
+    bl_label = "Remove Glint Wave"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        obj = active_ocean(context)
+        return obj is not None and len(obj.glint.waves) > 0
+
+    def execute(self, context):
+        props = active_ocean(context).glint
+        props.waves.remove(min(props.active_wave, len(props.waves) - 1))
+        props.active_wave = max(0, min(props.active_wave, len(props.waves) - 1))
+        return {"FINISHED"}
+
+
+class GLINT_OT_wave_move(OceanOperator):
+    """Move the active wave up or down the list"""
+
+    bl_idname = "glint.wave_move"
+    bl_label = "Move Glint Wave"
+    bl_options = {"REGISTER", "UNDO"}
+
+    direction: EnumProperty(items=[("UP", "Up", "Move up"), ("DOWN", "Down", "Move down")])
+
+    def execute(self, context):
+        props = active_ocean(context).glint
+        target = props.active_wave + (-1 if self.direction == "UP" else 1)
+        if not 0 <= target < len(props.waves):
+            return {"CANCELLED"}
+        props.waves.move(props.active_wave, target)
+        props.active_wave = target
+        return {"FINISHED"}
+
+
+CLASSES = (GLINT_OT_add_ocean, GLINT_OT_generate_waves, GLINT_OT_wave_add, GLINT_OT_wave_remove,
+           GLINT_OT_wave_move)

@@ -1,0 +1,150 @@
+"""From Blender data to the core's objects, with every input checked.
+
+Nothing here draws: it turns an ocean object, its light and the scene's time
+into ``core`` values, and names the object and the field when something is
+wrong (a .blend written by a script can hold values no property limit allows).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .core.geometry import Light, point_light_radiance, sun_radiance
+from .core.method import Settings
+from .core.waves import Waves
+
+
+class GlintInputError(ValueError):
+    """A problem with the user's data, phrased for the user."""
+
+
+def _finite(value, what):
+    if not math.isfinite(value):
+        raise GlintInputError(f"{what} is not a finite number")
+    return value
+
+
+def ocean_waves(obj) -> Waves:
+    props = obj.glint
+    rows = [(w.amplitude, w.wavelength, w.direction, w.phase) for w in props.waves]
+    for i, (a, lam, th, ph) in enumerate(rows):
+        for name, value in (("amplitude", a), ("wavelength", lam), ("direction", th),
+                            ("phase", ph)):
+            _finite(value, f"Ocean '{obj.name}': wave {i + 1} {name}")
+        if a < 0:
+            raise GlintInputError(f"Ocean '{obj.name}': wave {i + 1} amplitude is negative")
+        if lam <= 0:
+            raise GlintInputError(f"Ocean '{obj.name}': wave {i + 1} wavelength must be > 0")
+    gravity = _finite(props.gravity, f"Ocean '{obj.name}': gravity")
+    if gravity <= 0:
+        raise GlintInputError(f"Ocean '{obj.name}': gravity must be > 0")
+    if not rows:
+        return Waves.empty(gravity)
+    a, lam, th, ph = (np.array(col, np.float64) for col in zip(*rows, strict=True))
+    return Waves.from_lists(a, lam, th, ph, gravity)
+
+
+def find_light(obj, scene):
+    """The ocean's light object, or the scene's first visible sun or point light."""
+    light = obj.glint.light
+    if light is not None:
+        if light.type != "LIGHT" or light.data.type not in {"POINT", "SUN"}:
+            raise GlintInputError(f"Ocean '{obj.name}': light '{light.name}' is not a point "
+                                  "or sun light")
+        return light
+    for candidate in scene.objects:
+        if candidate.type == "LIGHT" and candidate.data.type in {"SUN", "POINT"}:
+            return candidate
+    raise GlintInputError(f"Ocean '{obj.name}': no light; add a sun or point light or set "
+                          "the ocean's Light")
+
+
+def light_state(obj, light_obj):
+    """(position or sun direction, size, radiance) in the ocean's local frame."""
+    to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
+    world = np.array(light_obj.matrix_world, dtype=np.float64)
+    data = light_obj.data
+    color = np.array(data.color, np.float64)
+    if data.type == "SUN":
+        towards = world[:3, 2]  # a sun shines along its local -Z
+        direction = to_local[:3, :3] @ towards
+        size = _finite(float(data.angle), f"Light '{light_obj.name}': angle")
+        radiance = sun_radiance(float(data.energy), max(size, 1e-6)) * color
+        return direction / np.linalg.norm(direction), size, radiance
+    position = (to_local @ world[:, 3])[:3]
+    radius = _finite(float(data.shadow_soft_size), f"Light '{light_obj.name}': radius")
+    scale = float(np.cbrt(abs(np.linalg.det(to_local[:3, :3]))))
+    radiance = point_light_radiance(float(data.energy), max(radius, 1e-6)) * color
+    return position, radius * scale, radiance
+
+
+def ocean_light(obj, scene, light_obj=None, end_state=None) -> Light:
+    """The core Light for an ocean; ``end_state`` (from ``light_state``) makes it move."""
+    light_obj = light_obj or find_light(obj, scene)
+    position, size, radiance = light_state(obj, light_obj)
+    kind = "SUN" if light_obj.data.type == "SUN" else "POINT"
+    end = None if end_state is None else tuple(end_state[0])
+    return Light(kind, tuple(position), float(size), tuple(radiance), end)
+
+
+def frame_rate(scene) -> float:
+    return scene.render.fps / scene.render.fps_base
+
+
+def shutter_interval(obj, scene, frame=None):
+    """(t0, t1, frame_time) in seconds for the ocean's shutter around a frame."""
+    props = obj.glint
+    f = scene.frame_current + scene.frame_subframe if frame is None else frame
+    s = _finite(props.shutter, f"Ocean '{obj.name}': shutter")
+    if s < 0:
+        raise GlintInputError(f"Ocean '{obj.name}': shutter must be >= 0 frames")
+    start = {"START": f, "CENTER": f - 0.5 * s, "END": f - s}[props.shutter_position]
+    fps = frame_rate(scene)
+    return start / fps, (start + s) / fps, f / fps
+
+
+def ocean_settings(obj) -> Settings:
+    return Settings(mode=obj.glint.antialiasing)
+
+
+def ocean_extent(obj):
+    """(x0, y0, x1, y1) of the object's local bounding box on the plane."""
+    corners = np.array([tuple(c) for c in obj.bound_box], np.float64)
+    return (float(corners[:, 0].min()), float(corners[:, 1].min()),
+            float(corners[:, 0].max()), float(corners[:, 1].max()))
+
+
+def problems(obj, scene) -> list[str]:
+    """Every reason the ocean would not draw or bake, for the panel."""
+    found = []
+    for check in (lambda: ocean_waves(obj), lambda: find_light(obj, scene),
+                  lambda: shutter_interval(obj, scene)):
+        try:
+            check()
+        except (GlintInputError, ValueError) as err:
+            found.append(str(err))
+    if not len(obj.glint.waves):
+        found.append(f"Ocean '{obj.name}' has no waves: add some or generate them")
+    spec = obj.glint.spectrum
+    if spec.wave_scale_min >= spec.wave_scale_max:
+        found.append("Spectrum: the smallest wave must be shorter than the largest")
+    return found
+
+
+def camera_matrices(scene, depsgraph=None):
+    """(view, projection, width, height) of the scene camera at its render resolution."""
+    cam = scene.camera
+    if cam is None:
+        raise GlintInputError(f"Scene '{scene.name}' has no camera; add one and make it active")
+    pct = scene.render.resolution_percentage / 100.0
+    width = max(1, int(scene.render.resolution_x * pct))
+    height = max(1, int(scene.render.resolution_y * pct))
+    import bpy  # only here: the rest of this module is plain data access
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    projection = np.array(cam.calc_matrix_camera(depsgraph, x=width, y=height,
+                                                 scale_x=scene.render.pixel_aspect_x,
+                                                 scale_y=scene.render.pixel_aspect_y))
+    view = np.linalg.inv(np.array(cam.matrix_world, np.float64))
+    return view, projection, width, height

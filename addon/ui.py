@@ -1,0 +1,111 @@
+"""Panels: the ocean's settings in Object properties, a toggle in the 3D view sidebar."""
+
+from __future__ import annotations
+
+import bpy
+
+from . import draw, scene
+
+
+class GLINT_UL_waves(bpy.types.UIList):
+    def draw_item(self, _context, layout, _data, item, _icon, _active, _prop):
+        row = layout.row(align=True)
+        row.prop(item, "amplitude", text="", emboss=False)
+        row.prop(item, "wavelength", text="", emboss=False)
+        row.prop(item, "direction", text="", emboss=False)
+
+
+class ObjectPanel(bpy.types.Panel):
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "object"
+
+    @classmethod
+    def poll(cls, context):
+        return context.object is not None and context.object.glint.is_ocean
+
+
+class GLINT_PT_ocean(ObjectPanel):
+    bl_label = "Glint Ocean"
+
+    def draw(self, context):
+        obj = context.object
+        props = obj.glint
+        layout = self.layout
+        layout.use_property_split = True
+        for message in scene.problems(obj, context.scene) + draw.errors_for(obj):
+            layout.label(text=message, icon="ERROR")
+        layout.prop(props, "antialiasing")
+        layout.prop(props, "light")
+        col = layout.column(align=True)
+        col.prop(props, "shutter")
+        col.prop(props, "shutter_position")
+        layout.prop(props, "displacement")
+        layout.prop(props, "gravity")
+        layout.label(text=f"Waves ({len(props.waves)})")
+        row = layout.row()
+        row.template_list("GLINT_UL_waves", "", props, "waves", props, "active_wave", rows=5)
+        col = row.column(align=True)
+        col.operator("glint.wave_add", icon="ADD", text="")
+        col.operator("glint.wave_remove", icon="REMOVE", text="")
+        col.separator()
+        col.operator("glint.wave_move", icon="TRIA_UP", text="").direction = "UP"
+        col.operator("glint.wave_move", icon="TRIA_DOWN", text="").direction = "DOWN"
+        if props.waves and 0 <= props.active_wave < len(props.waves):
+            wave = props.waves[props.active_wave]
+            col = layout.column(align=True)
+            for name in ("amplitude", "wavelength", "direction", "phase"):
+                col.prop(wave, name)
+
+
+class GLINT_PT_spectrum(ObjectPanel):
+    bl_label = "Spectrum"
+    bl_parent_id = "GLINT_PT_ocean"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        spec = context.object.glint.spectrum
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(spec, "spectrum")
+        for name in ("wind_velocity", "fetch_jonswap", "sharpen_peak_jonswap", "wave_direction",
+                     "spread", "wave_scale_min", "wave_scale_max", "count", "random_seed"):
+            row = layout.row()
+            row.active = spec.spectrum == "JONSWAP" or not name.endswith("jonswap")
+            row.prop(spec, name)
+        layout.operator("glint.generate_waves", icon="FILE_REFRESH")
+
+
+class GLINT_PT_viewport(bpy.types.Panel):
+    bl_label = "Glint"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Glint"
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(context.scene.glint, "show_viewport")
+        layout.operator("glint.add_ocean", icon="MOD_OCEAN")
+
+
+class GLINT_MT_add(bpy.types.Menu):
+    bl_label = "Glint"
+    bl_idname = "GLINT_MT_add"
+
+    def draw(self, _context):
+        self.layout.operator("glint.add_ocean", icon="MOD_OCEAN")
+
+
+def add_menu_entry(self, _context):
+    self.layout.menu(GLINT_MT_add.bl_idname, icon="MOD_OCEAN")
+
+
+CLASSES = (GLINT_UL_waves, GLINT_PT_ocean, GLINT_PT_spectrum, GLINT_PT_viewport, GLINT_MT_add)
+
+
+def register_menus():
+    bpy.types.VIEW3D_MT_add.append(add_menu_entry)
+
+
+def unregister_menus():
+    bpy.types.VIEW3D_MT_add.remove(add_menu_entry)

@@ -1,0 +1,177 @@
+"""The GLSL twin against the numpy core, rendered offscreen on this machine's GPU.
+
+Documented tolerance (measured on llvmpipe, float32 GLSL against float64 numpy):
+antialiased modes agree to 1e-3 in coverage per pixel and 60 dB PSNR (measured
+at most 1.4e-4); the RDF variance to 0.2 % on 99.5 % of pixels, 5 % on all.  Point-sampled modes (OFF, TEMPORAL) decide each pixel by one
+hard test, so a float32 rounding can flip a pixel that sits on a glint's edge:
+at least 99.5 % of pixels must match exactly.
+"""
+
+import re
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+
+from addon import draw
+from addon.core import Camera, Settings, reference, relative_l2, render
+from addon.core.method import MODES
+from addon.core.scenes import SCENES
+from addon.render import renderer
+from addon.render.shader import shader_dir
+from tests.addon.conftest import make_ocean_scene
+
+SIZE = (96, 54)
+POINT_MODES = {"OFF", "TEMPORAL"}
+
+
+def psnr(a, b, peak=1.0):
+    mse = float(np.mean((a - b) ** 2))
+    return np.inf if mse == 0 else 10 * np.log10(peak**2 / mse)
+
+
+def core_frame(scene, mode):
+    cam = scene.camera(*SIZE)
+    return renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings(mode), cam.view,
+                          cam.projection, *SIZE), cam
+
+
+def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
+    a, b = gpu_out[what], cpu_out[what]
+    if mode in POINT_MODES:
+        assert np.mean(np.isclose(a, b, atol=1e-3)) >= 0.995, mode
+    else:
+        assert np.abs(a - b).max() <= 1e-3, (mode, np.abs(a - b).max())
+        # PSNR over the quantity's range: coverage is in [0, 1], the glint in
+        # [0, radiance] (every scene here has radiance 1)
+        assert psnr(a, b, 1.0) >= 60.0, mode
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_glsl_matches_numpy(gpu_ready, name, mode):
+    frame, cam = core_frame(SCENES[name](), mode)
+    gpu_out = renderer.render_offscreen(frame)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    assert_twins_agree(gpu_out, cpu_out, mode)
+    assert_twins_agree(gpu_out, cpu_out, mode, "glint")
+    if mode not in POINT_MODES:
+        # The RDF is projected in the frame of the arc's foot point, which turns
+        # freely when the arc is a point: a float32 rounding can tilt it.
+        va, vb = gpu_out["variance"], cpu_out["variance"]
+        close = np.isclose(va, vb, rtol=2e-3, atol=1e-9)
+        assert close.mean() >= 0.995
+        assert np.all(np.abs(va - vb) <= 0.05 * np.abs(vb) + 1e-9)
+    np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])
+
+
+def test_glsl_stays_accurate_far_from_the_origin_and_late(gpu_ready):
+    """Positions 1e5 m out and t = 1e6 s: the CPU folds phases in float64."""
+    scene = SCENES["glitter"]()
+    from dataclasses import replace
+    shift = np.array([1e5, -1e5, 0.0])
+    far = replace(scene, eye=tuple(np.add(scene.eye, shift)),
+                  target=tuple(np.add(scene.target, shift)), t1=1e6)
+    frame, cam = core_frame(far, "FULL_ELLIPTICAL")
+    gpu_out = renderer.render_offscreen(frame)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    assert cpu_out["coverage"].sum() > 0.1
+    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
+
+
+def test_glsl_against_the_brute_force_reference(gpu_ready):
+    """The core issue's bound, on the GPU path: 5x better than point sampling."""
+    scene = SCENES["glitter"]()
+    cam = scene.camera(96, 54)
+    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=24, temporal=4)
+    errors = {}
+    for mode in ("OFF", "FULL_ELLIPTICAL"):
+        frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings(mode),
+                               cam.view, cam.projection, 96, 54)
+        errors[mode] = relative_l2(renderer.render_offscreen(frame)["coverage"], ref.coverage)
+    assert errors["FULL_ELLIPTICAL"] * 5 <= errors["OFF"], errors
+
+
+def blender_frame(scene):
+    view, proj, w, h = draw.glint_scene.camera_matrices(scene)
+    ocean = next(o for o in scene.objects if o.glint.is_ocean)
+    return draw.frame_for(ocean, scene, view, proj, w, h)
+
+
+def test_blender_scene_through_both_twins(gpu_ready, empty_file):
+    ocean, _, _ = make_ocean_scene(empty_file)
+    ocean.location = (5.0, -3.0, 0.0)
+    ocean.rotation_euler = (0.0, 0.0, 0.3)
+    frame = blender_frame(empty_file)
+    assert frame.t1 == pytest.approx(240 / 24) and frame.t0 == pytest.approx(239 / 24)
+    gpu_out = renderer.render_offscreen(frame)
+    cam = Camera(frame.view, frame.projection, frame.width, frame.height)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings,
+                     frame.frame_time, extent=frame.extent)
+    assert cpu_out["coverage"].sum() > 0.5  # the camera sees the glitter path
+    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
+    np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])
+
+
+def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file):
+    """The viewport's own draw code, with the camera's matrices, depth-tested."""
+    import gpu
+    make_ocean_scene(empty_file)
+    view, proj, w, h = draw.glint_scene.camera_matrices(empty_file)
+    data = renderer.render_offscreen(blender_frame(empty_file))
+    offscreen = gpu.types.GPUOffScreen(w, h, format="RGBA32F")
+    try:
+        with offscreen.bind():
+            fb = gpu.state.active_framebuffer_get()
+            for depth, expect_glint in ((1.0, True), (0.0, False)):
+                fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=depth)
+                assert draw.draw_viewport(empty_file, view, proj, w, h) == 1
+                rgb = renderer.read_rgba(fb, w, h)[..., :3]
+                if expect_glint:
+                    np.testing.assert_allclose(rgb, data["glint"], atol=1e-5)
+                else:  # a scene nearer everywhere hides the ocean
+                    assert rgb.max() == 0.0
+    finally:
+        offscreen.free()
+
+
+def test_a_deleted_light_is_reported_not_raised(gpu_ready, empty_file):
+    ocean, sun, _ = make_ocean_scene(empty_file)
+    ocean.glint.light = sun
+    view, proj, w, h = draw.glint_scene.camera_matrices(empty_file)
+    bpy.data.objects.remove(sun)
+    import gpu
+    offscreen = gpu.types.GPUOffScreen(w, h)
+    try:
+        with offscreen.bind():
+            assert draw.draw_viewport(empty_file, view, proj, w, h) == 0
+    finally:
+        offscreen.free()
+    assert any("no light" in m for m in draw.errors_for(ocean))
+
+
+CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
+    "waves": {"from_lists", "empty", "validate", "fold_phases", "wave_arrays", "wave_slopes",
+              "wave_normal"},  # CPU set-up; the GLSL accumulates slopes inside shade_points
+    "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
+                 "normalize", "point_light_radiance", "sun_radiance"},
+    "method": {"sample_times", "render", "validate"},  # the renderer passes their results
+    "rdf": {"smoothstep", "sym2"},  # GLSL built-ins: smoothstep, mat2
+}
+TWINNED_MODULES = ("waves", "geometry", "arc", "rdf", "table", "method")
+
+
+def test_every_per_pixel_core_function_has_a_glsl_twin():
+    glsl = "\n".join(p.read_text() for p in shader_dir().glob("*.glsl"))
+    defined = set(re.findall(r"^\s*\w+\s+(\w+)\s*\([^;]*$", glsl, flags=re.M))
+    core = Path(__file__).resolve().parents[2] / "addon" / "core"
+    missing = {}
+    for module in TWINNED_MODULES:
+        names = set(re.findall(r"^def (\w+)\(", (core / f"{module}.py").read_text(), re.M))
+        names = {n for n in names if not n.startswith("_")} - CPU_ONLY.get(module, set())
+        if module == "table":
+            names &= {"table_lookup", "line_integral"}  # the rest is the precompute
+        if names - defined:
+            missing[module] = sorted(names - defined)
+    assert not missing

@@ -1,0 +1,144 @@
+"""The scripting API: operators, limits, messages and the .blend round trip."""
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+
+from addon import scene as glint_scene
+from addon.core.spectrum import SpectrumSettings, generate_waves
+from tests.addon.conftest import make_ocean_scene
+
+
+def test_add_ocean_at_the_cursor(empty_file):
+    empty_file.cursor.location = (3.0, -2.0, 0.5)
+    assert bpy.ops.glint.add_ocean(size=50.0) == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert obj.glint.is_ocean and obj.select_get()
+    assert tuple(obj.location) == pytest.approx((3.0, -2.0, 0.5))
+    assert tuple(obj.dimensions[:2]) == pytest.approx((50.0, 50.0))
+    assert len(obj.glint.waves) == obj.glint.spectrum.count == 32
+    assert obj.glint.shutter == 1.0 and obj.glint.shutter_position == "END"
+    assert obj.glint.antialiasing == "FULL_ELLIPTICAL" and obj.glint.gravity == pytest.approx(9.81)
+
+
+def test_generated_waves_are_the_cores(empty_file):
+    bpy.ops.glint.add_ocean(size=10.0)
+    obj = bpy.context.active_object
+    obj.glint.spectrum.count = 5
+    obj.glint.spectrum.random_seed = 9
+    assert bpy.ops.glint.generate_waves() == {"FINISHED"}
+    expected = generate_waves(SpectrumSettings(count=5, random_seed=9))
+    got = glint_scene.ocean_waves(obj)
+    np.testing.assert_allclose(got.amplitude, expected.amplitude, rtol=1e-6)
+    np.testing.assert_allclose(got.wavelength, expected.wavelength, rtol=1e-6)
+
+
+def test_bad_spectrum_is_reported_not_applied(empty_file):
+    bpy.ops.glint.add_ocean(size=10.0)
+    obj = bpy.context.active_object
+    before = len(obj.glint.waves)
+    obj.glint.spectrum.wave_scale_min = 50.0
+    obj.glint.spectrum.wave_scale_max = 5.0
+    with pytest.raises(RuntimeError, match="wave_scale_min"):
+        bpy.ops.glint.generate_waves()
+    assert len(obj.glint.waves) == before
+    assert any("smallest wave" in p for p in glint_scene.problems(obj, empty_file))
+
+
+def test_wave_list_operators(empty_file):
+    bpy.ops.glint.add_ocean(size=10.0)
+    props = bpy.context.active_object.glint
+    props.spectrum.count = 3
+    bpy.ops.glint.generate_waves()
+    first = props.waves[0].wavelength
+    props.active_wave = 0
+    bpy.ops.glint.wave_add()
+    assert len(props.waves) == 4 and props.active_wave == 1
+    assert props.waves[1].wavelength == first
+    bpy.ops.glint.wave_move(direction="DOWN")
+    assert props.active_wave == 2 and props.waves[2].wavelength == first
+    assert bpy.ops.glint.wave_move(direction="DOWN") == {"FINISHED"}
+    assert bpy.ops.glint.wave_move(direction="DOWN") == {"CANCELLED"}
+    bpy.ops.glint.wave_remove()
+    assert len(props.waves) == 3
+    for _ in range(3):
+        bpy.ops.glint.wave_remove()
+    assert len(props.waves) == 0
+    assert not bpy.ops.glint.wave_remove.poll()
+    assert any("no waves" in p for p in glint_scene.problems(bpy.context.active_object,
+                                                              empty_file))
+
+
+def test_limits_clamp_and_slipped_values_are_named(empty_file):
+    bpy.ops.glint.add_ocean(size=10.0)
+    obj = bpy.context.active_object
+    wave = obj.glint.waves[2]
+    wave.wavelength = -5.0
+    assert wave.wavelength > 0
+    wave.amplitude = -1.0
+    assert wave.amplitude == 0.0
+    obj.glint.displacement = 7.0
+    assert obj.glint.displacement == 1.0
+    obj.glint.shutter = -1.0
+    assert obj.glint.shutter == 0.0
+    wave.phase = math.nan  # slips past every limit, as a script could
+    with pytest.raises(glint_scene.GlintInputError, match="Ocean 'Ocean': wave 3 phase"):
+        glint_scene.ocean_waves(obj)
+
+
+def test_light_resolution_and_messages(empty_file):
+    bpy.ops.glint.add_ocean(size=10.0)
+    obj = bpy.context.active_object
+    with pytest.raises(glint_scene.GlintInputError, match="no light"):
+        glint_scene.find_light(obj, empty_file)
+    area = bpy.data.objects.new("Area", bpy.data.lights.new("Area", "AREA"))
+    empty_file.collection.objects.link(area)
+    with pytest.raises(glint_scene.GlintInputError, match="no light"):
+        glint_scene.find_light(obj, empty_file)
+    obj.glint.light = area  # a script can bypass the picker's poll
+    with pytest.raises(glint_scene.GlintInputError, match="not a point or sun"):
+        glint_scene.find_light(obj, empty_file)
+    point = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT"))
+    empty_file.collection.objects.link(point)
+    obj.glint.light = None
+    assert glint_scene.find_light(obj, empty_file) == point
+    bpy.data.objects.remove(point)
+    with pytest.raises(glint_scene.GlintInputError):
+        glint_scene.find_light(obj, empty_file)
+
+
+def test_shutter_interval_follows_blender_motion_blur(empty_file):
+    bpy.ops.glint.add_ocean(size=10.0)
+    obj = bpy.context.active_object
+    empty_file.render.fps, empty_file.render.fps_base = 25, 1.0
+    empty_file.frame_set(50)
+    obj.glint.shutter = 0.5
+    expected = {"END": (49.5, 50.0), "START": (50.0, 50.5), "CENTER": (49.75, 50.25)}
+    for position, (f0, f1) in expected.items():
+        obj.glint.shutter_position = position
+        t0, t1, tf = glint_scene.shutter_interval(obj, empty_file)
+        assert (t0, t1, tf) == pytest.approx((f0 / 25, f1 / 25, 2.0))
+
+
+def test_properties_round_trip_through_a_blend_file(empty_file, tmp_path):
+    ocean, sun, _ = make_ocean_scene(empty_file)
+    props = ocean.glint
+    props.light = sun
+    props.shutter, props.shutter_position, props.displacement = 0.75, "CENTER", 0.25
+    props.gravity, props.antialiasing = 3.7, "SPATIAL"
+    props.spectrum.spectrum, props.spectrum.fetch_jonswap = "PIERSON_MOSKOWITZ", 33.0
+    props.waves[4].phase = 1.2345678
+    fields = ("amplitude", "wavelength", "direction", "phase")
+    before = [[getattr(w, f) for f in fields] for w in props.waves]
+    path = str(tmp_path / "ocean.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    props = bpy.data.objects["Ocean"].glint
+    assert [[getattr(w, f) for f in fields] for w in props.waves] == before
+    assert props.light.name == "Sun" and props.is_ocean
+    assert (props.shutter, props.shutter_position, props.displacement) == (0.75, "CENTER", 0.25)
+    assert props.gravity == pytest.approx(3.7) and props.antialiasing == "SPATIAL"
+    assert props.spectrum.spectrum == "PIERSON_MOSKOWITZ"
+    assert props.spectrum.fetch_jonswap == pytest.approx(33.0)
