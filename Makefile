@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test test-slow test-all lint demo clean
+.PHONY: setup test test-slow test-all test-matrix lint demo package clean
 
 setup: $(STAMP)
 
@@ -26,6 +26,22 @@ test-slow: setup
 test-all: setup
 	$(PY) -m pytest -q -s
 
+# The same suite on Blender 4.2 LTS, the oldest version the manifest allows.
+LTS_VENV := .venv-4.2
+$(LTS_VENV)/.installed: requirements.txt
+	$(PYTHON) -m venv $(LTS_VENV)
+	$(LTS_VENV)/bin/pip install --quiet --upgrade pip
+	sed 's/^bpy==.*/bpy==4.2.23/' requirements.txt > $(LTS_VENV)/requirements.txt
+	$(LTS_VENV)/bin/pip install --quiet -r $(LTS_VENV)/requirements.txt
+	touch $@
+
+test-matrix: setup $(LTS_VENV)/.installed
+	$(PY) -m pytest -q -m "not slow"
+	$(LTS_VENV)/bin/python -m pytest -q -m "not slow" -p no:cacheprovider
+
+package: setup
+	$(PY) tools/package.py
+
 lint: setup
 	$(PY) -m ruff check addon tests
 
@@ -33,4 +49,4 @@ demo: setup
 	$(PY) -m addon.demo
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis out
+	rm -rf $(VENV) $(LTS_VENV) .pytest_cache .ruff_cache .hypothesis out dist

@@ -2,7 +2,8 @@
 
 Documented tolerance (measured on llvmpipe, float32 GLSL against float64 numpy):
 antialiased modes agree to 1e-3 in coverage per pixel and 60 dB PSNR (measured
-at most 1.4e-4); the RDF variance to 0.2 % on 99.5 % of pixels, 5 % on all.  Point-sampled modes (OFF, TEMPORAL) decide each pixel by one
+at most 1.4e-4); the RDF variance to 0.2 % on 99.5 % of pixels, 5 % on all.
+Point-sampled modes (OFF, TEMPORAL) decide each pixel by one
 hard test, so a float32 rounding can flip a pixel that sits on a glint's edge:
 at least 99.5 % of pixels must match exactly.
 """
