@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import bpy  # noqa: F401  (with the bpy wheel, gpu exists only once bpy is imported)
 import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader

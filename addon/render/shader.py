@@ -11,6 +11,7 @@ from __future__ import annotations
 from functools import cache
 from pathlib import Path
 
+import bpy  # noqa: F401  (with the bpy wheel, gpu exists only once bpy is imported)
 import gpu
 
 LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "method_lib.glsl")

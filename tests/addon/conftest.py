@@ -8,20 +8,9 @@ bpy = pytest.importorskip("bpy")
 
 @pytest.fixture(scope="session")
 def gpu_ready():
-    """One Workbench render brings the gpu module up in background mode (llvmpipe here)."""
-    scene = bpy.context.scene
-    if scene.camera is None:
-        cam = bpy.data.objects.new("GlintInitCamera", bpy.data.cameras.new("GlintInitCamera"))
-        scene.collection.objects.link(cam)
-        scene.camera = cam
-    engine, res = scene.render.engine, (scene.render.resolution_x, scene.render.resolution_y)
-    scene.render.engine = "BLENDER_WORKBENCH"
-    scene.render.resolution_x = scene.render.resolution_y = 8
-    bpy.ops.render.render()
-    scene.render.engine = engine
-    scene.render.resolution_x, scene.render.resolution_y = res
-    import gpu
-    return gpu.platform.renderer_get()
+    """The gpu module, brought up by the add-on's own helper (llvmpipe here)."""
+    from addon.render.context import ensure_gpu
+    return ensure_gpu()
 
 
 @pytest.fixture
