@@ -85,15 +85,17 @@ float local_phase(vec2 k, float omega, float phase0, vec2 xy, float t)
   return k.x * xy.x + k.y * xy.y - omega * t + phase0;
 }
 
-/* Height for the displaced viewport surface: the point-sampled band only. */
-float wave_height(vec2 xy, float t)
+/* Height of the displaced surface: waves the vertex grid (spacing cell)
+ * resolves, faded out at its Nyquist limit like the per-pixel band split. */
+float wave_height(vec2 xy, float t, float cell)
 {
   float h = 0.0;
   for (int i = 0; i < u_wave_count; i++) {
     vec2 k;
     float omega, amplitude, phase0;
     wave_fetch(i, k, omega, amplitude, phase0);
-    h += amplitude * sin(local_phase(k, omega, phase0, xy, t));
+    float weight = 1.0 - smoothstep(0.15, 0.3, cell * length(k) / (2.0 * M_PI));
+    h += weight * amplitude * sin(local_phase(k, omega, phase0, xy, t));
   }
   return h;
 }

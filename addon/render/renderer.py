@@ -55,6 +55,8 @@ class Resources:
         self._table_shape = None
         self._waves = None
         self._waves_key = None
+        self._batch = None
+        self._batch_key = None
 
     def table(self, shape):
         if self._table is None or self._table_shape != tuple(shape):
@@ -74,13 +76,22 @@ class Resources:
             self._waves_key = key
         return self._waves
 
+    def batch(self, sh, variant, vertices: np.ndarray):
+        """The surface's batch, rebuilt only when its vertices change."""
+        key = (variant, vertices.shape, vertices.tobytes())
+        if key != self._batch_key:
+            kind = "TRI_STRIP" if len(vertices) == 4 else "TRIS"
+            self._batch = batch_for_shader(sh, kind, {"pos": vertices})
+            self._batch_key = key
+        return self._batch
+
     @property
     def table_bytes(self) -> int:
         return 0 if self._table_shape is None else 4 * int(np.prod(self._table_shape))
 
     def free(self):
-        self._table = self._waves = None
-        self._table_shape = self._waves_key = None
+        self._table = self._waves = self._batch = None
+        self._table_shape = self._waves_key = self._batch_key = None
 
 
 RESOURCES = Resources()
@@ -103,6 +114,35 @@ def pack_waves(waves: Waves, origin, t_ref) -> np.ndarray:
         packed[0, :, 3] = waves.amplitude
         packed[1, :, 0] = fold_phases(waves, origin, t_ref)
     return packed
+
+
+GRID = 192  # vertices per side of the displaced surface
+
+
+def grid_cell(frame: Frame) -> float:
+    """Vertex spacing of the displaced surface (0 when the surface is flat)."""
+    if frame.displacement <= 0 or frame.extent is None:
+        return 0.0
+    x0, y0, x1, y1 = frame.extent
+    return max(x1 - x0, y1 - y0) / (GRID - 1)
+
+
+def surface_vertices(frame: Frame, origin) -> np.ndarray:
+    """Triangle-strip-free vertex list of the drawn surface: a quad, or a grid when displaced."""
+    if frame.extent is None:
+        return np.array([(-1, -1), (1, -1), (-1, 1), (1, 1)], np.float32)
+    x0, y0, x1, y1 = frame.extent
+    if grid_cell(frame) == 0.0:
+        quad = np.array([(x0, y0), (x1, y0), (x0, y1), (x1, y1)], np.float64)
+    else:  # two triangles per cell
+        xs, ys = np.linspace(x0, x1, GRID), np.linspace(y0, y1, GRID)
+        gx, gy = np.meshgrid(xs, ys)
+        a = np.stack([gx[:-1, :-1], gy[:-1, :-1]], -1)
+        b = np.stack([gx[:-1, 1:], gy[:-1, 1:]], -1)
+        c = np.stack([gx[1:, :-1], gy[1:, :-1]], -1)
+        d = np.stack([gx[1:, 1:], gy[1:, 1:]], -1)
+        quad = np.stack([a, b, d, a, d, c], axis=2).reshape(-1, 2)
+    return (quad - np.asarray(origin)).astype(np.float32)
 
 
 def uniforms(frame: Frame):
@@ -132,14 +172,8 @@ def uniforms(frame: Frame):
     flags |= FLAGS["footprint"] * settings.use_footprint
     flags |= FLAGS["fresnel"] * settings.fresnel
     flags |= FLAGS["light_moves"] * light.moves
-    if frame.extent is None:
-        mvp = np.eye(4)
-        quad = np.array([(-1, -1), (1, -1), (-1, 1), (1, 1)], np.float32)
-    else:
-        x0, y0, x1, y1 = frame.extent
-        mvp = vp
-        quad = np.array([(x0, y0), (x1, y0), (x0, y1), (x1, y1)], np.float64)
-        quad = (quad - np.asarray(origin)).astype(np.float32)
+    mvp = np.eye(4) if frame.extent is None else vp
+    quad = surface_vertices(frame, origin)
     params = np.concatenate([
         np.linalg.inv(vp).T.ravel(), mvp.T.ravel(),  # column-major, as GLSL reads a mat4
         [frame.width, frame.height, len(frame.waves), flags],
@@ -148,6 +182,7 @@ def uniforms(frame: Frame):
         [*end, light.size],
         [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
         [*light.radiance, 1.0],
+        [grid_cell(frame), 0.0, 0.0, 0.0],
     ]).astype(np.float32)
     return params, pack_waves(frame.waves, origin, t_ref), quad
 
@@ -156,12 +191,20 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's)."""
     params, packed, quad = uniforms(frame)
     sh = shader.get(variant)
-    batch = batch_for_shader(sh, "TRI_STRIP", {"pos": [tuple(map(float, v)) for v in quad]})
+    batch = resources.batch(sh, variant, quad)
     ubo = gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
     sh.bind()
     sh.uniform_block("u_params", ubo)
     sh.uniform_sampler("u_waves", resources.waves(packed))
     sh.uniform_sampler("u_table", resources.table(frame.settings.table_shape))
+    if variant == "viewport" and grid_cell(frame) > 0.0:
+        # A displaced grid can fold over itself on screen; additive blending
+        # would count each layer.  A depth-only pass keeps the nearest layer.
+        gpu.state.color_mask_set(False, False, False, False)
+        gpu.state.depth_mask_set(True)
+        batch.draw(sh)
+        gpu.state.color_mask_set(True, True, True, True)
+        gpu.state.depth_mask_set(False)
     batch.draw(sh)
 
 

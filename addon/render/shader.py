@@ -15,11 +15,12 @@ import bpy  # noqa: F401  (with the bpy wheel, gpu exists only once bpy is impor
 import gpu
 
 LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "method_lib.glsl")
-# The per-draw parameters travel in one std140 uniform block (224 bytes, past
+# The per-draw parameters travel in one std140 uniform block (240 bytes, past
 # the 128 bytes of push constants every backend guarantees).  The macros keep
 # the GLSL's names for them.
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
-                 ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"))
+                 ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
+                 ("vec4", "grid"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
@@ -33,6 +34,7 @@ PARAMS_MACROS = """
 #define u_light_b u_params.light_b
 #define u_band u_params.band
 #define u_radiance u_params.radiance
+#define u_grid u_params.grid
 """
 
 

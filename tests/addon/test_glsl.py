@@ -176,3 +176,29 @@ def test_every_per_pixel_core_function_has_a_glsl_twin():
         if names - defined:
             missing[module] = sorted(names - defined)
     assert not missing
+
+
+def test_displaced_surface_keeps_the_shading(gpu_ready, empty_file):
+    """Displacement moves the drawn surface (a grid), never what a pixel shows."""
+    import gpu
+    ocean, _, _ = make_ocean_scene(empty_file, size=150.0)
+    view, proj, w, h = draw.glint_scene.camera_matrices(empty_file)
+    frame = blender_frame(empty_file)
+    assert renderer.surface_vertices(frame, (0.0, 0.0)).shape == (4, 2)
+    images = {}
+    offscreen = gpu.types.GPUOffScreen(w, h, format="RGBA32F")
+    try:
+        with offscreen.bind():
+            fb = gpu.state.active_framebuffer_get()
+            for amount in (0.0, 1.0):
+                ocean.glint.displacement = amount
+                fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+                assert draw.draw_viewport(empty_file, view, proj, w, h) == 1
+                images[amount] = renderer.read_rgba(fb, w, h)[..., :3]
+    finally:
+        offscreen.free()
+    grid = renderer.surface_vertices(blender_frame(empty_file), (0.0, 0.0))
+    assert grid.shape == (6 * (renderer.GRID - 1) ** 2, 2)
+    both = (images[0.0] > 0) & (images[1.0] > 0)
+    assert both.sum() > 20
+    np.testing.assert_allclose(images[1.0][both], images[0.0][both], rtol=1e-5, atol=1e-7)
