@@ -23,15 +23,20 @@ def _use_extension_cache():
         table.set_cache_dir(None)  # running from a source tree, not as an extension
 
 
+_CLI = {"handle": None}
+
+
 def register():
     import bpy
 
-    from . import draw, ui
+    from . import cli, draw, ui
     _use_extension_cache()
     for cls in _classes():
         bpy.utils.register_class(cls)
     ui.register_menus()
     draw.register()
+    if hasattr(bpy.utils, "register_cli_command"):  # blender -c glint bake ...
+        _CLI["handle"] = bpy.utils.register_cli_command("glint", cli.blender_command)
 
 
 def unregister():
@@ -39,6 +44,9 @@ def unregister():
 
     from . import draw, ui
     from .render import renderer, shader
+    if _CLI["handle"] is not None:
+        bpy.utils.unregister_cli_command(_CLI["handle"])
+        _CLI["handle"] = None
     draw.unregister()
     ui.unregister_menus()
     for cls in reversed(_classes()):

@@ -1,83 +1,67 @@
-"""``make demo``: render the glitter-path scene, point sampling next to Glint.
+"""``make demo``: bake a demo scene to EXRs, point sampling next to Glint, with PNG previews.
 
-``--backend gpu`` (the default) draws with the GLSL offscreen through the bpy
-wheel (a real GPU where there is one, Mesa's llvmpipe otherwise);
-``--backend numpy`` uses the numpy core.
+Bakes frames of ``blend_files/sunset_glitter.blend`` twice through the bake's
+own command line (Glint, then point sampling for comparison), then writes:
 
-Writes ``out/demo/compare.png`` (point sampling | Glint, one frame) and
-``out/demo/frames.png`` (a contact sheet of consecutive frames, point sampling
-on the left, Glint on the right: the left column flickers, the right does not).
+    out/demo/glint/glint_####.exr   the Glint frames (the product)
+    out/demo/point/point_####.exr   point sampling, for comparison
+    out/demo/compare.png            point sampling | Glint, first frame
+    out/demo/frames.png             contact sheet: each row a frame, point | Glint
+
+A rerun skips frames that are up to date.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
-from .core import Settings, render
-from .core.scenes import SCENES, Scene
+import numpy as np
+
+from . import cli, exr
 from .preview import side_by_side, stack, tone_map, write_png
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m addon.demo", description=__doc__)
-    parser.add_argument("--scene", choices=sorted(SCENES), default="glitter")
-    parser.add_argument("--size", default="320x180", help="WIDTHxHEIGHT (default 320x180)")
-    parser.add_argument("--frames", type=int, default=6)
+    parser = argparse.ArgumentParser(prog="python -m addon.demo", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--blend", default=str(ROOT / "blend_files" / "sunset_glitter.blend"))
+    parser.add_argument("--frames", default="1-8")
     parser.add_argument("--out", default="out/demo")
-    parser.add_argument("--exposure", type=float, default=12.0)
     parser.add_argument("--backend", choices=("gpu", "numpy"), default="gpu")
+    parser.add_argument("--exposure", type=float, default=0.05)
     args = parser.parse_args(argv)
-    try:
-        width, height = (int(v) for v in args.size.lower().split("x"))
-        if not (8 <= width <= 8192 and 8 <= height <= 8192) or not 1 <= args.frames <= 240:
-            raise ValueError
-    except ValueError:
-        print(f"error: --size must be WIDTHxHEIGHT between 8 and 8192 and --frames 1-240, "
-              f"got {args.size!r} and {args.frames}", file=sys.stderr)
-        return 2
-    try:
-        renderer = make_renderer(args.backend)
-    except ImportError as err:
-        print(f"error: the gpu backend needs the bpy wheel ({err}); run 'make setup' or "
-              "pass --backend numpy", file=sys.stderr)
-        return 2
-    out = Path(args.out)
-    scene = SCENES[args.scene]()
+    out = Path(args.out).resolve()
+    runs = (("glint", "FULL_ELLIPTICAL"), ("point", "OFF"))
+    for name, mode in runs:
+        status = cli.main(["bake", args.blend, "--frames", args.frames, "--backend",
+                           args.backend, "--antialiasing", mode,
+                           "--out", str(out / name / f"{name}_####.exr")])
+        if status != cli.EXIT_OK:
+            return status
     rows = []
-    for frame in range(args.frames):
-        shot = scene.at_frame(frame)
-        start = time.perf_counter()
-        pair = [tone_map(renderer(shot, Settings(mode), width, height)["glint"], args.exposure)
-                for mode in ("OFF", "FULL_ELLIPTICAL")]
+    for glint_path in sorted((out / "glint").glob("glint_*.exr")):
+        point_path = out / "point" / glint_path.name.replace("glint_", "point_")
+        if not point_path.exists():
+            continue
+        pair = []
+        for path in (point_path, glint_path):
+            channels, _ = exr.read_channels(path)
+            rgb = np.stack([channels["R"], channels["G"], channels["B"]], -1)
+            pair.append(tone_map(rgb, args.exposure))
         rows.append(side_by_side(pair))
-        print(f"frame {frame + 1}/{args.frames}: {time.perf_counter() - start:.2f} s")
+    if not rows:
+        print("glint demo: no frames were baked", file=sys.stderr)
+        return cli.EXIT_FAILED
     write_png(out / "compare.png", rows[0])
     write_png(out / "frames.png", stack(rows))
-    print(f"wrote {out / 'compare.png'} and {out / 'frames.png'} "
-          f"(left: point sampling, right: Glint; backend {args.backend})")
-    return 0
-
-
-def make_renderer(backend):
-    """A function (scene, settings, width, height) -> passes, for a backend."""
-    if backend == "numpy":
-        def numpy_render(scene: Scene, settings, width, height):
-            return render(scene.waves, scene.camera(width, height), scene.light, scene.t0,
-                          scene.t1, settings)
-        return numpy_render
-    from .render import renderer
-    from .render.context import ensure_gpu
-    ensure_gpu()
-
-    def gpu_render(scene: Scene, settings, width, height):
-        cam = scene.camera(width, height)
-        return renderer.render_offscreen(renderer.Frame(
-            scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view, cam.projection,
-            width, height))
-    return gpu_render
+    print(f"glint demo: EXRs in {out / 'glint'} (point sampling in {out / 'point'}); "
+          f"previews {out / 'compare.png'} and {out / 'frames.png'} (left: point sampling, "
+          "right: Glint)")
+    return cli.EXIT_OK
 
 
 if __name__ == "__main__":

@@ -94,6 +94,13 @@ def tag_redraw():
 
 
 @persistent
+def on_load_pre(*_args):
+    """Another file is coming: a UI bake of this one stops at its next step."""
+    from .ops import cancel_bakes
+    cancel_bakes()
+
+
+@persistent
 def on_load_post(*_args):
     """A new file: forget the old file's messages; the draw handler stays, once."""
     _ERRORS.clear()
@@ -104,7 +111,8 @@ def on_frame_change_post(*_args):
     tag_redraw()
 
 
-HANDLERS = ((bpy.app.handlers.load_post, on_load_post),
+HANDLERS = ((bpy.app.handlers.load_pre, on_load_pre),
+            (bpy.app.handlers.load_post, on_load_post),
             (bpy.app.handlers.frame_change_post, on_frame_change_post))
 
 

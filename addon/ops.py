@@ -144,3 +144,98 @@ class GLINT_OT_wave_move(OceanOperator):
 
 CLASSES = (GLINT_OT_add_ocean, GLINT_OT_generate_waves, GLINT_OT_wave_add, GLINT_OT_wave_remove,
            GLINT_OT_wave_move)
+
+
+class GLINT_OT_bake(bpy.types.Operator):
+    """Bake per-frame EXRs of the visible Glint oceans through the scene camera"""
+
+    bl_idname = "glint.bake"
+    bl_label = "Bake Glint Frames"
+    bl_options = {"REGISTER"}
+
+    frames: bpy.props.StringProperty(
+        name="Frames", description="A-B or A; empty: the scene's frame range", default="")
+    filepath: bpy.props.StringProperty(
+        name="Output", description="'#' is the padded frame, '//' the .blend's folder",
+        default="//glint/glint_####.exr", subtype="FILE_PATH")
+    backend: EnumProperty(name="Backend", items=[
+        ("gpu", "GPU", "The GLSL, offscreen"), ("numpy", "numpy", "The numpy core")])
+    force: bpy.props.BoolProperty(name="Force", description="Redo frames that are up to date")
+
+    _timer = None
+    _steps = None
+    _done = 0
+    _total = 0
+
+    def _start(self, context):
+        from . import bake
+        frames = bake.parse_frames(self.frames, context.scene)
+        self._total = len(frames)
+        self._steps = bake.bake_steps(context.scene, frames, self.filepath, self.backend,
+                                      self.force, report=lambda line: self.report({"INFO"}, line))
+
+    def execute(self, context):  # scripts and background: all frames now
+        from .scene import GlintInputError
+        try:
+            self._start(context)
+            for _ in self._steps:
+                pass
+        except GlintInputError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+    def invoke(self, context, _event):
+        from .scene import GlintInputError
+        try:
+            self._start(context)
+        except GlintInputError as err:
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        wm = context.window_manager
+        wm.progress_begin(0, max(self._total, 1))
+        self._timer = wm.event_timer_add(0.01, window=context.window)
+        wm.modal_handler_add(self)
+        _BAKING.add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        from .scene import GlintInputError
+        if event.type == "ESC" or self not in _BAKING:
+            self._finish(context)
+            self.report({"WARNING"}, f"Glint bake cancelled after {self._done} frames")
+            return {"CANCELLED"}
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        try:
+            next(self._steps)
+        except StopIteration:
+            self._finish(context)
+            self.report({"INFO"}, f"Glint baked {self._done} frames")
+            return {"FINISHED"}
+        except GlintInputError as err:
+            self._finish(context)
+            self.report({"ERROR"}, str(err))
+            return {"CANCELLED"}
+        self._done += 1
+        context.window_manager.progress_update(self._done)
+        return {"RUNNING_MODAL"}
+
+    def _finish(self, context):
+        wm = context.window_manager
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
+        wm.progress_end()
+        _BAKING.discard(self)
+        self._steps = None
+
+
+_BAKING: set = set()  # running UI bakes; a file load cancels them
+
+
+def cancel_bakes():
+    _BAKING.clear()
+
+
+CLASSES = (*CLASSES, GLINT_OT_bake)

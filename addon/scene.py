@@ -80,10 +80,11 @@ def light_state(obj, light_obj):
     return position, radius * scale, radiance
 
 
-def ocean_light(obj, scene, light_obj=None, end_state=None) -> Light:
-    """The core Light for an ocean; ``end_state`` (from ``light_state``) makes it move."""
+def ocean_light(obj, scene, light_obj=None, end_state=None, start_state=None) -> Light:
+    """The core Light for an ocean, now or from ``start_state``; ``end_state`` (both from
+    ``light_state``) makes it move over the interval."""
     light_obj = light_obj or find_light(obj, scene)
-    position, size, radiance = light_state(obj, light_obj)
+    position, size, radiance = start_state or light_state(obj, light_obj)
     kind = "SUN" if light_obj.data.type == "SUN" else "POINT"
     end = None if end_state is None else tuple(end_state[0])
     return Light(kind, tuple(position), float(size), tuple(radiance), end)

@@ -86,6 +86,7 @@ class GLINT_PT_viewport(bpy.types.Panel):
         layout = self.layout
         layout.prop(context.scene.glint, "show_viewport")
         layout.operator("glint.add_ocean", icon="MOD_OCEAN")
+        layout.operator("glint.bake", icon="RENDER_ANIMATION")
 
 
 class GLINT_MT_add(bpy.types.Menu):

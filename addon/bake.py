@@ -1,0 +1,245 @@
+"""The bake: per-frame EXRs of every visible ocean, seen by the scene camera.
+
+One code path serves ``python -m addon bake``, ``blender -c glint bake`` and the
+``glint.bake`` operator.  Each frame is independent of every other (a render
+farm can split a range into chunks): its interval, light positions and camera
+come from that frame alone.
+
+Data safety: files appear only when complete (``exr.write``); a frame whose
+file already holds the same parameter hash is skipped; a file that Glint did
+not write is never overwritten, ``--force`` or not.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from . import __version__, exr
+from . import draw as glint_draw
+from . import scene as glint_scene
+from .core.geometry import Camera, pixel_rays
+from .core.method import render as numpy_render
+from .core.table import TABLE_VERSION
+from .scene import GlintInputError
+
+DEFAULT_PATTERN = "//glint/glint_####.exr"
+BACKENDS = ("gpu", "numpy")
+BACKGROUND_Z = 1e10  # what Blender's own Z pass holds where nothing is hit
+
+
+@dataclass
+class BakeResult:
+    written: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    cancelled: bool = False
+
+
+def parse_frames(text: str, scene=None) -> range:
+    """'A-B' or 'A' (inclusive); None or '' means the scene's frame range."""
+    if not text:
+        if scene is None:
+            raise GlintInputError("no frame range given")
+        return range(scene.frame_start, scene.frame_end + 1)
+    match = re.fullmatch(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+))?\s*", text)
+    if not match:
+        raise GlintInputError(f"bad frame range {text!r}: use A-B (for example 1-48) or A")
+    first = int(match.group(1))
+    last = int(match.group(2)) if match.group(2) is not None else first
+    if last < first:
+        raise GlintInputError(f"bad frame range {text!r}: the last frame comes before the first")
+    if last - first > 1_000_000:
+        raise GlintInputError(f"bad frame range {text!r}: more than a million frames")
+    return range(first, last + 1)
+
+
+def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
+    """Blender's output-path rules: '//' is the .blend's folder, a run of '#' the padded
+    frame (appended as '####' when there is none), '.exr' added when missing."""
+    if pattern.startswith("//"):
+        if not blend_path:
+            raise GlintInputError(f"output {pattern!r} is relative to the .blend ('//'), but "
+                                  "the file has never been saved; save it or use an absolute "
+                                  "path")
+        pattern = str(Path(blend_path).parent / pattern[2:])
+    runs = list(re.finditer(r"#+", pattern))
+    if runs:
+        run = runs[-1]
+        sign = "-" if frame < 0 else ""
+        pattern = (pattern[:run.start()] + sign + str(abs(frame)).zfill(len(run.group()))
+                   + pattern[run.end():])
+    else:
+        pattern += str(frame).zfill(4)
+    if not pattern.lower().endswith(".exr"):
+        pattern += ".exr"
+    return Path(pattern)
+
+
+def interval_light(ocean, scene, frame_number: int):
+    """The ocean's Light with its state at both ends of the shutter interval."""
+    light_obj = glint_scene.find_light(ocean, scene)
+    t0, t1, _ = glint_scene.shutter_interval(ocean, scene, frame=frame_number)
+    fps = glint_scene.frame_rate(scene)
+    states = []
+    for t in (t0, t1):
+        f = t * fps
+        scene.frame_set(math.floor(f), subframe=f - math.floor(f))
+        states.append(glint_scene.light_state(ocean, light_obj))
+    scene.frame_set(frame_number)
+    moving = not np.allclose(states[0][0], states[1][0], rtol=0.0, atol=1e-9)
+    return glint_scene.ocean_light(ocean, scene, light_obj, states[1] if moving else None,
+                                   start_state=states[0])
+
+
+def frame_inputs(scene, frame_number: int):
+    """The renderer Frames of every visible ocean at a frame (the scene is moved there)."""
+    scene.frame_set(frame_number)
+    view, projection, width, height = glint_scene.camera_matrices(scene)
+    oceans = glint_draw.visible_oceans(scene)
+    if not oceans:
+        raise GlintInputError(f"scene '{scene.name}' has no visible Glint ocean; add one with "
+                              "Add > Glint > Add Glint Ocean")
+    frames = []
+    for ocean in oceans:
+        if not len(ocean.glint.waves):
+            raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
+                                  "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
+        light = interval_light(ocean, scene, frame_number)
+        frame = glint_draw.frame_for(ocean, scene, view, projection, width, height)
+        frame.light = light
+        frames.append(frame)
+    return frames
+
+
+def parameter_hash(frames, backend: str, half: bool) -> str:
+    """A hash of every input that affects the image."""
+    def plain(value):
+        if isinstance(value, np.ndarray):
+            return value.tolist()
+        if hasattr(value, "__dataclass_fields__"):
+            return {k: plain(getattr(value, k)) for k in value.__dataclass_fields__}
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        if isinstance(value, (np.floating, np.integer)):
+            return value.item()
+        return value
+    payload = {"version": __version__, "table": TABLE_VERSION, "backend": backend,
+               "half": half, "frames": [plain(f) for f in frames]}
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+def render_frame(frames, backend: str) -> dict:
+    """The composited passes of every ocean in a frame (bottom-first arrays)."""
+    if backend == "gpu":
+        from .render import renderer
+        from .render.context import ensure_gpu
+        ensure_gpu()
+    total = None
+    for frame in frames:
+        cam = Camera(frame.view, frame.projection, frame.width, frame.height)
+        if backend == "gpu":
+            out = renderer.render_offscreen(frame)
+        else:
+            out = numpy_render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                               frame.settings, frame.frame_time, extent=frame.extent)
+        rays = pixel_rays(cam)
+        hit = np.concatenate([rays.hit, np.ones((*rays.hit.shape[:-1], 1))], -1)
+        depth = -(hit @ frame.view.T)[..., 2]
+        out["Z"] = np.where(out["alpha"] > 0, depth, BACKGROUND_Z)
+        if total is None:
+            total = out
+            continue
+        total["glint"] = total["glint"] + out["glint"]
+        total["coverage"] = np.minimum(total["coverage"] + out["coverage"], 1.0)
+        total["alpha"] = np.maximum(total["alpha"], out["alpha"])
+        total["variance"] = np.maximum(total["variance"], out["variance"])
+        total["Z"] = np.minimum(total["Z"], out["Z"])
+    return total
+
+
+def exr_channels(passes: dict) -> dict:
+    glint = passes["glint"]
+    return {"R": glint[..., 0], "G": glint[..., 1], "B": glint[..., 2], "A": passes["alpha"],
+            "glint.coverage": passes["coverage"], "glint.variance": passes["variance"],
+            "Z": passes["Z"]}
+
+
+def check_output(path: Path) -> None:
+    """Refuse files Glint did not write and folders that cannot be written."""
+    if path.exists() and not exr.is_glints(path):
+        raise GlintInputError(f"{path} exists and was not written by Glint; move it away or "
+                              "choose another output")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise GlintInputError(f"cannot create the output folder {path.parent}: "
+                              f"{err.strerror}") from err
+    if not path.parent.is_dir() or not _writable(path.parent):
+        raise GlintInputError(f"cannot write to {path.parent}; choose another output")
+
+
+def _writable(folder: Path) -> bool:
+    return os.access(folder, os.W_OK | os.X_OK)
+
+
+def bake_steps(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
+               force: bool = False, half: bool = False, report=print,
+               blend_path: str | None = None, result: BakeResult | None = None):
+    """Bake frame by frame, yielding after each one (the UI operator steps this)."""
+    if backend not in BACKENDS:
+        raise GlintInputError(f"unknown backend {backend!r}; use one of {', '.join(BACKENDS)}")
+    if backend == "gpu":
+        from .render.context import ensure_gpu
+        try:
+            ensure_gpu()
+        except Exception as err:  # no GPU, and no Mesa either
+            raise GlintInputError(f"the gpu backend is unavailable here ({err}); use "
+                                  "--backend numpy") from err
+    blend_path = blend_path if blend_path is not None else bpy.data.filepath
+    result = result if result is not None else BakeResult()
+    paths = {f: output_path(pattern, f, blend_path) for f in frames}
+    for path in paths.values():
+        check_output(path)
+    for i, f in enumerate(frames):
+        path = paths[f]
+        inputs = frame_inputs(scene, f)
+        digest = parameter_hash(inputs, backend, half)
+        header = exr.read_header(path) if path.exists() else None
+        if header is not None and header.get("glint.hash") == digest and not force:
+            result.skipped.append(path)
+            report(f"frame {f} ({i + 1}/{len(frames)}): up to date, skipped {path}")
+            yield f
+            continue
+        start = time.perf_counter()
+        passes = render_frame(inputs, backend)
+        rendered = time.perf_counter()
+        attributes = {exr.MARK: __version__, "glint.frame": f, "glint.hash": digest,
+                      "glint.backend": backend, "glint.t0": repr(inputs[0].t0),
+                      "glint.t1": repr(inputs[0].t1), "glint.oceans": len(inputs),
+                      "glint.scene": scene.name}
+        exr.write(path, exr_channels(passes), attributes, half)
+        written = time.perf_counter()
+        result.written.append(path)
+        report(f"frame {f} ({i + 1}/{len(frames)}): render {rendered - start:.2f} s, "
+               f"write {written - rendered:.2f} s -> {path}")
+        yield f
+
+
+def bake(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
+         force: bool = False, half: bool = False, report=print,
+         blend_path: str | None = None) -> BakeResult:
+    """Bake ``frames`` to EXRs; ``report`` gets one line per frame."""
+    result = BakeResult()
+    for _ in bake_steps(scene, frames, pattern, backend, force, half, report, blend_path,
+                        result):
+        pass
+    return result

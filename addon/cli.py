@@ -1,0 +1,110 @@
+"""The command line: ``python -m addon bake FILE.blend ...`` and ``blender -c glint bake ...``.
+
+Every expected failure ends with one line on stderr naming the problem and the
+fix, and exit status 2; no traceback reaches the user (``--debug`` shows one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        print(f"glint: error: {message} (see --help)", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def parser(prog="python -m addon") -> argparse.ArgumentParser:
+    top = _Parser(prog=prog, description="Glint: antialiased ocean glints for Blender")
+    sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    bake = sub.add_parser("bake", help="bake per-frame EXRs of a .blend's Glint oceans")
+    bake.add_argument("blend", help="the .blend file to open")
+    bake.add_argument("--frames", default="", help="A-B or A (default: the scene's range)")
+    bake.add_argument("--out", default=None,
+                      help="output pattern; '#' is the padded frame, '//' the .blend's folder "
+                           "(default //glint/glint_####.exr)")
+    bake.add_argument("--backend", choices=("gpu", "numpy"), default="gpu")
+    bake.add_argument("--force", action="store_true", help="redo frames that are up to date")
+    bake.add_argument("--half", action="store_true", help="write half floats (default float)")
+    bake.add_argument("--scene", default=None, help="scene name (default: the file's active)")
+    bake.add_argument("--antialiasing", default=None,
+                      choices=("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL"),
+                      help="override every ocean's antialiasing mode (for comparisons)")
+    bake.add_argument("--debug", action="store_true", help="show tracebacks")
+    return top
+
+
+def open_blend(path: str):
+    import bpy
+    blend = Path(path)
+    if not blend.is_file():
+        raise _user_error(f"{path}: no such .blend file")
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
+    except RuntimeError as err:
+        raise _user_error(f"{path}: cannot read it as a .blend file ({_first_line(err)})") from err
+
+
+def _first_line(err) -> str:
+    text = str(err).strip().splitlines()
+    return text[-1] if text else type(err).__name__
+
+
+def _user_error(message):
+    from .scene import GlintInputError
+    return GlintInputError(message)
+
+
+def run_bake(args) -> int:
+    import bpy
+
+    from . import bake, register
+    from .props import GlintOcean
+    if not GlintOcean.is_registered:
+        register()
+    open_blend(args.blend)
+    scene = bpy.data.scenes.get(args.scene) if args.scene else bpy.context.scene
+    if scene is None:
+        raise _user_error(f"{args.blend}: no scene named {args.scene!r}")
+    frames = bake.parse_frames(args.frames, scene)
+    if args.antialiasing:
+        for obj in scene.objects:
+            if obj.glint.is_ocean:
+                obj.glint.antialiasing = args.antialiasing
+    result = bake.bake(scene, frames, args.out or bake.DEFAULT_PATTERN, args.backend,
+                       args.force, args.half, report=lambda line: print(line, flush=True))
+    print(f"glint: {len(result.written)} written, {len(result.skipped)} up to date",
+          flush=True)
+    return EXIT_OK
+
+
+def main(argv=None, prog="python -m addon") -> int:
+    args = parser(prog).parse_args(argv)
+    from .scene import GlintInputError
+    try:
+        if args.command == "bake":
+            return run_bake(args)
+    except GlintInputError as err:
+        print(f"glint: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("glint: interrupted; finished frames are kept, rerun to complete",
+              file=sys.stderr)
+        return EXIT_FAILED
+    except Exception as err:
+        if args.debug:
+            raise
+        print(f"glint: error: {type(err).__name__}: {err} (rerun with --debug for details)",
+              file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_USAGE
+
+
+def blender_command(argv) -> int:
+    """``blender -c glint bake FILE.blend ...`` (bpy.utils.register_cli_command)."""
+    return main(list(argv), prog="blender -c glint")
