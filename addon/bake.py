@@ -185,6 +185,8 @@ def check_output(path: Path) -> None:
                               f"{err.strerror}") from err
     if not path.parent.is_dir() or not _writable(path.parent):
         raise GlintInputError(f"cannot write to {path.parent}; choose another output")
+    for stale in path.parent.glob(f".{path.name}.*.tmp"):  # left by a killed bake
+        stale.unlink(missing_ok=True)
 
 
 def _writable(folder: Path) -> bool:

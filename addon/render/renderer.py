@@ -13,6 +13,7 @@ float32 only sees local coordinates and times within the shutter interval.
 
 from __future__ import annotations
 
+import atexit
 from dataclasses import dataclass
 
 import bpy  # noqa: F401  (with the bpy wheel, gpu exists only once bpy is imported)
@@ -95,6 +96,14 @@ class Resources:
 
 
 RESOURCES = Resources()
+
+
+@atexit.register
+def release():
+    """Free GPU objects while the GPU context still exists: left to the interpreter's
+    final garbage collection, they would be destroyed after it (a crash at exit)."""
+    RESOURCES.free()
+    shader.free()
 
 
 def rebase(view, origin):

@@ -1,0 +1,216 @@
+"""The bake through its real command line: files, channels, headers, resumption, errors."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import OpenEXR
+import pytest
+
+from addon import cli, exr
+from addon.bake import output_path, parse_frames
+from addon.scene import GlintInputError
+from tests.bake.conftest import ROOT, build_blend, run_cli
+
+CHANNELS = {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z"}
+
+
+def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
+    out = run_cli("bake", blend, "--frames", "2-3", "--out", tmp_path / "f_####.exr")
+    assert out.returncode == 0, out.stderr
+    assert "Traceback" not in out.stdout + out.stderr
+    lines = [li for li in out.stdout.splitlines() if li.startswith("frame ")]
+    assert len(lines) == 2 and all("render" in li and "write" in li for li in lines)
+    for frame in (2, 3):
+        path = tmp_path / f"f_{frame:04d}.exr"
+        channels, header = exr.read_channels(path)
+        assert set(channels) == CHANNELS
+        assert channels["R"].shape == (36, 64) and channels["R"].dtype == np.float32
+        assert header["glint.version"] == "0.1.0" and header["glint.frame"] == str(frame)
+        assert header["glint.backend"] == "gpu" and len(header["glint.hash"]) == 64
+        assert float(header["glint.t0"]) == pytest.approx((frame - 1) / 24)
+        assert float(header["glint.t1"]) == pytest.approx(frame / 24)
+        cov = channels["glint.coverage"]
+        assert 0 <= cov.min() and cov.max() <= 1 and cov.sum() > 0.05
+        assert set(np.unique(channels["A"])) <= {0.0, 1.0}
+        assert (channels["Z"][channels["A"] == 0] == 1e10).all()
+        with OpenEXR.File(str(path)) as raw:
+            assert raw.header()["compression"] == OpenEXR.ZIP_COMPRESSION
+            # top-first rows: the sea (alpha 1) fills the bottom of the file's rows
+            alpha = np.array(raw.channels()["RGBA"].pixels)[..., 3]
+        assert alpha[-1].all() and not alpha[0].any()
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_rerun_skips_force_redoes_and_changes_rewrite(blend, tmp_path):
+    pattern = tmp_path / "r_####.exr"
+    assert run_cli("bake", blend, "--frames", "1-2", "--out", pattern).returncode == 0
+    stamp = {p: p.stat().st_mtime_ns for p in tmp_path.glob("*.exr")}
+    time.sleep(0.01)
+    again = run_cli("bake", blend, "--frames", "1-2", "--out", pattern)
+    assert again.returncode == 0 and again.stdout.count("up to date, skipped") == 2
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.glob("*.exr")} == stamp
+    forced = run_cli("bake", blend, "--frames", "1-2", "--out", pattern, "--force")
+    assert forced.returncode == 0 and "2 written" in forced.stdout
+    assert all(p.stat().st_mtime_ns != stamp[p] for p in stamp)
+    changed = run_cli("bake", blend, "--frames", "1", "--out", pattern, "--antialiasing", "OFF")
+    assert changed.returncode == 0 and "1 written" in changed.stdout
+
+
+def test_a_file_glint_did_not_write_is_never_overwritten(blend, tmp_path):
+    victim = tmp_path / "v_0001.exr"
+    victim.write_bytes(b"precious")
+    for extra in ((), ("--force",)):
+        out = run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "v_####.exr", *extra)
+        assert out.returncode == 2
+        assert "not written by Glint" in out.stderr and "Traceback" not in out.stderr
+        assert victim.read_bytes() == b"precious"
+
+
+def test_backends_agree_and_chunks_are_independent(blend, tmp_path):
+    assert run_cli("bake", blend, "--frames", "1-3", "--out", tmp_path / "g_####.exr"
+                   ).returncode == 0
+    assert run_cli("bake", blend, "--frames", "3", "--out", tmp_path / "c_####.exr"
+                   ).returncode == 0
+    assert run_cli("bake", blend, "--frames", "3", "--backend", "numpy", "--out",
+                   tmp_path / "n_####.exr").returncode == 0
+    whole, _ = exr.read_channels(tmp_path / "g_0003.exr")
+    chunk, _ = exr.read_channels(tmp_path / "c_0003.exr")
+    numpy_, header = exr.read_channels(tmp_path / "n_0003.exr")
+    for name in CHANNELS:
+        np.testing.assert_array_equal(whole[name], chunk[name])
+    assert header["glint.backend"] == "numpy"
+    assert np.abs(whole["glint.coverage"] - numpy_["glint.coverage"]).max() <= 1e-3
+    np.testing.assert_array_equal(whole["A"], numpy_["A"])
+
+
+def test_half_floats_on_request(blend, tmp_path):
+    assert run_cli("bake", blend, "--frames", "1", "--half", "--out", tmp_path / "h_####.exr"
+                   ).returncode == 0
+    channels, _ = exr.read_channels(tmp_path / "h_0001.exr")
+    assert channels["R"].dtype == np.float16
+
+
+@pytest.fixture(scope="module")
+def broken(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("broken")
+    files = {name: build_blend(folder / f"{name}.blend", **{name: False})
+             for name in ("camera", "ocean", "light", "waves")}
+    garbage = folder / "garbage.blend"
+    garbage.write_bytes(b"BLENDER but not really" * 10)
+    files["garbage"] = garbage
+    return files
+
+
+@pytest.mark.parametrize("case,message", [
+    ("missing", "no such .blend"), ("garbage", "cannot read it as a .blend"),
+    ("camera", "no camera"), ("ocean", "no visible Glint ocean"), ("light", "no light"),
+    ("waves", "has no waves"), ("frames", "bad frame range"), ("output", "cannot"),
+    ("backend", "invalid choice"),
+])
+def test_each_error_is_one_clear_line(blend, broken, tmp_path, case, message):
+    args = ["bake", blend, "--frames", "1", "--out", tmp_path / "e_####.exr"]
+    if case == "missing":
+        args[1] = tmp_path / "nowhere.blend"
+    elif case in broken:
+        args[1] = broken[case]
+    elif case == "frames":
+        args[3] = "9-2"
+    elif case == "output":
+        (tmp_path / "afile").write_text("x")
+        args[5] = tmp_path / "afile" / "e_####.exr"
+    elif case == "backend":
+        args += ["--backend", "cuda"]
+    out = run_cli(*args)
+    assert out.returncode == 2, out.stdout + out.stderr
+    errors = [li for li in out.stderr.splitlines() if li.startswith("glint: error")]
+    assert len(errors) == 1 and message in errors[0], out.stderr
+    assert "Traceback" not in out.stderr + out.stdout
+
+
+def test_unavailable_gpu_backend_is_reported(blend, tmp_path, monkeypatch, capsys):
+    import addon.render.context as context
+
+    def no_gpu():
+        raise SystemError("GPU functions for drawing are not available")
+    monkeypatch.setattr(context, "ensure_gpu", no_gpu)
+    status = cli.main(["bake", str(blend), "--frames", "1", "--out",
+                       str(tmp_path / "u_####.exr")])
+    assert status == 2
+    assert "gpu backend is unavailable" in capsys.readouterr().err
+
+
+def test_blender_command_line_entry(blend, tmp_path):
+    import addon
+    if addon._CLI["handle"] is None:
+        addon.register()
+    assert addon._CLI["handle"] is not None  # what `blender -c glint` dispatches to
+    status = cli.blender_command(["bake", str(blend), "--frames", "1", "--backend", "numpy",
+                                  "--out", str(tmp_path / "b_####.exr")])
+    assert status == 0 and (tmp_path / "b_0001.exr").exists()
+
+
+def test_operator_bakes(blend, tmp_path):
+    import bpy
+
+    import addon
+    from addon.props import GlintOcean
+    if not GlintOcean.is_registered:
+        addon.register()
+    bpy.ops.wm.open_mainfile(filepath=str(blend))
+    assert bpy.ops.glint.bake(frames="1-2", filepath=str(tmp_path / "o_####.exr"),
+                              backend="numpy") == {"FINISHED"}
+    assert sorted(p.name for p in tmp_path.glob("*.exr")) == ["o_0001.exr", "o_0002.exr"]
+
+
+def test_output_path_rules(tmp_path):
+    blend = str(tmp_path / "shot.blend")
+    assert output_path("//glint/f_####.exr", 7, blend) == tmp_path / "glint" / "f_0007.exr"
+    assert output_path("/x/f_##", 123, blend).name == "f_123.exr"
+    assert output_path("/x/f_", 5, blend).name == "f_0005.exr"
+    assert output_path("/x/f_####.exr", -3, blend).name == "f_-0003.exr"
+    with pytest.raises(GlintInputError, match="never been saved"):
+        output_path("//f_####.exr", 1, "")
+    assert list(parse_frames("3-5")) == [3, 4, 5] and list(parse_frames("8")) == [8]
+    for bad in ("5-3", "a-b", "1-", "1e3"):
+        with pytest.raises(GlintInputError, match="bad frame range"):
+            parse_frames(bad)
+
+
+def kill_at_random_instants(blend, tmp_path, kills, seed):
+    """Start a bake, SIGKILL it at a random moment, repeat; then let it finish."""
+    rng = np.random.default_rng(seed)
+    pattern = tmp_path / "k_####.exr"
+    # gpu frames take about 0.1 s here, a third of it writing: kills land in both
+    args = [sys.executable, "-m", "addon", "bake", str(blend), "--frames", "1-40", "--out",
+            str(pattern)]
+    for _ in range(kills):
+        proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        time.sleep(float(rng.uniform(1.0, 3.5)))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        for path in tmp_path.glob("k_*.exr"):
+            channels, header = exr.read_channels(path)  # complete and readable
+            assert set(channels) == CHANNELS and header["glint.frame"]
+    done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600,
+                          check=False)
+    assert done.returncode == 0, done.stderr
+    assert len(list(tmp_path.glob("k_*.exr"))) == 40
+    # a kill mid-write leaves only a hidden temporary, which the rerun cleans up
+    assert not [p for p in tmp_path.iterdir() if p.suffix == ".tmp"]
+
+
+def test_a_killed_bake_leaves_no_partial_file(tmp_path):
+    blend = build_blend(tmp_path / "big.blend", size=(320, 180))
+    (tmp_path / "out").mkdir()
+    kill_at_random_instants(blend, tmp_path / "out", kills=3, seed=1)
+
+
+@pytest.mark.slow
+def test_twenty_kills_never_corrupt_a_frame(tmp_path):
+    blend = build_blend(tmp_path / "big.blend", size=(320, 180))
+    (tmp_path / "out").mkdir()
+    kill_at_random_instants(blend, tmp_path / "out", kills=20, seed=2)
