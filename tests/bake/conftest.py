@@ -9,6 +9,8 @@ import pytest
 
 bpy = pytest.importorskip("bpy")
 
+from tests.addon.conftest import empty_file, gpu_ready, registered  # noqa: E402, F401  (shared)
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
