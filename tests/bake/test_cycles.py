@@ -54,7 +54,7 @@ def test_flat_mirror_sun_in_cycles_units(sea):
 
 
 def test_flat_mirror_sphere_light_in_cycles_units(sea):
-    scene, ocean, light, cam = sea
+    scene, ocean, light, _ = sea
     for wave in ocean.glint.waves:
         wave.amplitude = 0.0
     light.data.type = "POINT"
