@@ -15,10 +15,17 @@ def gpu_ready():
 
 @pytest.fixture
 def registered():
+    """The add-on freshly registered for one test, and the previous state restored."""
     import addon
+    from addon.props import GlintOcean
+    was = GlintOcean.is_registered
+    if was:
+        addon.unregister()
     addon.register()
     yield addon
     addon.unregister()
+    if was:
+        addon.register()
 
 
 @pytest.fixture
