@@ -23,7 +23,8 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
     top = _Parser(prog=prog, description="Glint: antialiased ocean glints for Blender")
     sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
     bake = sub.add_parser("bake", help="bake per-frame EXRs of a .blend's Glint oceans")
-    bake.add_argument("blend", help="the .blend file to open")
+    bake.add_argument("blend", nargs="?", default=None,
+                      help="the .blend file to open (default: the one Blender has open)")
     bake.add_argument("--frames", default="", help="A-B or A (default: the scene's range)")
     bake.add_argument("--out", default=None,
                       help="output pattern; '#' is the padded frame, '//' the .blend's folder "
@@ -67,7 +68,10 @@ def run_bake(args) -> int:
     from .props import GlintOcean
     if not GlintOcean.is_registered:
         register()
-    open_blend(args.blend)
+    if args.blend is not None:
+        open_blend(args.blend)
+    elif not bpy.data.filepath:
+        raise _user_error("no .blend file given: bake FILE.blend --frames A-B ...")
     scene = bpy.data.scenes.get(args.scene) if args.scene else bpy.context.scene
     if scene is None:
         raise _user_error(f"{args.blend}: no scene named {args.scene!r}")
@@ -106,5 +110,11 @@ def main(argv=None, prog="python -m addon") -> int:
 
 
 def blender_command(argv) -> int:
-    """``blender -c glint bake FILE.blend ...`` (bpy.utils.register_cli_command)."""
-    return main(list(argv), prog="blender -c glint")
+    """``blender -b -c glint bake FILE.blend ...`` (bpy.utils.register_cli_command).
+
+    A leading ``--`` is dropped, so ``blender -b -c glint -- bake ...`` works too,
+    and without FILE.blend the file Blender already opened is baked."""
+    argv = list(argv)
+    if argv[:1] == ["--"]:
+        argv = argv[1:]
+    return main(argv, prog="blender -c glint")

@@ -147,9 +147,13 @@ def test_blender_command_line_entry(blend, tmp_path):
     if addon._CLI["handle"] is None:
         addon.register()
     assert addon._CLI["handle"] is not None  # what `blender -c glint` dispatches to
-    status = cli.blender_command(["bake", str(blend), "--frames", "1", "--backend", "numpy",
-                                  "--out", str(tmp_path / "b_####.exr")])
+    status = cli.blender_command(["--", "bake", str(blend), "--frames", "1", "--backend",
+                                  "numpy", "--out", str(tmp_path / "b_####.exr")])
     assert status == 0 and (tmp_path / "b_0001.exr").exists()
+    # the file Blender already has open (blender -b FILE.blend -c glint -- bake ...)
+    status = cli.blender_command(["bake", "--frames", "2", "--backend", "numpy", "--out",
+                                  str(tmp_path / "b_####.exr")])
+    assert status == 0 and (tmp_path / "b_0002.exr").exists()
 
 
 def test_operator_bakes(blend, tmp_path):
