@@ -68,7 +68,7 @@ float arc_fraction(vec3 r0, vec3 axis, float theta, vec3 light, float alpha)
   float turns = floor(theta / (2.0 * M_PI));
   float rest = theta - turns * 2.0 * M_PI;
   float covered = turns * min(2.0 * beta, 2.0 * M_PI) + interval_overlap(rest, phi_l, beta);
-  return covered / theta;
+  return min(covered / theta, 1.0); /* rounding of a light covering the arc: 1 + 1 ulp */
 }
 
 void arc_coordinates(vec3 r0, vec3 axis, float theta, vec3 light,

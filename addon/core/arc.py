@@ -105,7 +105,9 @@ def arc_fraction(r0, axis, theta, light, alpha):
     covered = turns * np.minimum(2.0 * beta, TWO_PI) + interval_overlap(rest, phi_l, beta)
     moving = theta > ZERO_ARC
     point_hit = (_dot(r0, light) >= np.cos(alpha)).astype(theta.dtype)
-    return np.where(moving, covered / np.where(moving, theta, 1.0), point_hit)
+    # float32 rounding of a light that covers the whole arc can give 1 + 1 ulp
+    fraction = np.minimum(covered / np.where(moving, theta, 1.0), 1.0)
+    return np.where(moving, fraction, point_hit)
 
 
 def arc_coordinates(r0, axis, theta, light):

@@ -142,3 +142,62 @@ def test_properties_round_trip_through_a_blend_file(empty_file, tmp_path):
     assert props.gravity == pytest.approx(3.7) and props.antialiasing == "SPATIAL"
     assert props.spectrum.spectrum == "PIERSON_MOSKOWITZ"
     assert props.spectrum.fetch_jonswap == pytest.approx(33.0)
+
+
+def _non_default(prop):
+    """A legal value of an RNA property that differs from its default."""
+    if prop.type == "BOOLEAN":
+        return not prop.default
+    if prop.type == "ENUM":
+        return next(item.identifier for item in prop.enum_items
+                    if item.identifier != prop.default)
+    if prop.type == "INT":
+        return min(prop.default + 3, prop.hard_max)
+    if prop.type == "FLOAT":
+        lo, hi = prop.soft_min, prop.soft_max
+        value = lo + 0.37 * (hi - lo)
+        return value if value != prop.default else lo + 0.61 * (hi - lo)
+    return None
+
+
+def test_every_property_survives_saving_and_reopening(empty_file, tmp_path):
+    bpy.ops.glint.add_ocean(size=10.0)
+    obj = bpy.context.active_object
+    groups = {"ocean": obj.glint, "spectrum": obj.glint.spectrum, "wave": obj.glint.waves[1],
+              "scene": empty_file.glint}
+    expected = {}
+    for label, group in groups.items():
+        for prop in group.bl_rna.properties:
+            if prop.identifier in {"rna_type", "name"} or prop.type in {"POINTER",
+                                                                        "COLLECTION"}:
+                continue
+            value = _non_default(prop)
+            if prop.identifier == "active_wave":
+                value = 2
+            setattr(group, prop.identifier, value)
+            expected[(label, prop.identifier)] = getattr(group, prop.identifier)
+    assert len(expected) >= 22  # every scalar of every group
+    path = str(tmp_path / "all.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    obj = bpy.data.objects["Ocean"]
+    groups = {"ocean": obj.glint, "spectrum": obj.glint.spectrum, "wave": obj.glint.waves[1],
+              "scene": bpy.context.scene.glint}
+    for (label, name), value in expected.items():
+        assert getattr(groups[label], name) == value, (label, name)  # exactly, bit for bit
+
+
+def test_an_ocean_deleted_between_draws_is_simply_gone(gpu_ready, empty_file):
+    import gpu
+
+    from addon import draw
+    ocean, _, _ = make_ocean_scene(empty_file)
+    view, proj, w, h = glint_scene.camera_matrices(empty_file)
+    offscreen = gpu.types.GPUOffScreen(w, h)
+    try:
+        with offscreen.bind():
+            assert draw.draw_viewport(empty_file, view, proj, w, h) == 1
+            bpy.data.objects.remove(ocean)
+            assert draw.draw_viewport(empty_file, view, proj, w, h) == 0
+    finally:
+        offscreen.free()
