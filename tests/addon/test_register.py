@@ -53,3 +53,14 @@ def test_draw_handler_survives_a_file_load_once(registered, tmp_path):
 def test_handlers_are_persistent():
     for _, fn in draw.HANDLERS:
         assert hasattr(fn, "_bpy_persistent"), fn.__name__  # what @persistent marks
+
+
+def test_loading_a_file_cancels_a_running_ui_bake(registered):
+    from addon import ops
+
+    class Running:  # what GLINT_OT_bake.invoke registers while it steps frames
+        pass
+    bake = Running()
+    ops._BAKING.add(bake)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    assert bake not in ops._BAKING  # its next modal step sees this and finishes cleanly
