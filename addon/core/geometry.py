@@ -9,7 +9,7 @@ numpy core, the GLSL and Blender all agree on what a pixel sees.  Images are
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -95,7 +95,6 @@ class PixelRays:
     dpdx: np.ndarray        # (..., 3) d hit / d pixel x
     dpdy: np.ndarray        # (..., 3) d hit / d pixel y
     valid: np.ndarray       # (...,) the ray meets the sea from above, in front
-    extra: dict = field(default_factory=dict)
 
 
 def plane_hit(origin, direction):

@@ -84,11 +84,14 @@ def blurred_disk(rho, sigma, nodes=160):
     return np.sum(w * 0.5 * np.pi * a * np.cos(theta) * dens * inside, axis=-1)
 
 
-def table_coordinate(v, sigma):
-    """The table axis coordinate x(v) of a non-negative distance v (in light radii)."""
-    v = np.asarray(v)
-    tail = np.maximum(SUPPORT_K * np.asarray(sigma), 1e-30)
-    return np.minimum(np.where(v <= 1, 0.5 * v, 0.5 + 0.5 * (v - 1) / tail), 1)
+def table_axis(v, tail):
+    """The axis coordinate x(v) of a distance v in light radii, with ``tail`` = K sigma
+    (at least 1e-6); float32 like the GLSL twin."""
+    f32 = np.float32
+    v = np.abs(np.asarray(v, f32))
+    tail = np.asarray(tail, f32)
+    return np.minimum(np.where(v <= f32(1), f32(0.5) * v,
+                               f32(0.5) + f32(0.5) * (v - f32(1)) / tail), f32(1))
 
 
 def coordinate_inverse(x, sigma):
@@ -248,14 +251,9 @@ def line_integral(values, h, u0, u1, sigma2, alpha):
     u0 = np.where(short, mid - f32(0.5) * cell, u0)
     u1 = np.where(short, mid + f32(0.5) * cell, u1)
 
-    def axis(v):
-        v = np.abs(v)
-        return np.minimum(np.where(v <= f32(1), f32(0.5) * v,
-                                   f32(0.5) + f32(0.5) * (v - f32(1)) / tail), f32(1))
-
-    x_h = axis(np.clip(np.asarray(h, f32) / alpha, -big, big))
+    x_h = table_axis(np.clip(np.asarray(h, f32) / alpha, -big, big), tail)
     s = sigma / (f32(1) + sigma)
-    t0 = table_lookup(values, x_h, np.sign(u0) * axis(u0), s)
-    t1 = table_lookup(values, x_h, np.sign(u1) * axis(u1), s)
+    t0 = table_lookup(values, x_h, np.sign(u0) * table_axis(u0, tail), s)
+    t1 = table_lookup(values, x_h, np.sign(u1) * table_axis(u1, tail), s)
     frac = (f32(1) + tail) * (t1 - t0) / ((f32(1) + sigma * sigma) * (u1 - u0))
     return np.clip(frac, f32(0), f32(1))

@@ -7,7 +7,12 @@ one tiny Workbench render does that (on Mesa's llvmpipe where there is no GPU).
 from __future__ import annotations
 
 
+_READY = {"renderer": None}
+
+
 def gpu_available() -> bool:
+    if _READY["renderer"] is not None:
+        return True
     import gpu
     try:
         gpu.types.GPUOffScreen(1, 1).free()
@@ -22,6 +27,8 @@ def ensure_gpu() -> str:
     Renders one 8x8 Workbench frame of a throwaway scene, so the user's scenes,
     cameras and render settings are left untouched.
     """
+    if _READY["renderer"] is not None:
+        return _READY["renderer"]
     import bpy
     import gpu
     if not gpu_available():
@@ -38,4 +45,5 @@ def ensure_gpu() -> str:
             bpy.data.objects.remove(camera)
             bpy.data.cameras.remove(camera_data)
             bpy.data.scenes.remove(scene)
-    return gpu.platform.renderer_get()
+    _READY["renderer"] = gpu.platform.renderer_get()
+    return _READY["renderer"]

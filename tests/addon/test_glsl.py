@@ -172,7 +172,7 @@ def test_every_per_pixel_core_function_has_a_glsl_twin():
         names = set(re.findall(r"^def (\w+)\(", (core / f"{module}.py").read_text(), re.M))
         names = {n for n in names if not n.startswith("_")} - CPU_ONLY.get(module, set())
         if module == "table":
-            names &= {"table_lookup", "line_integral"}  # the rest is the precompute
+            names &= {"table_lookup", "table_axis", "line_integral"}  # the rest: precompute
         if names - defined:
             missing[module] = sorted(names - defined)
     assert not missing
