@@ -16,14 +16,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import bpy  # noqa: E402, F401  (the wheel provides gpu once bpy is imported)
-import gpu  # noqa: E402
-import numpy as np  # noqa: E402
+import bpy  # noqa: F401  (the wheel provides gpu once bpy is imported)
+import gpu
+import numpy as np
 
-from addon.core import Settings  # noqa: E402
-from addon.core.scenes import SCENES  # noqa: E402
-from addon.render import renderer  # noqa: E402
-from addon.render.context import ensure_gpu  # noqa: E402
+from addon.core import Settings
+from addon.core.scenes import SCENES
+from addon.render import renderer
+from addon.render.context import ensure_gpu
 
 
 def main():

@@ -6,7 +6,6 @@ one tiny Workbench render does that (on Mesa's llvmpipe where there is no GPU).
 
 from __future__ import annotations
 
-
 _READY = {"renderer": None}
 
 
