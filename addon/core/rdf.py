@@ -5,7 +5,11 @@ once it has more than half a cycle per pixel.  Its screen frequency is taken
 along the pixel grid's worst direction, ``c = |(k . dP/dx, k . dP/dy)| / 2 pi``
 cycles per pixel.  The non-aliasing weight ``w = 1 - smoothstep(lo, hi, c)``
 fades a wave out of the point-sampled band before the Nyquist limit (paper:
-"a smooth amplitude transition starting before the Nyquist limit").
+"a smooth amplitude transition starting before the Nyquist limit"): from 0.2
+cycles per pixel, gone at 0.5.  Measured on the core's scenes, a fade that
+ends past Nyquist (0.3 to 0.6) is 2-4 % lower in L2 on two scenes of three but
+leaves a visible moire of partly point-sampled waves; one that ends at 0.4
+costs the calm scene 8 %.
 
 Conservation.  A wave of amplitude a has slope covariance a^2 k k^T / 2 over
 its period.  The point-sampled band keeps amplitude w a; the aliasing band's
@@ -26,8 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
-NYQUIST_LO = 0.3   # cycles per pixel where a wave starts leaving the point-sampled band
-NYQUIST_HI = 0.6   # cycles per pixel where it has left it
+NYQUIST_LO = 0.2   # cycles per pixel where a wave starts leaving the point-sampled band
+NYQUIST_HI = 0.5   # cycles per pixel where it has left it
 
 
 def smoothstep(lo, hi, x):
