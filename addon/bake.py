@@ -114,9 +114,8 @@ def frame_inputs(scene, frame_number: int):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
         light = interval_light(ocean, scene, frame_number)
-        frame = glint_draw.frame_for(ocean, scene, view, projection, width, height)
-        frame.light = light
-        frames.append(frame)
+        frames.append(glint_draw.frame_for(ocean, scene, view, projection, width, height,
+                                           light))
     return frames
 
 

@@ -31,10 +31,11 @@ def visible_oceans(scene, view_layer=None):
             if obj.glint.is_ocean and obj.visible_get(view_layer=layer)]
 
 
-def frame_for(obj, scene, view_world, projection, width, height) -> renderer.Frame:
-    """The renderer's Frame for an ocean seen through a view (world-space matrices)."""
+def frame_for(obj, scene, view_world, projection, width, height, light=None) -> renderer.Frame:
+    """The renderer's Frame for an ocean seen through a view (world-space matrices);
+    ``light`` defaults to the ocean's light as it is now."""
     waves = glint_scene.ocean_waves(obj)
-    light = glint_scene.ocean_light(obj, scene)
+    light = light or glint_scene.ocean_light(obj, scene)
     t0, t1, frame_time = glint_scene.shutter_interval(obj, scene)
     view_local = np.asarray(view_world, np.float64) @ np.array(obj.matrix_world, np.float64)
     return renderer.Frame(waves, light, t0, t1, glint_scene.ocean_settings(obj), view_local,

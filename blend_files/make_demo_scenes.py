@@ -89,11 +89,20 @@ def moving_light():
     light.keyframe_insert("location", frame=1)
     light.location = (50.0, 30.0, 8.0)
     light.keyframe_insert("location", frame=48)
-    for fcurve in light.animation_data.action.fcurves if hasattr(
-            light.animation_data.action, "fcurves") else ():
+    for fcurve in fcurves(light):  # constant speed
         for key in fcurve.keyframe_points:
             key.interpolation = "LINEAR"
     return scene
+
+
+def fcurves(obj):
+    """An object's F-curves: the layered actions of Blender 4.4+, or a legacy action."""
+    action = obj.animation_data.action
+    if hasattr(action, "fcurves"):
+        return action.fcurves
+    from bpy_extras import anim_utils
+    return anim_utils.action_get_channelbag_for_slot(action, obj.animation_data.action_slot
+                                                     ).fcurves
 
 
 def main():

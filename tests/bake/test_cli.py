@@ -218,3 +218,16 @@ def test_twenty_kills_never_corrupt_a_frame(tmp_path):
     blend = build_blend(tmp_path / "big.blend", size=(320, 180))
     (tmp_path / "out").mkdir()
     kill_at_random_instants(blend, tmp_path / "out", kills=20, seed=2)
+
+
+def test_an_animated_light_moves_within_the_shutter(registered):
+    import bpy
+
+    from addon.bake import frame_inputs
+    bpy.ops.wm.open_mainfile(filepath=str(ROOT / "blend_files" / "moving_light.blend"))
+    frame = frame_inputs(bpy.context.scene, 24)[0]
+    start, end = np.array(frame.light.position), np.array(frame.light.position_end)
+    # keyed linearly from y = -30 at frame 1 to y = +30 at frame 48: 60/47 m a frame
+    assert frame.light.moves
+    assert end[1] - start[1] == pytest.approx(60.0 / 47.0, rel=1e-3)
+    assert start[1] == pytest.approx(-30.0 + 60.0 * (23 - 1) / 47.0, rel=1e-3)
