@@ -16,7 +16,7 @@ $(STAMP): requirements.txt
 
 # The default run: everything but the converged reference checks.
 test: setup
-	$(PY) -m ruff check addon tests tools
+	$(PY) -m ruff check addon tests tools blend_files
 	$(PY) -m pytest -q -m "not slow"
 
 # The converged brute-force reference comparisons (minutes).
@@ -43,7 +43,7 @@ package: setup
 	$(PY) tools/package.py
 
 lint: setup
-	$(PY) -m ruff check addon tests tools
+	$(PY) -m ruff check addon tests tools blend_files
 
 demo: setup
 	$(PY) -m addon.demo
