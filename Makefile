@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test test-slow test-all test-matrix lint demo package clean
+.PHONY: setup test test-slow test-all test-matrix lint demo package bench bench-quick clean
 
 setup: $(STAMP)
 
@@ -38,6 +38,13 @@ $(LTS_VENV)/.installed: requirements.txt
 test-matrix: setup $(LTS_VENV)/.installed
 	$(PY) -m pytest -q -m "not slow"
 	$(LTS_VENV)/bin/python -m pytest -q -m "not slow" -p no:cacheprovider
+
+# Error against time, Glint against supersampling (tests/bench/results/).
+bench: setup
+	$(PY) -m tests.bench.bench
+
+bench-quick: setup
+	$(PY) -m tests.bench.bench --quick
 
 package: setup
 	$(PY) tools/package.py

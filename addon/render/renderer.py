@@ -226,18 +226,53 @@ def read_rgba(framebuffer, width, height, slot=0) -> np.ndarray:
 
 def render_offscreen(frame: Frame, resources=RESOURCES) -> dict:
     """Render the data variant into float textures; the passes as numpy arrays."""
-    w, h = int(frame.width), int(frame.height)
+    return render_accumulated([frame], resources)
+
+
+def render_accumulated(frames, resources=RESOURCES) -> dict:
+    """The mean of several frames' passes, summed on the GPU and read back once.
+
+    All frames share a size; supersampling passes them with jittered
+    projections and frame times (``supersample_frames``).
+    """
+    w, h = int(frames[0].width), int(frames[0].height)
     glint_tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
     data_tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
     fb = gpu.types.GPUFrameBuffer(color_slots=(glint_tex, data_tex))
     with fb.bind():
         fb.clear(color=(0.0, 0.0, 0.0, 0.0))
         gpu.state.depth_test_set("NONE")
+        gpu.state.blend_set("ADDITIVE" if len(frames) > 1 else "NONE")
+        for frame in frames:
+            draw(frame, "data", resources)
         gpu.state.blend_set("NONE")
-        draw(frame, "data", resources)
-        glint = read_rgba(fb, w, h, 0)
-        data = read_rgba(fb, w, h, 1)
+        glint = read_rgba(fb, w, h, 0) / len(frames)
+        data = read_rgba(fb, w, h, 1) / len(frames)
     return {"glint": glint[..., :3].astype(np.float64), "alpha": glint[..., 3].astype(np.float64),
             "coverage": data[..., 0].astype(np.float64),
             "variance": data[..., 1].astype(np.float64),
             "fresnel": data[..., 2].astype(np.float64)}
+
+
+def jitter_projection(projection, dx, dy, width, height):
+    """The projection with the image shifted by (dx, dy) pixels."""
+    shift = np.eye(4)
+    shift[0, 3], shift[1, 3] = 2.0 * dx / width, 2.0 * dy / height
+    return shift @ projection
+
+
+def supersample_frames(frame: Frame, spatial: int, temporal: int) -> list:
+    """Point-sampled passes on a regular spatial x spatial grid of sub-pixel offsets, each
+    at ``temporal`` frame times spread over the shutter interval (stratum midpoints)."""
+    from dataclasses import replace
+    point = replace(frame.settings, mode="OFF", elliptical=None, footprint=None)
+    frames = []
+    for b in range(temporal):
+        time = frame.t0 + (frame.t1 - frame.t0) * (b + 0.5) / temporal
+        for j in range(spatial):
+            for i in range(spatial):
+                dx, dy = (i + 0.5) / spatial - 0.5, (j + 0.5) / spatial - 0.5
+                frames.append(replace(frame, settings=point, frame_time=time,
+                                      projection=jitter_projection(frame.projection, -dx, -dy,
+                                                                   frame.width, frame.height)))
+    return frames

@@ -202,3 +202,28 @@ def test_displaced_surface_keeps_the_shading(gpu_ready, empty_file):
     both = (images[0.0] > 0) & (images[1.0] > 0)
     assert both.sum() > 20
     np.testing.assert_allclose(images[1.0][both], images[0.0][both], rtol=1e-5, atol=1e-7)
+
+
+def test_supersampling_passes_are_the_numpy_twins_average(gpu_ready):
+    """GPU supersampling (jittered projections, summed on the GPU) against numpy OFF renders
+    of the same sub-pixel offsets and times."""
+    scene = SCENES["moving_light"]()
+    frame, _ = core_frame(scene, "FULL")
+    passes = renderer.supersample_frames(frame, 2, 2)
+    assert len(passes) == 8
+    gpu_out = renderer.render_accumulated(passes)
+    cpu = np.mean([render(p.waves, Camera(p.view, p.projection, *SIZE), p.light, p.t0, p.t1,
+                          p.settings, p.frame_time)["coverage"] for p in passes], axis=0)
+    assert np.mean(np.isclose(gpu_out["coverage"], cpu, atol=1e-3)) >= 0.995
+    # 1 x 1 x 1 is point sampling at the middle of the shutter
+    from dataclasses import replace
+    single = renderer.render_accumulated(renderer.supersample_frames(frame, 1, 1))
+    mid = replace(frame, settings=Settings("OFF"), frame_time=0.5 * (frame.t0 + frame.t1))
+    np.testing.assert_array_equal(single["coverage"], renderer.render_offscreen(mid)["coverage"])
+
+
+def test_jitter_moves_the_sample_by_a_sub_pixel_offset():
+    proj = np.eye(4)
+    shifted = renderer.jitter_projection(proj, 0.25, -0.5, 100, 50)
+    ndc = shifted @ np.array([0.0, 0.0, 0.0, 1.0])
+    assert ndc[0] == pytest.approx(2 * 0.25 / 100) and ndc[1] == pytest.approx(-2 * 0.5 / 50)

@@ -1,0 +1,263 @@
+"""Benchmark: error against time for Glint, point sampling and supersampling, in one run.
+
+    python -m tests.bench.bench [--quick | --smoke]
+
+Every method draws through the same GPU pipeline (the add-on's renderer; Mesa
+llvmpipe here).  Supersampling is N x N regular sub-pixel offsets x M frame
+times, point-sampled, summed on the GPU and read back once.  Errors are
+against the core's brute-force reference (its own noise is reported next to
+them); times are medians of runs in this one process, so ratios hold.  A
+supersampling time is its pass count times the median time of one pass (the
+passes are identical draws), which keeps 8x8x8 at 1280x720 affordable.
+
+Writes tests/bench/results/summary.json, report.md and PNG plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+import time
+from pathlib import Path
+
+import bpy  # noqa: F401  (the wheel provides gpu once bpy is imported)
+import numpy as np
+
+from addon.core import Settings, reference, relative_l2
+from addon.core.scenes import SCENES
+from addon.preview import side_by_side, tone_map, write_png
+from addon.render import renderer
+from addon.render.context import ensure_gpu
+
+RESULTS = Path(__file__).resolve().parent / "results"
+CONFIGS = {
+    "smoke": dict(error=(48, 27), frames=2, ref_spatial=12, ss=(1, 2), timing=(160, 90),
+                  runs=3, scenes=("calm", "glitter")),
+    "quick": dict(error=(96, 54), frames=3, ref_spatial=24, ss=(1, 2, 4), timing=(320, 180),
+                  runs=5, scenes=tuple(SCENES)),
+    # A 2 % reference of the glitter scene at 320x180 would take about an hour a
+    # frame here (24^2 x 4 samples: 33 s, 19 % noise); this fits 25 minutes and
+    # reports its noise, and the errors are also given with that noise removed.
+    "full": dict(error=(320, 180), frames=8, ref_spatial=24, ss=(1, 2, 4, 8),
+                 timing=(1280, 720), runs=5, scenes=tuple(SCENES)),
+}
+GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
+         "point": Settings("OFF"), "spatial_only": Settings("SPATIAL"),
+         "temporal_only": Settings("TEMPORAL")}
+
+
+def frame_of(scene, settings, size):
+    cam = scene.camera(*size)
+    return renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
+                          cam.projection, *size)
+
+
+def method_frames(scene, name, size):
+    """The draws one frame of a method takes: one for Glint's modes, N^2 M to supersample."""
+    if name in GLINT:
+        return [frame_of(scene, GLINT[name], size)]
+    n, m = (int(v) for v in name[3:].split("x")[::2])  # ss_NxNxM
+    return renderer.supersample_frames(frame_of(scene, Settings("OFF"), size), n, m)
+
+
+def median_time(frames, runs):
+    """Median seconds to draw and read back one method's frame, after a warm-up."""
+    renderer.render_accumulated(frames)
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        renderer.render_accumulated(frames)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def flicker(images):
+    """The norm of the frame-to-frame changes over a sequence."""
+    return float(np.sqrt(sum(np.sum((b - a) ** 2) for a, b in itertools.pairwise(images))))
+
+
+def reference_flicker(refs, stderr):
+    """The reference's frame-to-frame change with its own noise taken out:
+    E|r1 - r0|^2 = |t1 - t0|^2 + |s0|^2 + |s1|^2 for independent noise s."""
+    total = sum(np.sum((b - a) ** 2) - np.sum(sa**2) - np.sum(sb**2)
+                for a, b, sa, sb in zip(refs, refs[1:], stderr, stderr[1:], strict=False))
+    return float(np.sqrt(max(total, 0.0)))
+
+
+def run(config_name: str) -> dict:
+    cfg = CONFIGS[config_name]
+    device = ensure_gpu()
+    methods = list(GLINT) + [f"ss_{n}x{n}x{m}" for n in cfg["ss"] for m in cfg["ss"]]
+    summary = {"config": config_name, "device": device, "error_size": cfg["error"],
+               "timing_size": cfg["timing"], "frames": cfg["frames"], "scenes": {},
+               "gpu_device_timing": "no GPU was lent to this task: no GPU timing was possible"}
+    started = time.perf_counter()
+    strips = []
+    for scene_name in cfg["scenes"]:
+        base = SCENES[scene_name]()
+        shots = [base.at_frame(f) for f in range(cfg["frames"])]
+        refs, noise, stderr = [], [], []
+        for shot in shots:
+            cam = shot.camera(*cfg["error"])
+            ref = reference(shot.waves, cam, shot.light, shot.t0, shot.t1,
+                            spatial=cfg["ref_spatial"], temporal=8)
+            refs.append(ref.coverage)
+            noise.append(ref.noise)
+            stderr.append(ref.stderr)
+        radiance = float(base.light.radiance[0])
+        # Glint's Fresnel factor per pixel, the same for every method at a pixel
+        fres = [renderer.render_offscreen(frame_of(shot, Settings("OFF"), cfg["error"]))[
+            "fresnel"] for shot in shots]
+        ref_beauty = [r * radiance * f for r, f in zip(refs, fres, strict=True)]
+        entry = {"reference_noise": float(np.mean(noise)), "methods": {}}
+        images = {}
+        for name in methods:
+            outs = [renderer.render_accumulated(method_frames(shot, name, cfg["error"]))
+                    for shot in shots]
+            cov = [o["coverage"] for o in outs]
+            beauty = [o["glint"][..., 0] for o in outs]
+            err = float(np.mean([relative_l2(c, r) for c, r in zip(cov, refs, strict=True)]))
+            # the reference's noise adds in quadrature: E|x - r|^2 = |x - truth|^2 + |noise|^2
+            corrected = float(np.mean([np.sqrt(max(relative_l2(c, r) ** 2 - n ** 2, 0.0))
+                                       for c, r, n in zip(cov, refs, noise, strict=True)]))
+            err_b = float(np.mean([relative_l2(b, r) for b, r in zip(beauty, ref_beauty,
+                                                                     strict=True)]))
+            flip_err = hdr_flip(beauty[0], ref_beauty[0])
+            flick = flicker(cov) / max(reference_flicker(refs, stderr), 1e-12)
+            passes = len(method_frames(shots[0], name, cfg["timing"]))
+            one = method_frames(shots[0], name, cfg["timing"])[:1]
+            ms = 1000.0 * median_time(one, cfg["runs"]) * passes
+            entry["methods"][name] = {"rel_l2_coverage": err,
+                                      "rel_l2_coverage_noise_corrected": corrected,
+                                      "rel_l2_beauty": err_b,
+                                      "flip_hdr": flip_err, "flicker_ratio": flick,
+                                      "ms_per_frame": ms, "passes": passes}
+            images[name] = beauty[0]
+        summary["scenes"][scene_name] = entry
+        strips.append((scene_name, [ref_beauty[0], images["point"],
+                                    images[f"ss_{cfg['ss'][-1]}x{cfg['ss'][-1]}x{cfg['ss'][-1]}"],
+                                    images["glint_full_elliptical"]]))
+    summary["memory"] = {"table_bytes": renderer.RESOURCES.table_bytes,
+                         "framebuffer_bytes_at_timing_size": 2 * 16 * cfg["timing"][0]
+                         * cfg["timing"][1]}
+    summary["headline"] = headline(summary)
+    summary["seconds"] = time.perf_counter() - started
+    write_outputs(summary, strips)
+    return summary
+
+
+def hdr_flip(test, ref):
+    try:
+        import flip_evaluator as flip
+    except ImportError:
+        return None
+    rgb = lambda img: np.repeat(np.maximum(img, 0)[..., None], 3, -1).astype(np.float32)  # noqa: E731
+    return float(flip.evaluate(rgb(ref), rgb(test), "HDR")[1])
+
+
+def headline(summary) -> dict:
+    out = {"overhead_vs_point": {}, "equal_error_speedup": {}, "rel_l2": {}, "flicker_ratio": {}}
+    for scene, entry in summary["scenes"].items():
+        m = entry["methods"]
+        glint = m["glint_full_elliptical"]
+        out["overhead_vs_point"][scene] = glint["ms_per_frame"] / m["point"]["ms_per_frame"]
+        out["rel_l2"][scene] = glint["rel_l2_coverage"]
+        out["flicker_ratio"][scene] = glint["flicker_ratio"]
+        ss = sorted((v["ms_per_frame"], k) for k, v in m.items() if k.startswith("ss_")
+                    and v["rel_l2_coverage"] <= glint["rel_l2_coverage"])
+        if ss:
+            out["equal_error_speedup"][scene] = {"speedup": ss[0][0] / glint["ms_per_frame"],
+                                                 "supersampling": ss[0][1]}
+        else:
+            biggest = max((v["passes"], k) for k, v in m.items() if k.startswith("ss_"))[1]
+            out["equal_error_speedup"][scene] = {
+                "speedup_at_least": m[biggest]["ms_per_frame"] / glint["ms_per_frame"],
+                "supersampling": f"none up to {biggest} reaches Glint's error"}
+    return out
+
+
+def write_outputs(summary, strips):
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "summary.json").write_text(json.dumps(summary, indent=2))
+    plot(summary)
+    for scene, imgs in strips:
+        peak = max(float(np.percentile(imgs[0], 99.5)), 1e-9)
+        write_png(RESULTS / f"strip_{scene}.png", side_by_side(
+            [tone_map(np.repeat(i[..., None], 3, -1), 1.0 / peak) for i in imgs]))
+    (RESULTS / "report.md").write_text(report(summary))
+
+
+def plot(summary):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    scenes = list(summary["scenes"])
+    fig, axes = plt.subplots(1, len(scenes), figsize=(4.2 * len(scenes), 3.6), squeeze=False)
+    for ax, scene in zip(axes[0], scenes, strict=True):
+        m = summary["scenes"][scene]["methods"]
+        for m_count in sorted({k.split("x")[-1] for k in m if k.startswith("ss_")}, key=int):
+            keys = sorted((k for k in m if k.startswith("ss_") and k.endswith("x" + m_count)),
+                          key=lambda k: m[k]["passes"])
+            ax.loglog([m[k]["ms_per_frame"] for k in keys],
+                      [m[k]["rel_l2_coverage"] for k in keys], "o-", ms=3,
+                      label=f"supersampling N x N x {m_count}")
+        for k, style in (("point", "kx"), ("glint_full", "bs"), ("glint_full_elliptical", "r*"),
+                         ("spatial_only", "g^"), ("temporal_only", "mv")):
+            ax.loglog(m[k]["ms_per_frame"], m[k]["rel_l2_coverage"], style, ms=8, label=k)
+        ax.set_title(f"{scene} (reference noise {summary['scenes'][scene]['reference_noise']:.3f})",
+                     fontsize=9)
+        ax.set_xlabel("ms per frame")
+        ax.set_ylabel("relative L2 of coverage")
+    axes[0][0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(RESULTS / "error_vs_time.png", dpi=90)
+    plt.close(fig)
+
+
+def report(summary) -> str:
+    h = summary["headline"]
+    lines = [f"# Glint benchmark ({summary['config']})", "",
+             f"Device: {summary['device']}. Errors at {summary['error_size'][0]}x"
+             f"{summary['error_size'][1]} over {summary['frames']} consecutive frames, times at "
+             f"{summary['timing_size'][0]}x{summary['timing_size'][1]}. "
+             f"{summary['gpu_device_timing']}.", "",
+             "| scene | reference noise | Glint rel L2 (noise removed) | point rel L2 | "
+             "overhead vs point | equal-error speedup | flicker ratio |",
+             "|---|---|---|---|---|---|---|"]
+    for scene, entry in summary["scenes"].items():
+        m = entry["methods"]
+        eq = h["equal_error_speedup"][scene]
+        speed = (f"{eq['speedup']:.1f}x vs {eq['supersampling']}" if "speedup" in eq
+                 else f">= {eq['speedup_at_least']:.1f}x ({eq['supersampling']})")
+        lines.append(f"| {scene} | {entry['reference_noise']:.3f} | "
+                     f"{m['glint_full_elliptical']['rel_l2_coverage']:.3f} "
+                     f"({m['glint_full_elliptical']['rel_l2_coverage_noise_corrected']:.3f}) | "
+                     f"{m['point']['rel_l2_coverage']:.2f} | "
+                     f"{h['overhead_vs_point'][scene]:.2f} | {speed} | "
+                     f"{h['flicker_ratio'][scene]:.2f} |")
+    lines += ["", "![error against time](error_vs_time.png)", "",
+              "Per method and scene: see summary.json (relative L2 of coverage and beauty, "
+              "HDR-FLIP of the first frame, flicker ratio, ms per frame, passes).", ""]
+    for scene in summary["scenes"]:
+        lines.append(f"![{scene}: reference, point, largest supersampling, Glint]"
+                     f"(strip_{scene}.png)")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tests.bench.bench")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--quick", action="store_true")
+    group.add_argument("--smoke", action="store_true")
+    args = parser.parse_args(argv)
+    name = "quick" if args.quick else "smoke" if args.smoke else "full"
+    summary = run(name)
+    print(report(summary))
+    print(f"bench ({name}) took {summary['seconds']:.0f} s; results in {RESULTS}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
