@@ -107,6 +107,7 @@ def fcurves(obj):
 
 def main():
     addon.register()
+    bpy.context.preferences.filepaths.save_version = 0  # no .blend1 backups beside them
     for build, name in ((sunset_glitter, "sunset_glitter"), (moonlit_harbour, "moonlit_harbour"),
                         (moving_light, "moving_light")):
         build()
