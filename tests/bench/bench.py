@@ -7,8 +7,12 @@ llvmpipe here).  Supersampling is N x N regular sub-pixel offsets x M frame
 times, point-sampled, summed on the GPU and read back once.  Errors are
 against the core's brute-force reference (its own noise is reported next to
 them); times are medians of runs in this one process, so ratios hold.  A
-supersampling time is its pass count times the median time of one pass (the
-passes are identical draws), which keeps 8x8x8 at 1280x720 affordable.
+supersampling time is its pass count times the median time of one pass's draw
+(the passes are identical draws) plus one readback, which keeps 8x8x8 at
+1280x720 affordable; Glint's is one draw plus one readback.
+
+``--retime`` measures the times again for an existing summary.json (all
+methods in one process) and rewrites the outputs, keeping the errors.
 
 Writes tests/bench/results/summary.json, report.md and PNG plots.
 """
@@ -23,6 +27,7 @@ import time
 from pathlib import Path
 
 import bpy  # noqa: F401  (the wheel provides gpu once bpy is imported)
+import gpu
 import numpy as np
 
 from addon.core import Settings, reference, relative_l2
@@ -62,15 +67,31 @@ def method_frames(scene, name, size):
     return renderer.supersample_frames(frame_of(scene, Settings("OFF"), size), n, m)
 
 
-def median_time(frames, runs):
-    """Median seconds to draw and read back one method's frame, after a warm-up."""
-    renderer.render_accumulated(frames)
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        renderer.render_accumulated(frames)
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+def frame_ms(scene, name, size, runs):
+    """Median milliseconds of one frame of a method: its passes' draws, then one readback.
+
+    A pass is timed as a draw synchronised by a one-pixel read; the frame's full float
+    readback is timed once, as supersampling accumulates on the GPU and reads once too.
+    """
+    frames = method_frames(scene, name, size)
+    w, h = size
+    tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
+    tex2 = gpu.types.GPUTexture((w, h), format="RGBA32F")
+    fb = gpu.types.GPUFrameBuffer(color_slots=(tex, tex2))
+    draws, reads = [], []
+    with fb.bind():
+        renderer.draw(frames[0], "data")  # compile and upload outside the timing
+        fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+        for _ in range(runs):
+            start = time.perf_counter()
+            renderer.draw(frames[0], "data")
+            fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+            middle = time.perf_counter()
+            renderer.read_rgba(fb, w, h, 0)
+            renderer.read_rgba(fb, w, h, 1)
+            draws.append(middle - start)
+            reads.append(time.perf_counter() - middle)
+    return 1000.0 * (len(frames) * float(np.median(draws)) + float(np.median(reads)))
 
 
 def flicker(images):
@@ -99,6 +120,7 @@ def run(config_name: str) -> dict:
         base = SCENES[scene_name]()
         shots = [base.at_frame(f) for f in range(cfg["frames"])]
         refs, noise, stderr = [], [], []
+        stage = time.perf_counter()
         for shot in shots:
             cam = shot.camera(*cfg["error"])
             ref = reference(shot.waves, cam, shot.light, shot.t0, shot.t1,
@@ -111,7 +133,11 @@ def run(config_name: str) -> dict:
         fres = [renderer.render_offscreen(frame_of(shot, Settings("OFF"), cfg["error"]))[
             "fresnel"] for shot in shots]
         ref_beauty = [r * radiance * f for r, f in zip(refs, fres, strict=True)]
-        entry = {"reference_noise": float(np.mean(noise)), "methods": {}}
+        entry = {"reference_noise": float(np.mean(noise)), "methods": {},
+                 "reference_seconds": time.perf_counter() - stage}
+        print(f"{scene_name}: reference {entry['reference_seconds']:.0f} s, noise "
+              f"{entry['reference_noise']:.3f}", flush=True)
+        stage = time.perf_counter()
         images = {}
         for name in methods:
             outs = [renderer.render_accumulated(method_frames(shot, name, cfg["error"]))
@@ -127,14 +153,15 @@ def run(config_name: str) -> dict:
             flip_err = hdr_flip(beauty[0], ref_beauty[0])
             flick = flicker(cov) / max(reference_flicker(refs, stderr), 1e-12)
             passes = len(method_frames(shots[0], name, cfg["timing"]))
-            one = method_frames(shots[0], name, cfg["timing"])[:1]
-            ms = 1000.0 * median_time(one, cfg["runs"]) * passes
+            ms = frame_ms(shots[0], name, cfg["timing"], cfg["runs"])
             entry["methods"][name] = {"rel_l2_coverage": err,
                                       "rel_l2_coverage_noise_corrected": corrected,
                                       "rel_l2_beauty": err_b,
                                       "flip_hdr": flip_err, "flicker_ratio": flick,
                                       "ms_per_frame": ms, "passes": passes}
             images[name] = beauty[0]
+        entry["methods_seconds"] = time.perf_counter() - stage
+        print(f"{scene_name}: methods {entry['methods_seconds']:.0f} s", flush=True)
         summary["scenes"][scene_name] = entry
         strips.append((scene_name, [ref_beauty[0], images["point"],
                                     images[f"ss_{cfg['ss'][-1]}x{cfg['ss'][-1]}x{cfg['ss'][-1]}"],
@@ -246,12 +273,33 @@ def report(summary) -> str:
     return "\n".join(lines) + "\n"
 
 
+def retime() -> dict:
+    """Re-measure every method's frame time for the summary on disk, in one process."""
+    summary = json.loads((RESULTS / "summary.json").read_text())
+    cfg = CONFIGS[summary["config"]]
+    ensure_gpu()
+    for scene_name, entry in summary["scenes"].items():
+        scene = SCENES[scene_name]()
+        for name, values in entry["methods"].items():
+            values["ms_per_frame"] = frame_ms(scene, name, cfg["timing"], cfg["runs"])
+    summary["headline"] = headline(summary)
+    (RESULTS / "summary.json").write_text(json.dumps(summary, indent=2))
+    plot(summary)
+    (RESULTS / "report.md").write_text(report(summary))
+    return summary
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tests.bench.bench")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_true")
     group.add_argument("--smoke", action="store_true")
+    group.add_argument("--retime", action="store_true")
     args = parser.parse_args(argv)
+    if args.retime:
+        summary = retime()
+        print(report(summary))
+        return 0
     name = "quick" if args.quick else "smoke" if args.smoke else "full"
     summary = run(name)
     print(report(summary))
