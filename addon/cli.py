@@ -64,10 +64,19 @@ def _user_error(message):
 def run_bake(args) -> int:
     import bpy
 
-    from . import bake, register
+    from . import register, unregister
     from .props import GlintOcean
-    if not GlintOcean.is_registered:
-        register()
+    if GlintOcean.is_registered:
+        return _bake(args, bpy)
+    register()
+    try:
+        return _bake(args, bpy)
+    finally:
+        unregister()  # leave bpy as we found it
+
+
+def _bake(args, bpy) -> int:
+    from . import bake
     if args.blend is not None:
         open_blend(args.blend)
     elif not bpy.data.filepath:

@@ -28,6 +28,9 @@ def _operator_exists():
 
 
 def test_register_and_unregister_twice_leave_nothing_behind():
+    was_registered = props.GlintOcean.is_registered  # other tests may have left it on
+    if was_registered:
+        addon.unregister()
     before = glint_state()
     assert before == {"types": [], "object": False, "scene": False, "load_post": 0,
                       "frame_change": 0, "draw": False, "operator": False}
@@ -39,6 +42,8 @@ def test_register_and_unregister_twice_leave_nothing_behind():
         assert on["load_post"] == 1 and on["frame_change"] == 1
         addon.unregister()
         assert glint_state() == before
+    if was_registered:
+        addon.register()
 
 
 def test_draw_handler_survives_a_file_load_once(registered, tmp_path):

@@ -222,7 +222,8 @@ def test_twenty_kills_never_corrupt_a_frame(tmp_path):
 
 def test_an_animated_light_moves_within_the_shutter(registered):
     import bpy
-
+    if bpy.app.version < (5, 0, 0):
+        pytest.skip("the demo .blend files are saved by Blender 5.0, which 4.x cannot read")
     from addon.bake import frame_inputs
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "blend_files" / "moving_light.blend"))
     frame = frame_inputs(bpy.context.scene, 24)[0]
