@@ -10,6 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from .scene import GlintInputError
+
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
@@ -44,21 +46,17 @@ def open_blend(path: str):
     import bpy
     blend = Path(path)
     if not blend.is_file():
-        raise _user_error(f"{path}: no such .blend file")
+        raise GlintInputError(f"{path}: no such .blend file")
     try:
         bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
     except RuntimeError as err:
-        raise _user_error(f"{path}: cannot read it as a .blend file ({_first_line(err)})") from err
+        raise GlintInputError(
+            f"{path}: cannot read it as a .blend file ({_first_line(err)})") from err
 
 
 def _first_line(err) -> str:
     text = str(err).strip().splitlines()
     return text[-1] if text else type(err).__name__
-
-
-def _user_error(message):
-    from .scene import GlintInputError
-    return GlintInputError(message)
 
 
 def run_bake(args) -> int:
@@ -80,10 +78,10 @@ def _bake(args, bpy) -> int:
     if args.blend is not None:
         open_blend(args.blend)
     elif not bpy.data.filepath:
-        raise _user_error("no .blend file given: bake FILE.blend --frames A-B ...")
+        raise GlintInputError("no .blend file given: bake FILE.blend --frames A-B ...")
     scene = bpy.data.scenes.get(args.scene) if args.scene else bpy.context.scene
     if scene is None:
-        raise _user_error(f"{args.blend}: no scene named {args.scene!r}")
+        raise GlintInputError(f"{args.blend}: no scene named {args.scene!r}")
     frames = bake.parse_frames(args.frames, scene)
     if args.antialiasing:
         for obj in scene.objects:
@@ -98,7 +96,6 @@ def _bake(args, bpy) -> int:
 
 def main(argv=None, prog="python -m addon") -> int:
     args = parser(prog).parse_args(argv)
-    from .scene import GlintInputError
     try:
         if args.command == "bake":
             return run_bake(args)
