@@ -20,9 +20,12 @@ _STATE = {"handle": None}
 _ERRORS: dict[str, str] = {}
 
 
+VIEWPORT_KEY = "<viewport>"  # a failure of the whole callback, not of one ocean
+
+
 def errors_for(obj) -> list[str]:
-    message = _ERRORS.get(obj.name)
-    return [message] if message else []
+    """The ocean's own drawing problem and any failure of the viewport callback."""
+    return [m for m in (_ERRORS.get(obj.name), _ERRORS.get(VIEWPORT_KEY)) if m]
 
 
 def visible_oceans(scene, view_layer=None):
@@ -83,7 +86,7 @@ def viewport_callback():
                       np.array(region_data.window_matrix), region.width, region.height,
                       context.view_layer)
     except Exception as err:  # a draw callback must never take the viewport down
-        _ERRORS["<viewport>"] = f"Glint viewport drawing failed: {err}"
+        _ERRORS[VIEWPORT_KEY] = f"Glint viewport drawing failed: {err}"
 
 
 def tag_redraw():

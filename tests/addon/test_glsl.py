@@ -227,3 +227,13 @@ def test_jitter_moves_the_sample_by_a_sub_pixel_offset():
     shifted = renderer.jitter_projection(proj, 0.25, -0.5, 100, 50)
     ndc = shifted @ np.array([0.0, 0.0, 0.0, 1.0])
     assert ndc[0] == pytest.approx(2 * 0.25 / 100) and ndc[1] == pytest.approx(-2 * 0.5 / 50)
+
+
+def test_a_failed_viewport_callback_is_shown_in_every_ocean_panel(empty_file):
+    ocean, _, _ = make_ocean_scene(empty_file)
+    draw._ERRORS[draw.VIEWPORT_KEY] = "Glint viewport drawing failed: boom"
+    try:
+        assert "Glint viewport drawing failed: boom" in draw.errors_for(ocean)
+    finally:
+        draw._ERRORS.pop(draw.VIEWPORT_KEY)
+    assert draw.errors_for(ocean) == []
