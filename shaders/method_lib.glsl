@@ -6,6 +6,8 @@
 #define FLAG_FOOTPRINT 8
 #define FLAG_FRESNEL 16
 #define FLAG_LIGHT_MOVES 32
+#define FLAG_ENV 64
+#define FLAG_COMBINED 128
 #define COVARIANCE_EPS 1e-14
 #define WATER_F0 0.020373
 
@@ -81,8 +83,9 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   return exact + weight * (blurred - exact);
 }
 
-/* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points). */
-vec3 shade_points(PixelRay ray)
+/* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points), and
+ * with FLAG_ENV the environment's and the water body's radiance. */
+vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
 {
   vec3 incident = normalize(ray.direction);
   vec2 local = ray.hit.xy;
@@ -115,5 +118,19 @@ vec3 shade_points(PixelRay ray)
   float coverage = segment_coverage(r_a, r_b, ray.hit, incident, slopes_a, slopes_b,
                                     slope_cov, blurred_path, variance);
   float fres = has_flag(FLAG_FRESNEL) ? fresnel_schlick(-dot(incident, normal_b)) : 1.0;
+  env = vec3(0.0);
+  water = vec3(0.0);
+  if (has_flag(FLAG_ENV)) {
+    vec3 ja0 = vec3(0.0), ja1 = vec3(0.0), jb0 = vec3(0.0), jb1 = vec3(0.0);
+    if (classify) {
+      rdf_jacobian(incident, slopes_a, ja0, ja1);
+      rdf_jacobian(incident, slopes_b, jb0, jb1);
+    }
+    env = environment_segment(r_a, r_b, ja0, ja1, jb0, jb1, slope_cov, classify,
+                              !has_flag(FLAG_ELLIPTICAL), incident, has_flag(FLAG_FRESNEL));
+    vec3 l_dir;
+    float l_alpha = light_cone(ray.hit, u_times.w, l_dir);
+    water = water_radiance(fres, l_dir, l_alpha);
+  }
   return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
 }

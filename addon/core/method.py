@@ -16,6 +16,9 @@ For each pixel (sections 3.1-3.3 of the paper):
 
 ``coverage`` is the fraction of pixel area x shutter interval whose mirror
 reflection hits the light; ``glint`` is coverage x Fresnel x light radiance.
+Given a prefiltered World (``core.environment``), the same reflection
+distribution and arc also filter the sky (``env``), and the water body shows
+through the transmitted part (``water``).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import arc, rdf
+from . import arc, environment, rdf
 from .geometry import Camera, Light, light_cone, normalize, pixel_rays, reflect_dir
 from .table import DEFAULT_SHAPE, line_integral, load_table
 from .waves import Waves, fold_phases, surface_normal
@@ -131,8 +134,9 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
 
 
 def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
-                 frame_time=None, origin=(0.0, 0.0)):
-    """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3)."""
+                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0)):
+    """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3), and with
+    a prefiltered World ``env`` the environment's and the water body's radiance (P, 3)."""
     n_pix = rays.hit.shape[0]
     coverage = np.zeros(n_pix)
     variance = np.zeros(n_pix)
@@ -177,17 +181,35 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
     variance /= segments
     fres = fresnel_schlick(-np.sum(incident * normal, -1)) if settings.fresnel else np.ones(n_pix)
     valid = rays.valid
-    return (np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0), np.where(valid, variance, 0.0),
-            np.where(valid, fres, 0.0))
+    out = {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
+           "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0)}
+    if env is not None:
+        sky = np.zeros((n_pix, 3))
+        for j in range(segments):
+            ends = [None, None] if slope_cov is None else [
+                (lambda e1, e2, jac=jac: rdf.rdf_covariance(jac, slope_cov, e1, e2))
+                for jac in (jacobians[j], jacobians[j + 1])]
+            sky += environment.environment_segment(env, reflections[j], reflections[j + 1],
+                                                   *ends, not settings.use_elliptical,
+                                                   incident if settings.fresnel else None)
+        l_dir, l_alpha = light_cone(light, rays.hit, fractions[-1])
+        water = environment.water_radiance(env, water_color, fres, l_dir, l_alpha,
+                                           light.radiance)
+        out["env"] = np.where(valid[:, None], sky / segments, 0.0)
+        out["water"] = np.where(valid[:, None], water, 0.0)
+    return out
 
 
 def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
-           settings: Settings = Settings(), frame_time=None, extent=None, chunk=8192):
-    """Render the glint passes of a frame: a dict of (height, width[, 3]) float arrays.
+           settings: Settings = Settings(), frame_time=None, extent=None, chunk=8192,
+           env=None, water_color=(0.0, 0.0, 0.0)):
+    """Render the passes of a frame: a dict of (height, width[, 3]) float arrays.
 
     ``t0``, ``t1`` is the shutter interval in seconds; ``frame_time`` is the
     time point sampling uses (default ``t1``: Blender's shutter position END).
     ``extent`` (x0, y0, x1, y1) limits the sea to a rectangle of the plane.
+    With ``env`` (a ``core.environment.EnvMap``) the passes include ``env``,
+    ``water`` (the body of albedo ``water_color``) and ``combined``.
     """
     settings.validate()
     waves.validate()
@@ -206,14 +228,20 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     rays.valid = valid
     valid = valid.reshape(-1)
     origin = tuple(camera.position[:2])
-    out = {name: np.zeros(valid.shape[0]) for name in ("coverage", "variance", "fresnel")}
+    names = ("coverage", "variance", "fresnel") + (("env", "water") if env is not None else ())
+    out = {name: np.zeros((valid.shape[0], 3) if name in ("env", "water") else valid.shape[0])
+           for name in names}
     for lo in range(0, valid.shape[0], chunk):
         part = slice(lo, lo + chunk)
         sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])
-        c, v, f = shade_points(waves, sub, light, t0, t1, settings, table, frame_time, origin)
-        out["coverage"][part], out["variance"][part], out["fresnel"][part] = c, v, f
-    result = {name: value.reshape(shape) for name, value in out.items()}
+        shaded = shade_points(waves, sub, light, t0, t1, settings, table, frame_time, origin,
+                              env, water_color)
+        for name in names:
+            out[name][part] = shaded[name]
+    result = {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}
     result["alpha"] = rays.valid.astype(np.float64)
     result["glint"] = (result["coverage"] * result["fresnel"])[..., None] * np.asarray(
         light.radiance, np.float64)
+    if env is not None:
+        result["combined"] = result["glint"] + result["env"] + result["water"]
     return result

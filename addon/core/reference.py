@@ -159,3 +159,41 @@ def relative_l2(image, ref) -> float:
     norm = np.linalg.norm(ref)
     return float(np.linalg.norm(np.asarray(image) - ref) / norm) if norm > 0 else float(
         np.linalg.norm(image))
+
+
+def environment_reference(waves: Waves, camera: Camera, t0: float, t1: float, env,
+                          spatial=16, seed=0, fresnel=True, budget=3_000_000) -> np.ndarray:
+    """Brute-force environment pass (H, W, 3): the mean over spatial^2 stratified sub-pixel
+    samples, each at a jittered time of its own stratum, of Fresnel x the map's level 0
+    in the exact mirror direction (folded above the horizon, as the method does).
+
+    The Fresnel factor is that of the reflection's half vector, as in the method: a facet
+    facing away from the viewer (hidden in reality, seen by the plane model) counts as
+    the facet that makes the same reflection."""
+    from .environment import env_sample, reflection_fresnel
+    rng = np.random.default_rng(seed)
+    n_sub = spatial * spatial
+    origin = camera.position[:2]
+    phase0 = fold_phases(waves, origin, t1)
+    grid = np.arange(spatial) / spatial
+    gx, gy = (g.reshape(-1) for g in np.meshgrid(grid, grid, indexing="xy"))
+    iy, ix = (a.reshape(-1) for a in np.meshgrid(np.arange(camera.height),
+                                                  np.arange(camera.width), indexing="ij"))
+    out = np.zeros((len(ix), 3))
+    per_chunk = max(1, budget // max(1, n_sub * max(len(waves), 1)))
+    for lo in range(0, len(ix), per_chunk):
+        cx, cy = ix[lo:lo + per_chunk], iy[lo:lo + per_chunk]
+        jx = gx + rng.random((len(cx), n_sub)) / spatial
+        jy = gy + rng.random((len(cx), n_sub)) / spatial
+        s = (np.argsort(rng.random((len(cx), n_sub)), axis=1) + rng.random((len(cx), n_sub)))
+        s = s / n_sub
+        rays = pixel_rays(camera, cx[:, None] + jx, cy[:, None] + jy)
+        normal = surface_normal(_pixel_slopes(waves, rays.hit[..., :2] - origin,
+                                              (t1 - t0) * (s - 1.0), phase0))
+        incident = normalize(rays.direction)
+        r = reflect_dir(incident, normal)
+        weight = reflection_fresnel(incident, r)[..., None] if fresnel else 1.0
+        r = np.concatenate([r[..., :2], np.abs(r[..., 2:])], -1)
+        radiance = weight * env_sample(env, r, 0.0)
+        out[lo:lo + per_chunk] = np.where(rays.valid[..., None], radiance, 0.0).mean(axis=1)
+    return out.reshape(camera.height, camera.width, 3)

@@ -21,13 +21,15 @@ import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
+from ..core import environment
 from ..core.method import BLEND_SIGMA, Settings, sample_times
 from ..core.table import load_table
 from ..core.waves import Waves, fold_phases
 from . import shader
 
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
-         "light_moves": 32}
+         "light_moves": 32, "env": 64, "combined": 128}
+DISPLAYS = ("COMBINED", "GLINT")  # what the viewport variant draws
 
 
 @dataclass
@@ -46,6 +48,9 @@ class Frame:
     frame_time: float | None = None
     extent: tuple | None = None   # (x0, y0, x1, y1) of the ocean quad; None: the whole plane
     displacement: float = 0.0
+    env: environment.EnvMap | None = None   # the World, prefiltered; None: no env/water
+    water_color: tuple = (0.0, 0.0, 0.0)    # the body's albedo
+    display: str = "GLINT"                  # viewport variant: COMBINED or GLINT
 
 
 class Resources:
@@ -58,6 +63,20 @@ class Resources:
         self._waves_key = None
         self._batch = None
         self._batch_key = None
+        self._env = None
+        self._env_key = None
+
+    def env(self, env_map):
+        """The environment atlas, re-uploaded only when the map changes (a black texel
+        stands in when there is none: the sampler must be bound)."""
+        env_map = env_map if env_map is not None else BLACK
+        if self._env is None or self._env_key is not env_map:
+            atlas = np.ascontiguousarray(env_map.atlas, np.float32)
+            data = gpu.types.Buffer("FLOAT", atlas.size, atlas.ravel())
+            self._env = gpu.types.GPUTexture((atlas.shape[1], atlas.shape[0]),
+                                             format="RGBA32F", data=data)
+            self._env_key = env_map
+        return self._env
 
     def table(self, shape):
         if self._table is None or self._table_shape != tuple(shape):
@@ -90,11 +109,16 @@ class Resources:
     def table_bytes(self) -> int:
         return 0 if self._table_shape is None else 4 * int(np.prod(self._table_shape))
 
+    @property
+    def env_bytes(self) -> int:
+        return 0 if self._env_key is None else self._env_key.nbytes
+
     def free(self):
-        self._table = self._waves = self._batch = None
-        self._table_shape = self._waves_key = self._batch_key = None
+        self._table = self._waves = self._batch = self._env = None
+        self._table_shape = self._waves_key = self._batch_key = self._env_key = None
 
 
+BLACK = environment.constant((0.0, 0.0, 0.0))
 RESOURCES = Resources()
 
 
@@ -181,6 +205,9 @@ def uniforms(frame: Frame):
     flags |= FLAGS["footprint"] * settings.use_footprint
     flags |= FLAGS["fresnel"] * settings.fresnel
     flags |= FLAGS["light_moves"] * light.moves
+    flags |= FLAGS["env"] * (frame.env is not None)
+    flags |= FLAGS["combined"] * (frame.env is not None and frame.display == "COMBINED")
+    env_map = frame.env if frame.env is not None else BLACK
     mvp = np.eye(4) if frame.extent is None else vp
     quad = surface_vertices(frame, origin)
     params = np.concatenate([
@@ -192,6 +219,9 @@ def uniforms(frame: Frame):
         [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
         [*light.radiance, 1.0],
         [grid_cell(frame), 0.0, 0.0, 0.0],
+        [env_map.levels, env_map.sigma0, 0.0, 0.0],
+        [*frame.water_color, 0.0],
+        [*env_map.irradiance, 0.0],
     ]).astype(np.float32)
     return params, pack_waves(frame.waves, origin, t_ref), quad
 
@@ -206,6 +236,7 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     sh.uniform_block("u_params", ubo)
     sh.uniform_sampler("u_waves", resources.waves(packed))
     sh.uniform_sampler("u_table", resources.table(frame.settings.table_shape))
+    sh.uniform_sampler("u_env", resources.env(frame.env))
     if variant == "viewport" and grid_cell(frame) > 0.0:
         # A displaced grid can fold over itself on screen; additive blending
         # would count each layer.  A depth-only pass keeps the nearest layer.
@@ -236,9 +267,8 @@ def render_accumulated(frames, resources=RESOURCES) -> dict:
     projections and frame times (``supersample_frames``).
     """
     w, h = int(frames[0].width), int(frames[0].height)
-    glint_tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
-    data_tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
-    fb = gpu.types.GPUFrameBuffer(color_slots=(glint_tex, data_tex))
+    targets = [gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)]
+    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
     with fb.bind():
         fb.clear(color=(0.0, 0.0, 0.0, 0.0))
         gpu.state.depth_test_set("NONE")
@@ -246,12 +276,18 @@ def render_accumulated(frames, resources=RESOURCES) -> dict:
         for frame in frames:
             draw(frame, "data", resources)
         gpu.state.blend_set("NONE")
-        glint = read_rgba(fb, w, h, 0) / len(frames)
-        data = read_rgba(fb, w, h, 1) / len(frames)
-    return {"glint": glint[..., :3].astype(np.float64), "alpha": glint[..., 3].astype(np.float64),
-            "coverage": data[..., 0].astype(np.float64),
-            "variance": data[..., 1].astype(np.float64),
-            "fresnel": data[..., 2].astype(np.float64)}
+        glint, data = (read_rgba(fb, w, h, slot) / len(frames) for slot in (0, 1))
+        passes = {"glint": glint[..., :3].astype(np.float64),
+                  "alpha": glint[..., 3].astype(np.float64),
+                  "coverage": data[..., 0].astype(np.float64),
+                  "variance": data[..., 1].astype(np.float64),
+                  "fresnel": data[..., 2].astype(np.float64)}
+        if frames[0].env is not None:
+            for slot, name in ((2, "env"), (3, "water")):
+                passes[name] = (read_rgba(fb, w, h, slot)[..., :3] / len(frames)).astype(
+                    np.float64)
+            passes["combined"] = passes["glint"] + passes["env"] + passes["water"]
+    return passes
 
 
 def jitter_projection(projection, dx, dy, width, height):

@@ -3,7 +3,7 @@
 The stages are assembled from ``shaders/``: the ``*_lib.glsl`` files in
 dependency order, then ``glint_vert.glsl`` or ``glint_frag.glsl``.  Two variants
 exist: ``viewport`` (one premultiplied output for additive blending) and
-``data`` (the bake's passes in two colour attachments).
+``data`` (the bake's passes in four colour attachments).
 """
 
 from __future__ import annotations
@@ -14,13 +14,14 @@ from pathlib import Path
 import bpy  # noqa: F401  (with the bpy wheel, gpu exists only once bpy is imported)
 import gpu
 
-LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "method_lib.glsl")
-# The per-draw parameters travel in one std140 uniform block (240 bytes, past
+LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl",
+        "method_lib.glsl")
+# The per-draw parameters travel in one std140 uniform block (288 bytes, past
 # the 128 bytes of push constants every backend guarantees).  The macros keep
 # the GLSL's names for them.
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
-                 ("vec4", "grid"))
+                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
@@ -35,6 +36,9 @@ PARAMS_MACROS = """
 #define u_band u_params.band
 #define u_radiance u_params.radiance
 #define u_grid u_params.grid
+#define u_env_info u_params.env_info
+#define u_water u_params.water
+#define u_sky u_params.sky
 """
 
 
@@ -67,10 +71,13 @@ def get(variant: str = "viewport"):
         info.uniform_buf(0, "GlintParams", "u_params")
         info.sampler(0, "FLOAT_2D", "u_waves")
         info.sampler(1, "FLOAT_3D", "u_table")
+        info.sampler(2, "FLOAT_2D", "u_env")
         info.vertex_in(0, "VEC2", "pos")
         info.fragment_out(0, "VEC4", "out_glint")
         if variant == "data":
             info.fragment_out(1, "VEC4", "out_data")
+            info.fragment_out(2, "VEC4", "out_env")
+            info.fragment_out(3, "VEC4", "out_water")
             info.define("GLINT_DATA")
         info.vertex_source(stage_source("glint_vert.glsl"))
         info.fragment_source(stage_source("glint_frag.glsl"))

@@ -159,8 +159,11 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
                  "normalize", "point_light_radiance", "sun_radiance"},
     "method": {"sample_times", "render", "validate"},  # the renderer passes their results
     "rdf": {"smoothstep", "sym2"},  # GLSL built-ins: smoothstep, mat2
+    # the map is built on the CPU, once per World; the GLSL only looks it up
+    "environment": {"latlong_directions", "row_elevations", "blur_rows", "blur_columns",
+                    "spherical_blur", "horizontal_irradiance", "prefilter", "constant"},
 }
-TWINNED_MODULES = ("waves", "geometry", "arc", "rdf", "table", "method")
+TWINNED_MODULES = ("waves", "geometry", "arc", "rdf", "table", "method", "environment")
 
 
 def test_every_per_pixel_core_function_has_a_glsl_twin():
