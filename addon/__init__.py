@@ -42,7 +42,7 @@ def register():
 def unregister():
     import bpy
 
-    from . import draw, ui
+    from . import draw, ui, world
     from .render import renderer, shader
     if _CLI["handle"] is not None:
         bpy.utils.unregister_cli_command(_CLI["handle"])
@@ -53,3 +53,4 @@ def unregister():
         bpy.utils.unregister_class(cls)
     renderer.RESOURCES.free()
     shader.free()
+    world.free()

@@ -27,6 +27,7 @@ import numpy as np
 from . import __version__, exr
 from . import draw as glint_draw
 from . import scene as glint_scene
+from . import world as glint_world
 from .core.geometry import Camera, pixel_rays
 from .core.method import render as numpy_render
 from .core.table import TABLE_VERSION
@@ -108,6 +109,7 @@ def frame_inputs(scene, frame_number: int):
     if not oceans:
         raise GlintInputError(f"scene '{scene.name}' has no visible Glint ocean; add one with "
                               "Add > Glint > Add Glint Ocean")
+    env = glint_world.environment_map(scene)
     frames = []
     for ocean in oceans:
         if not len(ocean.glint.waves):
@@ -115,15 +117,16 @@ def frame_inputs(scene, frame_number: int):
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
         light = interval_light(ocean, scene, frame_number)
         frames.append(glint_draw.frame_for(ocean, scene, view, projection, width, height,
-                                           light))
+                                           light, env=env))
     return frames
 
 
 def parameter_hash(frames, backend: str, half: bool) -> str:
     """A hash of every input that affects the image."""
     def plain(value):
-        if isinstance(value, np.ndarray):
-            return value.tolist()
+        if isinstance(value, np.ndarray):  # a World map is megabytes: its digest stands in
+            return (value.tolist() if value.size <= 4096
+                    else hashlib.sha256(np.ascontiguousarray(value).tobytes()).hexdigest())
         if hasattr(value, "__dataclass_fields__"):
             return {k: plain(getattr(value, k)) for k in value.__dataclass_fields__}
         if isinstance(value, (list, tuple)):
@@ -149,7 +152,8 @@ def render_frame(frames, backend: str) -> dict:
             out = renderer.render_offscreen(frame)
         else:
             out = numpy_render(frame.waves, cam, frame.light, frame.t0, frame.t1,
-                               frame.settings, frame.frame_time, extent=frame.extent)
+                               frame.settings, frame.frame_time, extent=frame.extent,
+                               env=frame.env, water_color=frame.water_color)
         rays = pixel_rays(cam)
         hit = np.concatenate([rays.hit, np.ones((*rays.hit.shape[:-1], 1))], -1)
         depth = -(hit @ frame.view.T)[..., 2]
@@ -158,18 +162,33 @@ def render_frame(frames, backend: str) -> dict:
             total = out
             continue
         total["glint"] = total["glint"] + out["glint"]
+        if "env" in out:  # the water surfaces are opaque: the nearest one shows
+            nearer = (out["Z"] < total["Z"])[..., None]
+            for name in ("env", "water"):
+                total[name] = np.where(nearer, out[name], total[name])
         total["coverage"] = np.minimum(total["coverage"] + out["coverage"], 1.0)
         total["alpha"] = np.maximum(total["alpha"], out["alpha"])
         total["variance"] = np.maximum(total["variance"], out["variance"])
         total["Z"] = np.minimum(total["Z"], out["Z"])
+    if "env" in total:
+        total["combined"] = total["glint"] + total["env"] + total["water"]
     return total
 
 
 def exr_channels(passes: dict) -> dict:
+    """R, G, B, A: the glint alone (composites made before the water passes keep working);
+    env.*, water.* and combined.* beside it."""
     glint = passes["glint"]
-    return {"R": glint[..., 0], "G": glint[..., 1], "B": glint[..., 2], "A": passes["alpha"],
-            "glint.coverage": passes["coverage"], "glint.variance": passes["variance"],
-            "Z": passes["Z"]}
+    channels = {"R": glint[..., 0], "G": glint[..., 1], "B": glint[..., 2],
+                "A": passes["alpha"], "glint.coverage": passes["coverage"],
+                "glint.variance": passes["variance"], "Z": passes["Z"]}
+    for name in ("env", "water", "combined"):
+        if name in passes:
+            for i, c in enumerate("RGB"):
+                channels[f"{name}.{c}"] = passes[name][..., i]
+    if "combined" in passes:
+        channels["combined.A"] = passes["alpha"]
+    return channels
 
 
 def check_output(path: Path) -> None:

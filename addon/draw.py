@@ -8,12 +8,15 @@ per object and shown in the ocean's panel.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import bpy
 import gpu
 import numpy as np
 from bpy.app.handlers import persistent
 
 from . import scene as glint_scene
+from . import world as glint_world
 from .render import renderer
 
 _STATE = {"handle": None}
@@ -34,26 +37,34 @@ def visible_oceans(scene, view_layer=None):
             if obj.glint.is_ocean and obj.visible_get(view_layer=layer)]
 
 
-def frame_for(obj, scene, view_world, projection, width, height, light=None) -> renderer.Frame:
+def frame_for(obj, scene, view_world, projection, width, height, light=None, env=None,
+              display="GLINT") -> renderer.Frame:
     """The renderer's Frame for an ocean seen through a view (world-space matrices);
-    ``light`` defaults to the ocean's light as it is now."""
+    ``light`` defaults to the ocean's light as it is now; ``env`` is the World's map
+    (None: the glint alone)."""
     waves = glint_scene.ocean_waves(obj)
     light = light or glint_scene.ocean_light(obj, scene)
     t0, t1, frame_time = glint_scene.shutter_interval(obj, scene)
-    view_local = np.asarray(view_world, np.float64) @ np.array(obj.matrix_world, np.float64)
+    world = np.array(obj.matrix_world, np.float64)
+    view_local = np.asarray(view_world, np.float64) @ world
+    if env is not None:  # the map is in world space, the ocean's frame turned about Z
+        env = replace(env, yaw=float(np.arctan2(world[1, 0], world[0, 0])))
     return renderer.Frame(waves, light, t0, t1, glint_scene.ocean_settings(obj), view_local,
                           np.asarray(projection, np.float64), int(width), int(height),
-                          frame_time, glint_scene.ocean_extent(obj), obj.glint.displacement)
+                          frame_time, glint_scene.ocean_extent(obj), obj.glint.displacement,
+                          env, glint_scene.water_color(obj), display)
 
 
 def draw_oceans(scene, view_world, projection, width, height, variant="viewport",
                 view_layer=None):
     """Draw every visible ocean into the bound framebuffer; returns how many were drawn."""
     drawn = 0
+    display = scene.glint.viewport_display
+    env = glint_world.viewport_map(scene) if display == "COMBINED" else None
     for obj in visible_oceans(scene, view_layer):
         try:
-            renderer.draw(frame_for(obj, scene, view_world, projection, width, height),
-                          variant)
+            renderer.draw(frame_for(obj, scene, view_world, projection, width, height,
+                                    env=env, display=display), variant)
         except (ValueError, ReferenceError) as err:
             _ERRORS[obj.name] = str(err)
         else:
@@ -63,9 +74,11 @@ def draw_oceans(scene, view_world, projection, width, height, variant="viewport"
 
 
 def draw_viewport(scene, view_world, projection, width, height, view_layer=None):
-    """What the viewport callback does, callable inside any bound framebuffer:
-    additive premultiplied glint, depth-tested against the scene, no depth writes."""
-    gpu.state.blend_set("ADDITIVE_PREMULT")
+    """What the viewport callback does, callable inside any bound framebuffer: the
+    opaque water (display COMBINED) or the glint added premultiplied over the scene,
+    depth-tested against the scene, no depth writes."""
+    combined = scene.glint.viewport_display == "COMBINED"
+    gpu.state.blend_set("NONE" if combined else "ADDITIVE_PREMULT")
     gpu.state.depth_test_set("LESS_EQUAL")
     gpu.state.depth_mask_set(False)
     try:

@@ -4,7 +4,9 @@ registered and detaches when unregistered, as Blender's hydra_storm add-on does.
 The scripting API (keep these names): ``obj.glint.is_ocean``, ``obj.glint.waves``
 (``amplitude``, ``wavelength``, ``direction``, ``phase``), ``obj.glint.light``,
 ``obj.glint.shutter``, ``obj.glint.shutter_position``, ``obj.glint.displacement``,
-``obj.glint.gravity``, ``obj.glint.antialiasing`` and ``obj.glint.spectrum``.
+``obj.glint.gravity``, ``obj.glint.antialiasing``, ``obj.glint.water_color`` and
+``obj.glint.spectrum``; ``scene.glint.show_viewport``, ``scene.glint.viewport_display``
+and ``scene.glint.environment_resolution``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from bpy.props import (
     CollectionProperty,
     EnumProperty,
     FloatProperty,
+    FloatVectorProperty,
     IntProperty,
     PointerProperty,
 )
@@ -124,6 +127,11 @@ class GlintOcean(AttachedGroup):
                            unit="ACCELERATION", default=9.81, min=0.01, max=1000.0)
     antialiasing: EnumProperty(name="Antialiasing", description="How the glint is antialiased",
                                items=ANTIALIASING_ITEMS, default="FULL_ELLIPTICAL")
+    water_color: FloatVectorProperty(
+        name="Water Color", subtype="COLOR", size=3, min=0.0, max=1.0,
+        default=(0.01, 0.035, 0.045),
+        description="Albedo of the water body: the share of the light entering the water "
+                    "that scatters back out (deep ocean: a few percent, blue-green)")
     spectrum: PointerProperty(type=GlintSpectrum, name="Spectrum")
 
 
@@ -132,6 +140,16 @@ class GlintScene(AttachedGroup):
 
     show_viewport: BoolProperty(name="Show Glint", description="Draw Glint oceans in 3D views",
                                 default=True)
+    viewport_display: EnumProperty(
+        name="Display", description="What the 3D views draw on Glint oceans",
+        items=[("COMBINED", "Water", "The glint, the World reflected and the water's colour"),
+               ("GLINT", "Glint Only", "The light's glint alone, added over the scene")],
+        default="COMBINED")
+    environment_resolution: EnumProperty(
+        name="World Map", description="Rows of the World's lat-long map (columns: twice as "
+        "many); more is sharper in calm water and costs memory and capture time",
+        items=[("128", "128", "256 x 128, 0.7 MB"), ("256", "256", "512 x 256, 2.8 MB"),
+               ("512", "512", "1024 x 512, 11 MB")], default="256")
 
 
 CLASSES = (GlintWave, GlintSpectrum, GlintOcean, GlintScene)

@@ -106,6 +106,16 @@ def shutter_interval(obj, scene, frame=None):
     return start / fps, (start + s) / fps, f / fps
 
 
+def water_color(obj) -> tuple:
+    rho = tuple(float(c) for c in obj.glint.water_color)
+    for c in rho:
+        _finite(c, f"Ocean '{obj.name}': water color")
+    if min(rho) < 0.0 or max(rho) > 1.0:
+        raise GlintInputError(f"Ocean '{obj.name}': water color must be within 0 and 1 (an "
+                              "albedo)")
+    return rho
+
+
 def ocean_settings(obj) -> Settings:
     return Settings(mode=obj.glint.antialiasing)
 
@@ -121,7 +131,7 @@ def problems(obj, scene) -> list[str]:
     """Every reason the ocean would not draw or bake, for the panel."""
     found = []
     for check in (lambda: ocean_waves(obj), lambda: find_light(obj, scene),
-                  lambda: shutter_interval(obj, scene)):
+                  lambda: shutter_interval(obj, scene), lambda: water_color(obj)):
         try:
             check()
         except (GlintInputError, ValueError) as err:

@@ -42,6 +42,7 @@ class GLINT_PT_ocean(ObjectPanel):
         col.prop(props, "shutter_position")
         layout.prop(props, "displacement")
         layout.prop(props, "gravity")
+        layout.prop(props, "water_color")
         layout.label(text=f"Waves ({len(props.waves)})")
         row = layout.row()
         row.template_list("GLINT_UL_waves", "", props, "waves", props, "active_wave", rows=5)
@@ -84,7 +85,12 @@ class GLINT_PT_viewport(bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        layout.prop(context.scene.glint, "show_viewport")
+        settings = context.scene.glint
+        layout.prop(settings, "show_viewport")
+        row = layout.row()
+        row.active = settings.show_viewport
+        row.prop(settings, "viewport_display", expand=True)
+        layout.prop(settings, "environment_resolution")
         layout.operator("glint.add_ocean", icon="MOD_OCEAN")
         layout.operator("glint.bake", icon="RENDER_ANIMATION")
 

@@ -2,15 +2,15 @@
  * reflection distribution, and the water body's colour.  u_env is the
  * prefiltered map's atlas (RGBA32F, width 2 H0): level l in rows
  * [2 H0 - 2 H_l, 2 H0 - H_l), columns [0, 2 H_l).  Lookups interpolate by hand
- * with texelFetch, as env_fetch() does.  u_env_info = (levels, sigma0, 0, 0). */
+ * with texelFetch, as env_fetch() does.  u_env_info = (levels, sigma0, yaw, 0). */
 
 #define MAX_TAPS 8
 
 float fresnel_schlick(float cos_theta); /* method_lib.glsl */
 
-vec2 env_uv(vec3 direction)
+vec2 env_uv(vec3 direction, float yaw)
 {
-  float u = (M_PI - atan(direction.y, direction.x)) / (2.0 * M_PI);
+  float u = (M_PI - atan(direction.y, direction.x) - yaw) / (2.0 * M_PI);
   float v = (0.5 * M_PI - asin(clamp(direction.z, -1.0, 1.0))) / M_PI;
   return vec2(u, v);
 }
@@ -46,7 +46,7 @@ vec3 env_sample(vec3 direction, float sigma)
   float lf = env_level(sigma);
   int l0 = int(floor(lf));
   int l1 = min(l0 + 1, int(u_env_info.x) - 1);
-  vec2 uv = env_uv(direction);
+  vec2 uv = env_uv(direction, u_env_info.z);
   return mix(env_fetch(l0, uv), env_fetch(l1, uv), lf - float(l0));
 }
 

@@ -47,6 +47,7 @@ class EnvMap:
     atlas: np.ndarray
     levels: int
     irradiance: np.ndarray  # (3,) on a horizontal surface, from the upper hemisphere
+    yaw: float = 0.0        # the map's turn about +Z relative to the directions looked up
 
     @property
     def height0(self) -> int:
@@ -70,10 +71,11 @@ class EnvMap:
 
 # -- the map -------------------------------------------------------------------------------
 
-def env_uv(direction):
-    """(u, v) in [0, 1] of unit directions (..., 3): Blender's equirectangular map."""
+def env_uv(direction, yaw=0.0):
+    """(u, v) of unit directions (..., 3) in Blender's equirectangular map, for directions
+    turned by ``yaw`` about +Z (u may leave [0, 1]: lookups wrap it)."""
     x, y, z = direction[..., 0], direction[..., 1], direction[..., 2]
-    u = (np.pi - np.arctan2(y, x)) / (2.0 * np.pi)
+    u = (np.pi - np.arctan2(y, x) - yaw) / (2.0 * np.pi)
     v = (0.5 * np.pi - np.arcsin(np.clip(z, -1.0, 1.0))) / np.pi
     return u, v
 
@@ -201,7 +203,7 @@ def env_sample(env: EnvMap, direction, sigma):
     lf = env_level(env, sigma)
     l0 = np.floor(lf).astype(np.int64)
     l1 = np.minimum(l0 + 1, env.levels - 1)
-    u, v = env_uv(direction)
+    u, v = env_uv(direction, env.yaw)
     t = (lf - l0)[..., None]
     return (1.0 - t) * env_fetch(env, l0, u, v) + t * env_fetch(env, l1, u, v)
 

@@ -70,12 +70,12 @@ class Resources:
         """The environment atlas, re-uploaded only when the map changes (a black texel
         stands in when there is none: the sampler must be bound)."""
         env_map = env_map if env_map is not None else BLACK
-        if self._env is None or self._env_key is not env_map:
+        if self._env is None or self._env_key is not env_map.atlas:
             atlas = np.ascontiguousarray(env_map.atlas, np.float32)
             data = gpu.types.Buffer("FLOAT", atlas.size, atlas.ravel())
             self._env = gpu.types.GPUTexture((atlas.shape[1], atlas.shape[0]),
                                              format="RGBA32F", data=data)
-            self._env_key = env_map
+            self._env_key = env_map.atlas
         return self._env
 
     def table(self, shape):
@@ -219,7 +219,7 @@ def uniforms(frame: Frame):
         [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
         [*light.radiance, 1.0],
         [grid_cell(frame), 0.0, 0.0, 0.0],
-        [env_map.levels, env_map.sigma0, 0.0, 0.0],
+        [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
     ]).astype(np.float32)

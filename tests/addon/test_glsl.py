@@ -115,26 +115,50 @@ def test_blender_scene_through_both_twins(gpu_ready, empty_file):
     np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])
 
 
-def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file):
-    """The viewport's own draw code, with the camera's matrices, depth-tested."""
+def sky_world(color=(0.3, 0.45, 0.7), strength=1.0):
+    world = bpy.data.worlds.new("Sky")
+    if world.node_tree is None:  # Blender 4.x; 5.x gives every new World its nodes
+        world.use_nodes = True
+    bg = world.node_tree.nodes["Background"]
+    bg.inputs["Color"].default_value = (*color, 1.0)
+    bg.inputs["Strength"].default_value = strength
+    return world
+
+
+@pytest.mark.parametrize("display", ["GLINT", "COMBINED"])
+def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display):
+    """The viewport's own draw code, with the camera's matrices, depth-tested: the glint
+    added over the scene, or the opaque combined water (the default)."""
     import gpu
+
+    from addon import world
     make_ocean_scene(empty_file)
+    empty_file.world = sky_world()
+    empty_file.glint.viewport_display = display
     view, proj, w, h = draw.glint_scene.camera_matrices(empty_file)
-    data = renderer.render_offscreen(blender_frame(empty_file))
+    env = world.environment_map(empty_file) if display == "COMBINED" else None
+    ocean = next(o for o in empty_file.objects if o.glint.is_ocean)
+    data = renderer.render_offscreen(draw.frame_for(ocean, empty_file, view, proj, w, h,
+                                                    env=env))
+    expected = data["combined" if display == "COMBINED" else "glint"]
     offscreen = gpu.types.GPUOffScreen(w, h, format="RGBA32F")
     try:
         with offscreen.bind():
             fb = gpu.state.active_framebuffer_get()
-            for depth, expect_glint in ((1.0, True), (0.0, False)):
+            for depth, expect_water in ((1.0, True), (0.0, False)):
                 fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=depth)
                 assert draw.draw_viewport(empty_file, view, proj, w, h) == 1
-                rgb = renderer.read_rgba(fb, w, h)[..., :3]
-                if expect_glint:
-                    np.testing.assert_allclose(rgb, data["glint"], atol=1e-5)
+                rgba = renderer.read_rgba(fb, w, h)
+                if expect_water:
+                    np.testing.assert_allclose(rgba[..., :3], expected, atol=1e-5)
+                    np.testing.assert_array_equal(rgba[..., 3] > 0, display == "COMBINED"
+                                                  and data["alpha"] > 0)
                 else:  # a scene nearer everywhere hides the ocean
-                    assert rgb.max() == 0.0
+                    assert rgba.max() == 0.0
     finally:
         offscreen.free()
+    if display == "COMBINED":  # the sky shows in the water, Fresnel-weighted
+        assert np.median(data["env"][data["alpha"] > 0][:, 2]) > 0.02
 
 
 def test_a_deleted_light_is_reported_not_raised(gpu_ready, empty_file):

@@ -156,7 +156,9 @@ def _non_default(prop):
     if prop.type == "FLOAT":
         lo, hi = prop.soft_min, prop.soft_max
         value = lo + 0.37 * (hi - lo)
-        return value if value != prop.default else lo + 0.61 * (hi - lo)
+        value = value if value != prop.default else lo + 0.61 * (hi - lo)
+        return value if prop.array_length == 0 else tuple(
+            value * (i + 1) / prop.array_length for i in range(prop.array_length))
     return None
 
 
@@ -175,7 +177,9 @@ def test_every_property_survives_saving_and_reopening(empty_file, tmp_path):
             if prop.identifier == "active_wave":
                 value = 2
             setattr(group, prop.identifier, value)
-            expected[(label, prop.identifier)] = getattr(group, prop.identifier)
+            got = getattr(group, prop.identifier)
+            expected[(label, prop.identifier)] = tuple(got) if prop.type == "FLOAT" and \
+                prop.array_length else got
     assert len(expected) >= 22  # every scalar of every group
     path = str(tmp_path / "all.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
@@ -184,7 +188,9 @@ def test_every_property_survives_saving_and_reopening(empty_file, tmp_path):
     groups = {"ocean": obj.glint, "spectrum": obj.glint.spectrum, "wave": obj.glint.waves[1],
               "scene": bpy.context.scene.glint}
     for (label, name), value in expected.items():
-        assert getattr(groups[label], name) == value, (label, name)  # exactly, bit for bit
+        got = getattr(groups[label], name)
+        got = tuple(got) if isinstance(value, tuple) else got
+        assert got == value, (label, name)  # exactly, bit for bit
 
 
 def test_an_ocean_deleted_between_draws_is_simply_gone(gpu_ready, empty_file):

@@ -33,6 +33,8 @@ def build_blend(path, *, camera=True, ocean=True, light=True, waves=True, size=(
     ocean_obj, sun, cam = make_ocean_scene(scene, resolution=size)
     ocean_obj.glint.spectrum.count = 12
     bpy.ops.glint.generate_waves()
+    from tests.addon.test_glsl import sky_world
+    scene.world = sky_world()
     scene.frame_start, scene.frame_end = 1, 4
     if not waves:
         ocean_obj.glint.waves.clear()

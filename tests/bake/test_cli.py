@@ -14,7 +14,9 @@ from addon.bake import output_path, parse_frames
 from addon.scene import GlintInputError
 from tests.bake.conftest import ROOT, build_blend, run_cli
 
-CHANNELS = {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z"}
+CHANNELS = {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z",
+            "env.R", "env.G", "env.B", "water.R", "water.G", "water.B",
+            "combined.R", "combined.G", "combined.B", "combined.A"}
 
 
 def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
@@ -36,6 +38,15 @@ def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
         assert 0 <= cov.min() and cov.max() <= 1 and cov.sum() > 0.05
         assert set(np.unique(channels["A"])) <= {0.0, 1.0}
         assert (channels["Z"][channels["A"] == 0] == 1e10).all()
+        # the water passes: the World's blue sky in the sea, the body's colour, their sum
+        sea = channels["A"] > 0
+        assert (channels["env.B"][sea] > channels["env.R"][sea]).mean() > 0.9
+        assert (channels["water.B"][sea] > 0).mean() > 0.95  # 0 where Fresnel is 1
+        for c in "RGB":
+            np.testing.assert_allclose(channels[f"combined.{c}"], channels[c]
+                                       + channels[f"env.{c}"] + channels[f"water.{c}"],
+                                       rtol=1e-5, atol=1e-7)
+        np.testing.assert_array_equal(channels["combined.A"], channels["A"])
         with OpenEXR.File(str(path)) as raw:
             assert raw.header()["compression"] == OpenEXR.ZIP_COMPRESSION
             # top-first rows: the sea (alpha 1) fills the bottom of the file's rows

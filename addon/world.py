@@ -1,0 +1,196 @@
+"""The scene's World as a prefiltered environment map, built once per World change.
+
+Any World works because Cycles itself evaluates it: a World-only scene seen by
+an equirectangular panorama camera (Blender's lat-long convention, the one
+``core.environment`` uses) renders the World's radiance in every direction, a
+Sky Texture or an HDRI as much as a node graph.  A World of one colour (no
+nodes, or a Background node with nothing linked) skips the render.
+
+The map is cached under a key of everything that shapes the World (its nodes,
+their settings and links, images, the capture size), so a bake renders it once
+and the viewport rebuilds it only after an edit, from a timer, never from
+inside a draw callback.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+import tempfile
+
+import bpy
+import numpy as np
+
+from . import exr
+from .core import environment
+
+_CACHE: dict[str, environment.EnvMap] = {}
+_PENDING: dict[str, str] = {}  # world name -> key a timer will build
+
+
+def _socket_value(socket):
+    value = getattr(socket, "default_value", None)
+    if value is None or isinstance(value, (int, float, str, bool)):
+        return value
+    try:
+        return tuple(value)
+    except TypeError:
+        return repr(value)
+
+
+def _node_state(node):
+    props = []
+    for prop in node.bl_rna.properties:
+        if prop.is_readonly or prop.identifier in {"name", "label", "location", "width",
+                                                    "height", "select", "color"}:
+            continue
+        value = getattr(node, prop.identifier, None)
+        if isinstance(value, bpy.types.Image):
+            value = (value.name, value.filepath, value.is_dirty, tuple(value.size))
+        elif isinstance(value, bpy.types.ID) or value is None:
+            value = getattr(value, "name", None)
+        elif not isinstance(value, (int, float, str, bool)):
+            try:
+                value = tuple(value)
+            except TypeError:
+                value = repr(value)
+        props.append((prop.identifier, value))
+    mapping = getattr(node, "texture_mapping", None)
+    if mapping is not None:  # a texture node's own rotation of an HDRI
+        props.append(("mapping", tuple(mapping.translation), tuple(mapping.rotation),
+                      tuple(mapping.scale), mapping.vector_type))
+    image = getattr(node, "image", None)
+    if image is not None:  # an image edited in place keeps its name: hash what it shows
+        props.append(("image.colorspace", image.colorspace_settings.name))
+    inputs = [(s.identifier, _socket_value(s)) for s in node.inputs if not s.is_linked]
+    return node.bl_idname, node.name, node.mute, props, inputs
+
+
+def world_key(world, height: int) -> str:
+    """A digest of everything that changes the World's radiance, and the capture size."""
+    state = [height]
+    if world is None:
+        state.append(None)
+    elif world.node_tree is None:
+        state.append(tuple(world.color))
+    else:
+        tree = world.node_tree
+        state.append([_node_state(n) for n in sorted(tree.nodes, key=lambda n: n.name)])
+        state.append(sorted((lk.from_node.name, lk.from_socket.identifier, lk.to_node.name,
+                             lk.to_socket.identifier) for lk in tree.links))
+    return hashlib.sha1(repr(state).encode()).hexdigest()
+
+
+def constant_color(world):
+    """The World's radiance when it is one colour everywhere, else None."""
+    if world is None:
+        return (0.0, 0.0, 0.0)
+    if world.node_tree is None:
+        return tuple(world.color)
+    outputs = [n for n in world.node_tree.nodes
+               if n.bl_idname == "ShaderNodeOutputWorld" and n.is_active_output]
+    if not outputs or not outputs[0].inputs["Surface"].is_linked:
+        return (0.0, 0.0, 0.0)
+    source = outputs[0].inputs["Surface"].links[0].from_node
+    if source.bl_idname != "ShaderNodeBackground" or source.mute:
+        return None
+    color, strength = source.inputs["Color"], source.inputs["Strength"]
+    if color.is_linked or strength.is_linked:
+        return None
+    return tuple(strength.default_value * c for c in tuple(color.default_value)[:3])
+
+
+def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
+    """The World's radiance as a (height, 2 height, 3) lat-long image, rendered by Cycles."""
+    scene = bpy.data.scenes.new("GlintWorldCapture")
+    cam_data = bpy.data.cameras.new("GlintWorldCapture")
+    cam = bpy.data.objects.new("GlintWorldCapture", cam_data)
+    folder = tempfile.mkdtemp(prefix="glint_world_")
+    try:
+        cam_data.type = "PANO"
+        cam_data.panorama_type = "EQUIRECTANGULAR"
+        # the panorama's centre column looks along +X, its top row at +Z
+        cam.rotation_euler = (math.pi / 2, 0.0, -math.pi / 2)
+        scene.collection.objects.link(cam)
+        scene.camera = cam
+        scene.world = world
+        scene.render.engine = "CYCLES"
+        scene.cycles.device = "CPU"
+        scene.cycles.samples = samples
+        scene.cycles.use_denoising = False
+        scene.cycles.use_adaptive_sampling = False
+        scene.cycles.pixel_filter_type = "BOX"
+        scene.cycles.filter_width = 1.0
+        scene.render.resolution_x, scene.render.resolution_y = 2 * height, height
+        scene.render.resolution_percentage = 100
+        scene.render.film_transparent = False
+        scene.render.image_settings.file_format = "OPEN_EXR"
+        scene.render.image_settings.color_depth = "32"
+        scene.view_settings.view_transform = "Standard"
+        scene.view_settings.look = "None"
+        scene.view_settings.exposure = 0.0
+        scene.view_settings.gamma = 1.0
+        bpy.ops.render.render(scene=scene.name)
+        path = os.path.join(folder, "world.exr")
+        bpy.data.images["Render Result"].save_render(path, scene=scene)
+        channels, _ = exr.read_channels(path)  # bottom-first; the map is top-first
+        return np.stack([channels[c][::-1] for c in "RGB"], -1).astype(np.float64)
+    finally:
+        bpy.data.scenes.remove(scene)
+        bpy.data.objects.remove(cam)
+        bpy.data.cameras.remove(cam_data)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def build(world, height: int = 256) -> environment.EnvMap:
+    color = constant_color(world)
+    if color is not None:
+        return environment.constant(color)
+    return environment.prefilter(capture(world, height))
+
+
+def environment_map(scene) -> environment.EnvMap:
+    """The scene World's prefiltered map, built now if it is not cached (bake, tests)."""
+    height = int(scene.glint.environment_resolution)
+    key = world_key(scene.world, height)
+    if key not in _CACHE:
+        _CACHE.clear()  # one World at a time: the maps are megabytes
+        _CACHE[key] = build(scene.world, height)
+    return _CACHE[key]
+
+
+def viewport_map(scene) -> environment.EnvMap | None:
+    """The map for drawing: the cached one, a one-colour World at once, or else the last
+    map while a timer builds the new one (a Cycles render cannot run inside a draw)."""
+    height = int(scene.glint.environment_resolution)
+    key = world_key(scene.world, height)
+    if key in _CACHE:
+        return _CACHE[key]
+    color = constant_color(scene.world)
+    if color is not None:
+        return environment_map(scene)
+    if _PENDING.get(scene.name) != key:
+        _PENDING[scene.name] = key
+        bpy.app.timers.register(lambda name=scene.name: _build_later(name), first_interval=0.2)
+    return next(iter(_CACHE.values()), None)
+
+
+def _build_later(scene_name):
+    _PENDING.pop(scene_name, None)
+    scene = bpy.data.scenes.get(scene_name)
+    if scene is not None:
+        try:
+            environment_map(scene)
+        except Exception as err:  # a timer must not raise into Blender's event loop
+            from .draw import _ERRORS, VIEWPORT_KEY
+            _ERRORS[VIEWPORT_KEY] = f"Glint could not capture the World: {err}"
+        from .draw import tag_redraw
+        tag_redraw()
+    return None
+
+
+def free():
+    _CACHE.clear()
+    _PENDING.clear()
