@@ -76,8 +76,10 @@ def mirror_material(waves, origin_phase_node_value, fresnel=True):
     return mat, time
 
 
-def render_cycles(scene, ocean, waves, t0, t1, subframes=8, samples=256, fresnel=True):
-    """Mean of ``subframes`` Cycles renders across [t0, t1]: (H, W, 3), bottom row first."""
+def render_cycles(scene, ocean, waves, t0, t1, subframes=8, samples=256, fresnel=True,
+                  world=None):
+    """Mean of ``subframes`` Cycles renders across [t0, t1]: (H, W, 3), bottom row first.
+    The World is black unless ``world`` is given (then lights are switched off)."""
     mat, time = mirror_material(waves, t0, fresnel)
     ocean.data.materials.clear()
     ocean.data.materials.append(mat)
@@ -90,9 +92,15 @@ def render_cycles(scene, ocean, waves, t0, t1, subframes=8, samples=256, fresnel
     scene.cycles.filter_width = 1.0
     scene.cycles.max_bounces = 1
     scene.render.film_transparent = False
-    world = bpy.data.worlds.new("Black")
-    world.use_nodes = True
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    if world is None:
+        world = bpy.data.worlds.new("Black")
+        if world.node_tree is None:
+            world.use_nodes = True
+        world.node_tree.nodes["Background"].inputs["Strength"].default_value = 0.0
+    else:
+        for obj in scene.objects:
+            if obj.type == "LIGHT":
+                obj.hide_render = True
     scene.world = world
     scene.render.image_settings.file_format = "OPEN_EXR"
     scene.render.image_settings.color_depth = "32"

@@ -1,0 +1,150 @@
+"""The World in the water: its capture, its cache key and the environment pass against
+Cycles.
+
+Measured here (64x36, 30 degree view, Nishita sky without its sun disc, Fresnel off
+in both so that only the reflection is compared): a flat mirror agrees with Cycles
+to a relative L2 of 0.4 % (Cycles' 1-pixel box filter against Glint's point sample
+of a smooth sky).  On an 8-wave sea (8 subframes x 64 samples) the brute-force env
+reference is within 7 % of Cycles (Cycles' noise, its discrete subframes and its
+rays that dive under the sea) and 1 % in sum; Glint within 15 % and 3 % in sum,
+point sampling 20 %: what separates Glint from the reference is the method's
+Gaussian model of few aliasing waves (README, accuracy).
+"""
+
+import bpy
+import numpy as np
+import pytest
+
+from addon import bake, world
+from addon.core import environment, relative_l2
+from addon.render import renderer
+from tests.addon.conftest import make_ocean_scene
+from tests.bake.cycles_ref import render_cycles
+
+
+def sky_texture_world():
+    w = bpy.data.worlds.new("Nishita")
+    if w.node_tree is None:
+        w.use_nodes = True
+    sky = w.node_tree.nodes.new("ShaderNodeTexSky")
+    sky.sun_disc = False
+    w.node_tree.links.new(sky.outputs[0], w.node_tree.nodes["Background"].inputs["Color"])
+    return w, sky
+
+
+def image_world(pixels):
+    """An Environment Texture world showing a float image (H, W, 3), top row first."""
+    h, w_ = pixels.shape[:2]
+    image = bpy.data.images.new("Known", w_, h, float_buffer=True)
+    image.colorspace_settings.name = "Non-Color"
+    rgba = np.concatenate([pixels[::-1], np.ones((h, w_, 1))], -1)  # Blender: bottom first
+    image.pixels = rgba.astype(np.float32).ravel()
+    w = bpy.data.worlds.new("Image")
+    if w.node_tree is None:
+        w.use_nodes = True
+    tex = w.node_tree.nodes.new("ShaderNodeTexEnvironment")
+    tex.image = image
+    tex.interpolation = "Closest"
+    w.node_tree.links.new(tex.outputs[0], w.node_tree.nodes["Background"].inputs["Color"])
+    return w
+
+
+def test_capture_reproduces_an_environment_texture(empty_file):
+    """An HDRI's own pixels come back in the core's convention (orientation included)."""
+    rng = np.random.default_rng(4)
+    pixels = np.repeat(np.repeat(rng.random((8, 16, 3)), 8, 0), 8, 1)  # blocks of 8x8
+    got = world.capture(image_world(pixels), height=64, samples=4)
+    inner = np.zeros((64, 128), bool)
+    inner[2:-2] = True
+    inner &= (np.arange(128) % 8 != 0)[None, :] & (np.arange(128) % 8 != 7)[None, :]
+    inner &= (np.arange(64) % 8 != 0)[:, None] & (np.arange(64) % 8 != 7)[:, None]
+    np.testing.assert_allclose(got[inner], pixels[inner], atol=1e-4)
+
+
+def test_one_colour_worlds_skip_the_render(empty_file, monkeypatch):
+    monkeypatch.setattr(world, "capture", lambda *a, **k: pytest.fail("rendered"))
+    w = bpy.data.worlds.new("Grey")
+    if w.node_tree is None:
+        w.use_nodes = True
+    bg = w.node_tree.nodes["Background"]
+    bg.inputs["Color"].default_value = (0.2, 0.4, 0.6, 1.0)
+    bg.inputs["Strength"].default_value = 2.0
+    empty_file.world = w
+    env = world.environment_map(empty_file)
+    np.testing.assert_allclose(env.irradiance, np.pi * np.array([0.4, 0.8, 1.2]), rtol=1e-6)
+    empty_file.world = None
+    assert world.environment_map(empty_file).irradiance.max() == 0.0
+
+
+def test_the_map_is_rebuilt_only_when_the_world_changes(empty_file, monkeypatch):
+    w, sky = sky_texture_world()
+    empty_file.world = w
+    empty_file.glint.environment_resolution = "128"
+    built = []
+    real = world.capture
+    monkeypatch.setattr(world, "capture", lambda *a, **k: built.append(1) or real(*a, **k))
+    first = world.environment_map(empty_file)
+    empty_file.frame_set(5)
+    assert world.environment_map(empty_file) is first and len(built) == 1
+    sky.sun_elevation = 0.3
+    assert world.environment_map(empty_file) is not first and len(built) == 2
+    w.node_tree.nodes["Background"].inputs["Strength"].default_value = 2.0
+    world.environment_map(empty_file)
+    assert len(built) == 3
+
+
+@pytest.fixture
+def sky_sea(registered):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    ocean, sun, cam = make_ocean_scene(scene, resolution=(64, 36))
+    cam.rotation_euler = (float(np.radians(60.0)), 0.0, float(-np.pi / 2))
+    scene.world, _ = sky_texture_world()
+    return scene, ocean
+
+
+def glint_env(scene, ocean):
+    from dataclasses import replace
+    frame = bake.frame_inputs(scene, 240)[0]
+    frame = replace(frame, settings=replace(frame.settings, fresnel=False))
+    return frame, renderer.render_offscreen(frame)["env"]
+
+
+def test_flat_sea_reflects_the_sky_as_cycles_does(gpu_ready, sky_sea):
+    scene, ocean = sky_sea
+    for wave in ocean.glint.waves:
+        wave.amplitude = 0.0
+    frame, env = glint_env(scene, ocean)
+    cyc = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, subframes=1,
+                        samples=16, fresnel=False, world=scene.world)
+    err = relative_l2(env, cyc)
+    print(f"\nflat mirror env vs Cycles: rel L2 {err:.4f}")
+    assert err < 0.01
+
+
+def test_wavy_sea_reflects_the_sky_as_cycles_does(gpu_ready, sky_sea):
+    from dataclasses import replace
+
+    from addon.core import Camera, render
+    from addon.core.reference import environment_reference
+    scene, ocean = sky_sea
+    ocean.glint.spectrum.count, ocean.glint.spectrum.wave_scale_min = 8, 0.5
+    bpy.ops.glint.generate_waves()
+    frame, env = glint_env(scene, ocean)
+    cam = Camera(frame.view, frame.projection, frame.width, frame.height)
+    cyc = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, subframes=8,
+                        samples=64, fresnel=False, world=scene.world)
+    ref = environment_reference(frame.waves, cam, frame.t0, frame.t1, frame.env, spatial=16,
+                                fresnel=False)
+    point = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                   replace(frame.settings, mode="OFF"), env=frame.env)["env"]
+    errors = {name: relative_l2(img, cyc) for name, img in
+              (("reference", ref), ("glint", env), ("point", point))}
+    ratio = env.sum() / cyc.sum()
+    print(f"\nenv vs Cycles, rel L2: {errors}; Glint / Cycles sum {ratio:.4f}")
+    # the brute force agrees with Cycles: the capture, the map and the units are right
+    assert errors["reference"] < 0.1 and abs(ref.sum() / cyc.sum() - 1) < 0.02
+    # Glint's own error is the method's (few aliasing waves), below point sampling's
+    assert errors["glint"] < 0.2 and errors["glint"] < errors["point"]
+    assert abs(ratio - 1) < 0.05
+    assert isinstance(frame.env, environment.EnvMap)
