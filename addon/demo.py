@@ -5,8 +5,10 @@ own command line (Glint, then point sampling for comparison), then writes:
 
     out/demo/glint/glint_####.exr   the Glint frames (the product)
     out/demo/point/point_####.exr   point sampling, for comparison
-    out/demo/compare.png            point sampling | Glint, first frame
-    out/demo/frames.png             contact sheet: each row a frame, point | Glint
+    out/demo/compare.png            point sampling | Glint, first frame: the water
+                                    (combined pass: glint, sky reflection, water colour)
+    out/demo/glint.png              the same, the glint pass alone
+    out/demo/frames.png             contact sheet of the water: each row a frame
 
 A rerun skips frames that are up to date.
 """
@@ -25,6 +27,26 @@ from .preview import side_by_side, stack, tone_map, write_png
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def pass_rgb(channels, prefix):
+    return np.stack([channels[prefix + c] for c in "RGB"], -1)
+
+
+def sky_behind():
+    """The World as the scene camera sees it (bottom-first), to fill the previews where
+    there is no sea: the bake leaves those pixels transparent, as it should."""
+    import bpy
+
+    from . import scene as glint_scene
+    from . import world
+    from .core.environment import env_sample
+    from .core.geometry import Camera, normalize, pixel_rays
+    scene = bpy.context.scene
+    view, projection, width, height = glint_scene.camera_matrices(scene)
+    rays = pixel_rays(Camera(view, projection, width, height))
+    env = world.environment_map(scene, height=256)  # the add-on is unregistered by now
+    return env_sample(env, normalize(rays.direction), 0.0)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m addon.demo", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -32,7 +54,10 @@ def main(argv=None) -> int:
     parser.add_argument("--frames", default="1-8")
     parser.add_argument("--out", default="out/demo")
     parser.add_argument("--backend", choices=("gpu", "numpy"), default="gpu")
-    parser.add_argument("--exposure", type=float, default=0.05)
+    parser.add_argument("--exposure", type=float, default=0.6,
+                        help="exposure of the water previews")
+    parser.add_argument("--glint-exposure", type=float, default=0.05,
+                        help="exposure of the glint-only preview")
     args = parser.parse_args(argv)
     out = Path(args.out).resolve()
     runs = (("glint", "FULL_ELLIPTICAL"), ("point", "OFF"))
@@ -42,24 +67,29 @@ def main(argv=None) -> int:
                            "--out", str(out / name / f"{name}_####.exr")])
         if status != cli.EXIT_OK:
             return status
-    rows = []
+    rows, glint_rows = [], []
+    background = sky_behind()
     for glint_path in sorted((out / "glint").glob("glint_*.exr")):
         point_path = out / "point" / glint_path.name.replace("glint_", "point_")
         if not point_path.exists():
             continue
-        pair = []
+        water, glint = [], []
         for path in (point_path, glint_path):
             channels, _ = exr.read_channels(path)
-            rgb = np.stack([channels["R"], channels["G"], channels["B"]], -1)
-            pair.append(tone_map(rgb, args.exposure))
-        rows.append(side_by_side(pair))
+            over = pass_rgb(channels, "combined.") + (1.0 - channels["A"][..., None]) * background
+            water.append(tone_map(over, args.exposure, reinhard=True))
+            glint.append(tone_map(pass_rgb(channels, ""), args.glint_exposure))
+        rows.append(side_by_side(water))
+        glint_rows.append(side_by_side(glint))
     if not rows:
         print("glint demo: no frames were baked", file=sys.stderr)
         return cli.EXIT_FAILED
     write_png(out / "compare.png", rows[0])
+    write_png(out / "glint.png", glint_rows[0])
     write_png(out / "frames.png", stack(rows))
     print(f"glint demo: EXRs in {out / 'glint'} (point sampling in {out / 'point'}); "
-          f"previews {out / 'compare.png'} and {out / 'frames.png'} (left: point sampling, "
+          f"previews {out / 'compare.png'}, {out / 'glint.png'} and {out / 'frames.png'} "
+          "(left: point sampling, "
           "right: Glint)")
     return cli.EXIT_OK
 

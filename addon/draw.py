@@ -26,6 +26,11 @@ _ERRORS: dict[str, str] = {}
 VIEWPORT_KEY = "<viewport>"  # a failure of the whole callback, not of one ocean
 
 
+def report_viewport_error(message: str) -> None:
+    """A failure of the viewport as a whole, shown in every ocean's panel."""
+    _ERRORS[VIEWPORT_KEY] = message
+
+
 def errors_for(obj) -> list[str]:
     """The ocean's own drawing problem and any failure of the viewport callback."""
     return [m for m in (_ERRORS.get(obj.name), _ERRORS.get(VIEWPORT_KEY)) if m]
@@ -99,7 +104,7 @@ def viewport_callback():
                       np.array(region_data.window_matrix), region.width, region.height,
                       context.view_layer)
     except Exception as err:  # a draw callback must never take the viewport down
-        _ERRORS[VIEWPORT_KEY] = f"Glint viewport drawing failed: {err}"
+        report_viewport_error(f"Glint viewport drawing failed: {err}")
 
 
 def tag_redraw():

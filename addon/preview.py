@@ -11,9 +11,11 @@ from pathlib import Path
 import numpy as np
 
 
-def tone_map(linear, exposure=1.0):
-    """Scene-linear RGB to 8-bit sRGB-ish: exposure, clip, gamma 2.2."""
-    x = np.clip(np.asarray(linear, np.float64) * exposure, 0.0, 1.0) ** (1.0 / 2.2)
+def tone_map(linear, exposure=1.0, reinhard=False):
+    """Scene-linear RGB to 8-bit sRGB-ish: exposure, clip (or Reinhard's x / (1 + x) for
+    a bright sky), gamma 2.2."""
+    x = np.maximum(np.asarray(linear, np.float64) * exposure, 0.0)
+    x = np.clip(x / (1.0 + x) if reinhard else x, 0.0, 1.0) ** (1.0 / 2.2)
     return (x * 255.0 + 0.5).astype(np.uint8)
 
 

@@ -145,15 +145,25 @@ def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
 
 
 def build(world, height: int = 256) -> environment.EnvMap:
+    from .scene import GlintInputError
     color = constant_color(world)
     if color is not None:
         return environment.constant(color)
-    return environment.prefilter(capture(world, height))
+    try:
+        latlong = capture(world, height)
+    except (RuntimeError, OSError) as err:  # no Cycles in this build, a full disk...
+        raise GlintInputError(f"could not capture the World '{world.name}' with Cycles: "
+                              f"{err}") from err
+    try:
+        return environment.prefilter(latlong)
+    except ValueError as err:
+        raise GlintInputError(f"World '{world.name}': {err}") from err
 
 
-def environment_map(scene) -> environment.EnvMap:
-    """The scene World's prefiltered map, built now if it is not cached (bake, tests)."""
-    height = int(scene.glint.environment_resolution)
+def environment_map(scene, height: int | None = None) -> environment.EnvMap:
+    """The scene World's prefiltered map, built now if it is not cached (bake, tests);
+    ``height`` defaults to the scene's World Map setting."""
+    height = int(scene.glint.environment_resolution) if height is None else height
     key = world_key(scene.world, height)
     if key not in _CACHE:
         _CACHE.clear()  # one World at a time: the maps are megabytes
@@ -184,8 +194,8 @@ def _build_later(scene_name):
         try:
             environment_map(scene)
         except Exception as err:  # a timer must not raise into Blender's event loop
-            from .draw import _ERRORS, VIEWPORT_KEY
-            _ERRORS[VIEWPORT_KEY] = f"Glint could not capture the World: {err}"
+            from .draw import report_viewport_error
+            report_viewport_error(f"Glint could not capture the World: {err}")
         from .draw import tag_redraw
         tag_redraw()
     return None

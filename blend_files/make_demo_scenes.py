@@ -61,6 +61,28 @@ def add_light(scene, kind, name, location=(0, 0, 0), rotation_deg=(0, 0, 0), **d
     return light
 
 
+def sky_world(elevation_deg, azimuth_deg):
+    """A Nishita sky with its sun at (elevation, azimuth from +X), the disc left to the
+    Glint light so the sun is not counted twice."""
+    world = bpy.data.worlds.new("Sky")
+    if world.node_tree is None:
+        world.use_nodes = True
+    sky = world.node_tree.nodes.new("ShaderNodeTexSky")
+    sky.sun_disc = False
+    sky.sun_elevation = math.radians(elevation_deg)
+    sky.sun_rotation = math.radians(azimuth_deg - 90.0)  # rotation 0 puts the sun at +Y
+    world.node_tree.links.new(sky.outputs[0], world.node_tree.nodes["Background"].inputs[0])
+    return world
+
+
+def plain_world(color):
+    world = bpy.data.worlds.new("Night")
+    if world.node_tree is None:
+        world.use_nodes = True
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (*color, 1.0)
+    return world
+
+
 def sunset_glitter():
     scene = base_scene("Sunset", (0.0, 0.0, 8.0), (85.0, 0.0, -90.0))
     add_ocean(2000.0, wind_velocity=9.0, wave_scale_min=0.06, wave_scale_max=60.0, spread=0.7,
@@ -68,6 +90,7 @@ def sunset_glitter():
     # a sun 5 degrees above the horizon, straight ahead (+X): local +Z towards it
     add_light(scene, "SUN", "Sun", rotation_deg=(0.0, 85.0, 0.0), angle=math.radians(1.0),
               energy=4.0, color=(1.0, 0.75, 0.5))
+    scene.world = sky_world(5.0, 0.0)
     return scene
 
 
@@ -77,6 +100,7 @@ def moonlit_harbour():
               count=24, random_seed=11)
     add_light(scene, "POINT", "Moon", location=(300.0, 10.0, 40.0), energy=5e7,
               shadow_soft_size=12.0, color=(0.8, 0.85, 1.0))
+    scene.world = plain_world((0.004, 0.006, 0.012))
     return scene
 
 
@@ -92,6 +116,7 @@ def moving_light():
     for fcurve in fcurves(light):  # constant speed
         for key in fcurve.keyframe_points:
             key.interpolation = "LINEAR"
+    scene.world = sky_world(20.0, 180.0)
     return scene
 
 

@@ -83,3 +83,19 @@ def grazing() -> Scene:
 
 
 SCENES = {"calm": calm, "glitter": glitter, "moving_light": moving_light, "grazing": grazing}
+
+SKY_LOBE = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+
+
+def sky(d):
+    """A smooth analytic sky for the environment pass: a broad glow, a bright band along
+    the horizon and a gradient (radiance RGB of unit directions (..., 3))."""
+    return np.stack([0.2 + np.exp(8.0 * (d @ SKY_LOBE - 1.0)),
+                     0.4 + 0.6 * np.exp(-(d[..., 2] / 0.3) ** 2),
+                     0.5 + 0.5 * d[..., 2]], -1)
+
+
+def sky_map(height=128):
+    """``sky`` as a prefiltered map."""
+    from .environment import latlong_directions, prefilter
+    return prefilter(sky(latlong_directions(height)))

@@ -14,9 +14,8 @@ import pytest
 from addon.core import Settings, rdf, render
 from addon.core import environment as env_mod
 from addon.core.geometry import pixel_rays
-from addon.core.scenes import SCENES
+from addon.core.scenes import SCENES, sky
 from addon.render import renderer
-from tests.core.test_environment import sky
 
 SIZE = (96, 54)
 WATER = (0.02, 0.05, 0.06)

@@ -97,7 +97,7 @@ def test_the_map_is_rebuilt_only_when_the_world_changes(empty_file, monkeypatch)
 def sky_sea(registered):
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    ocean, sun, cam = make_ocean_scene(scene, resolution=(64, 36))
+    ocean, _, cam = make_ocean_scene(scene, resolution=(64, 36))
     cam.rotation_euler = (float(np.radians(60.0)), 0.0, float(-np.pi / 2))
     scene.world, _ = sky_texture_world()
     return scene, ocean

@@ -31,7 +31,7 @@ import gpu
 import numpy as np
 
 from addon.core import Settings, reference, relative_l2
-from addon.core.scenes import SCENES
+from addon.core.scenes import SCENES, sky_map
 from addon.preview import side_by_side, tone_map, write_png
 from addon.render import renderer
 from addon.render.context import ensure_gpu
@@ -53,31 +53,30 @@ GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL
          "temporal_only": Settings("TEMPORAL")}
 
 
-def frame_of(scene, settings, size):
+def frame_of(scene, settings, size, env=None):
     cam = scene.camera(*size)
     return renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
-                          cam.projection, *size)
+                          cam.projection, *size, env=env)
 
 
-def method_frames(scene, name, size):
+def method_frames(scene, name, size, env=None):
     """The draws one frame of a method takes: one for Glint's modes, N^2 M to supersample."""
     if name in GLINT:
-        return [frame_of(scene, GLINT[name], size)]
+        return [frame_of(scene, GLINT[name], size, env)]
     n, m = (int(v) for v in name[3:].split("x")[::2])  # ss_NxNxM
-    return renderer.supersample_frames(frame_of(scene, Settings("OFF"), size), n, m)
+    return renderer.supersample_frames(frame_of(scene, Settings("OFF"), size, env), n, m)
 
 
-def frame_ms(scene, name, size, runs):
+def frame_ms(scene, name, size, runs, env=None):
     """Median milliseconds of one frame of a method: its passes' draws, then one readback.
 
     A pass is timed as a draw synchronised by a one-pixel read; the frame's full float
     readback is timed once, as supersampling accumulates on the GPU and reads once too.
     """
-    frames = method_frames(scene, name, size)
+    frames = method_frames(scene, name, size, env)
     w, h = size
-    tex = gpu.types.GPUTexture((w, h), format="RGBA32F")
-    tex2 = gpu.types.GPUTexture((w, h), format="RGBA32F")
-    fb = gpu.types.GPUFrameBuffer(color_slots=(tex, tex2))
+    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(
+        gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)))
     draws, reads = [], []
     with fb.bind():
         renderer.draw(frames[0], "data")  # compile and upload outside the timing
@@ -87,8 +86,8 @@ def frame_ms(scene, name, size, runs):
             renderer.draw(frames[0], "data")
             fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
             middle = time.perf_counter()
-            renderer.read_rgba(fb, w, h, 0)
-            renderer.read_rgba(fb, w, h, 1)
+            for slot in range(2 if env is None else 4):
+                renderer.read_rgba(fb, w, h, slot)
             draws.append(middle - start)
             reads.append(time.perf_counter() - middle)
     return 1000.0 * (len(frames) * float(np.median(draws)) + float(np.median(reads)))
@@ -105,6 +104,38 @@ def reference_flicker(refs, stderr):
     total = sum(np.sum((b - a) ** 2) - np.sum(sa**2) - np.sum(sb**2)
                 for a, b, sa, sb in zip(refs, refs[1:], stderr, stderr[1:], strict=False))
     return float(np.sqrt(max(total, 0.0)))
+
+
+ENV_REFERENCE = (16, 4)  # supersampling of the env pass's reference: N x N x M
+
+
+def environment_entry(base, cfg) -> dict:
+    """The environment pass (analytic sky): its error against a 16x16x4 supersampled
+    reference (mirror samples of the map's level 0, the brute force's estimator), the
+    methods' frame times with the pass, and Glint's cost of adding it."""
+    env = sky_map(256)
+    size = cfg["error"]
+    n, m = ENV_REFERENCE
+    ref = renderer.render_accumulated(renderer.supersample_frames(
+        frame_of(base, Settings("OFF"), size, env), n, m))["env"]
+    names = ["point", "glint_full", "glint_full_elliptical"] + [
+        f"ss_{k}x{k}x{j}" for k in cfg["ss"] for j in cfg["ss"]]
+    out = {"reference": f"ss_{n}x{n}x{m}", "methods": {}}
+    for name in names:
+        img = renderer.render_accumulated(method_frames(base, name, size, env))["env"]
+        out["methods"][name] = {"rel_l2_env": relative_l2(img, ref),
+                                "ms_per_frame": frame_ms(base, name, cfg["timing"],
+                                                         cfg["runs"], env)}
+    glint = out["methods"]["glint_full_elliptical"]
+    without = frame_ms(base, "glint_full_elliptical", cfg["timing"], cfg["runs"])
+    out["glint_ms_without_env"] = without
+    out["env_cost_ms"] = glint["ms_per_frame"] - without
+    ss = sorted((v["ms_per_frame"], k) for k, v in out["methods"].items()
+                if k.startswith("ss_") and v["rel_l2_env"] <= glint["rel_l2_env"])
+    out["equal_error"] = ({"supersampling": ss[0][1], "speedup": ss[0][0] / glint["ms_per_frame"]}
+                          if ss else {"supersampling": "none reaches Glint's env error"})
+    out["env_map_bytes"] = env.nbytes
+    return out
 
 
 def run(config_name: str) -> dict:
@@ -162,12 +193,18 @@ def run(config_name: str) -> dict:
             images[name] = beauty[0]
         entry["methods_seconds"] = time.perf_counter() - stage
         print(f"{scene_name}: methods {entry['methods_seconds']:.0f} s", flush=True)
+        stage = time.perf_counter()
+        entry["environment"] = environment_entry(base, cfg)
+        print(f"{scene_name}: environment {time.perf_counter() - stage:.0f} s", flush=True)
         summary["scenes"][scene_name] = entry
         strips.append((scene_name, [ref_beauty[0], images["point"],
                                     images[f"ss_{cfg['ss'][-1]}x{cfg['ss'][-1]}x{cfg['ss'][-1]}"],
                                     images["glint_full_elliptical"]]))
     summary["memory"] = {"table_bytes": renderer.RESOURCES.table_bytes,
+                         "env_map_bytes": renderer.RESOURCES.env_bytes,
                          "framebuffer_bytes_at_timing_size": 2 * 16 * cfg["timing"][0]
+                         * cfg["timing"][1],
+                         "framebuffer_bytes_with_env": 4 * 16 * cfg["timing"][0]
                          * cfg["timing"][1]}
     summary["headline"] = headline(summary)
     summary["seconds"] = time.perf_counter() - started
@@ -264,6 +301,21 @@ def report(summary) -> str:
                      f"{m['point']['rel_l2_coverage']:.2f} | "
                      f"{h['overhead_vs_point'][scene]:.2f} | {speed} | "
                      f"{h['flicker_ratio'][scene]:.2f} |")
+    lines += ["", "Environment pass (an analytic sky; reference: "
+              f"{ENV_REFERENCE[0]}x{ENV_REFERENCE[0]}x{ENV_REFERENCE[1]} supersampling):", "",
+              "| scene | Glint env rel L2 | point | cheapest supersampling at Glint's error | "
+              "env cost (ms) | Glint ms with / without env |", "|---|---|---|---|---|---|"]
+    for scene, entry in summary["scenes"].items():
+        e = entry.get("environment")
+        if e is None:
+            continue
+        g, eq = e["methods"]["glint_full_elliptical"], e["equal_error"]
+        eq_text = (f"{eq['supersampling']} ({eq['speedup']:.1f}x Glint's time)"
+                   if "speedup" in eq else eq["supersampling"])
+        lines.append(f"| {scene} | {g['rel_l2_env']:.3f} | "
+                     f"{e['methods']['point']['rel_l2_env']:.3f} | {eq_text} | "
+                     f"{e['env_cost_ms']:.1f} | {g['ms_per_frame']:.1f} / "
+                     f"{e['glint_ms_without_env']:.1f} |")
     lines += ["", "![error against time](error_vs_time.png)", "",
               "Per method and scene: see summary.json (relative L2 of coverage and beauty, "
               "HDR-FLIP of the first frame, flicker ratio, ms per frame, passes).", ""]

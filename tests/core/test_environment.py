@@ -5,24 +5,15 @@ import numpy as np
 import pytest
 
 from addon.core import environment as env_mod
-from addon.core import relative_l2, render
+from addon.core import relative_l2, render, scenes
 from addon.core.arc import perpendicular, rotate_about
 from addon.core.method import Settings, fresnel_schlick
 from addon.core.reference import environment_reference
-from addon.core.scenes import SCENES, sun
-
-LOBE = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
-
-
-def sky(d):
-    """A smooth analytic sky: a broad lobe, a horizon band and a gradient."""
-    return np.stack([0.2 + np.exp(8.0 * (d @ LOBE - 1.0)),
-                     0.4 + 0.6 * np.exp(-(d[..., 2] / 0.3) ** 2),
-                     0.5 + 0.5 * d[..., 2]], -1)
+from addon.core.scenes import SCENES, sky, sun
 
 
 def sky_map(height=256):
-    return env_mod.prefilter(sky(env_mod.latlong_directions(height)))
+    return scenes.sky_map(height)
 
 
 def tangent_frame(d):
