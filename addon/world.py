@@ -102,6 +102,25 @@ def constant_color(world):
     return tuple(strength.default_value * c for c in tuple(color.default_value)[:3])
 
 
+def linear_cycles(scene, samples: int) -> None:
+    """Cycles on the CPU writing scene-linear float EXRs: no denoiser, no adaptive stop,
+    a 1-pixel box filter, an opaque film and no view transform."""
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+    scene.cycles.use_adaptive_sampling = False
+    scene.cycles.pixel_filter_type = "BOX"
+    scene.cycles.filter_width = 1.0
+    scene.render.film_transparent = False
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_depth = "32"
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+
+
 def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
     """The World's radiance as a (height, 2 height, 3) lat-long image, rendered by Cycles."""
     scene = bpy.data.scenes.new("GlintWorldCapture")
@@ -116,22 +135,9 @@ def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
         scene.collection.objects.link(cam)
         scene.camera = cam
         scene.world = world
-        scene.render.engine = "CYCLES"
-        scene.cycles.device = "CPU"
-        scene.cycles.samples = samples
-        scene.cycles.use_denoising = False
-        scene.cycles.use_adaptive_sampling = False
-        scene.cycles.pixel_filter_type = "BOX"
-        scene.cycles.filter_width = 1.0
+        linear_cycles(scene, samples)
         scene.render.resolution_x, scene.render.resolution_y = 2 * height, height
         scene.render.resolution_percentage = 100
-        scene.render.film_transparent = False
-        scene.render.image_settings.file_format = "OPEN_EXR"
-        scene.render.image_settings.color_depth = "32"
-        scene.view_settings.view_transform = "Standard"
-        scene.view_settings.look = "None"
-        scene.view_settings.exposure = 0.0
-        scene.view_settings.gamma = 1.0
         bpy.ops.render.render(scene=scene.name)
         path = os.path.join(folder, "world.exr")
         bpy.data.images["Render Result"].save_render(path, scene=scene)

@@ -9,6 +9,8 @@ shutter interval with a 1-pixel box filter.
 import bpy
 import numpy as np
 
+from addon.world import linear_cycles
+
 
 def _math(nodes, links, op, a, b=None):
     node = nodes.new("ShaderNodeMath")
@@ -83,15 +85,8 @@ def render_cycles(scene, ocean, waves, t0, t1, subframes=8, samples=256, fresnel
     mat, time = mirror_material(waves, t0, fresnel)
     ocean.data.materials.clear()
     ocean.data.materials.append(mat)
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = samples
-    scene.cycles.use_denoising = False
-    scene.cycles.use_adaptive_sampling = False
-    scene.cycles.pixel_filter_type = "BOX"
-    scene.cycles.filter_width = 1.0
+    linear_cycles(scene, samples)
     scene.cycles.max_bounces = 1
-    scene.render.film_transparent = False
     if world is None:
         world = bpy.data.worlds.new("Black")
         if world.node_tree is None:
@@ -102,10 +97,6 @@ def render_cycles(scene, ocean, waves, t0, t1, subframes=8, samples=256, fresnel
             if obj.type == "LIGHT":
                 obj.hide_render = True
     scene.world = world
-    scene.render.image_settings.file_format = "OPEN_EXR"
-    scene.render.image_settings.color_depth = "32"
-    scene.view_settings.view_transform = "Standard"
-    scene.view_settings.look = "None"
     for obj in scene.objects:
         if obj.type == "LIGHT":
             obj.visible_camera = False
