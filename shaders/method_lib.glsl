@@ -8,6 +8,11 @@
 #define FLAG_LIGHT_MOVES 32
 #define FLAG_ENV 64
 #define FLAG_COMBINED 128
+#define FLAG_CULL 256      /* no trigonometry for a wave that aliases at this pixel */
+#define FLAG_STATIC 512    /* both ends of the interval at one time: one wave sum */
+#define FLAG_EARLY_OUT 1024
+#define FLAG_NO_GLINT 2048 /* the light is below the horizon: coverage 0 */
+#define SUPPORT_K_EARLY 5.0
 #define COVARIANCE_EPS 1e-14
 #define WATER_F0 0.020373
 
@@ -38,9 +43,23 @@ float fresnel_schlick(float cos_theta)
   return WATER_F0 + (1.0 - WATER_F0) * pow(1.0 - c, 5.0);
 }
 
+float lobe_trace(vec3 c0, vec3 c1, mat2 slope_cov)
+{
+  return slope_cov[0][0] * dot(c0, c0) + 2.0 * slope_cov[1][0] * dot(c0, c1)
+         + slope_cov[1][1] * dot(c1, c1);
+}
+
+bool unreachable(vec3 r_a, vec3 axis, float theta, vec3 light_dir, float alpha, float trace)
+{
+  vec3 mid = rotate_about(r_a, axis, 0.5 * theta);
+  float gap = atan(length(cross(mid, light_dir)), dot(mid, light_dir)) - 0.5 * theta;
+  return gap > alpha + (SUPPORT_K_EARLY + 1.0) * sqrt(trace + 0.25 * alpha * alpha) + 1e-6;
+}
+
 float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slopes_a,
                        vec2 slopes_b, mat2 slope_cov, bool blurred_path, out float variance)
 {
+  variance = 0.0;
   vec3 l_a, l_b;
   float alpha_a = light_cone(point, u_times.z, l_a);
   float alpha_b = light_cone(point, u_times.w, l_b);
@@ -51,8 +70,19 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   vec3 axis;
   float theta;
   arc_from_endpoints(r_a, r_b, axis, theta);
+  vec3 ja0, ja1, jb0, jb1;
+  if (blurred_path) {
+    rdf_jacobian(incident, slopes_a, ja0, ja1);
+    rdf_jacobian(incident, slopes_b, jb0, jb1);
+  }
+  if (has_flag(FLAG_EARLY_OUT)) {
+    float trace = blurred_path ? max(lobe_trace(ja0, ja1, slope_cov),
+                                     lobe_trace(jb0, jb1, slope_cov)) : 0.0;
+    if (unreachable(r_a, axis, theta, l_a, alpha, trace)) {
+      return 0.0; /* variance 0 too, in both twins: the lobe is not evaluated */
+    }
+  }
   float exact = arc_fraction(r_a, axis, theta, l_a, alpha);
-  variance = 0.0;
   if (!blurred_path) {
     return exact;
   }
@@ -60,9 +90,6 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   arc_coordinates(r_a, axis, theta, l_a, h, u0, u1);
   vec3 foot = rotate_about(r_a, axis, -u0);
   vec3 e_along = cross(axis, foot);
-  vec3 ja0, ja1, jb0, jb1;
-  rdf_jacobian(incident, slopes_a, ja0, ja1);
-  rdf_jacobian(incident, slopes_b, jb0, jb1);
   mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)
                     + rdf_covariance(jb0, jb1, slope_cov, e_along, axis));
   variance = circular_variance(cov);
@@ -101,11 +128,21 @@ vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
       weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
       slope_cov += aliasing_covariance(k, amplitude, weight);
     }
+    if (weight == 0.0 && has_flag(FLAG_CULL)) {
+      continue; /* all of it is in the aliasing band: its terms below are exactly 0 */
+    }
     float phase_b = local_phase(k, omega, phase0, local, u_times.y);
-    float phase_a = local_phase(k, omega, phase0, local, u_times.x);
-    slopes_a += weight * amplitude * cos(phase_a) * k;
-    slopes_b += weight * amplitude * cos(phase_b) * k;
-    hessian += -weight * amplitude * sin(phase_b) * outerProduct(k, k);
+    float cos_b = cos(phase_b);
+    float cos_a = has_flag(FLAG_STATIC) ? cos_b
+                                        : cos(local_phase(k, omega, phase0, local, u_times.x));
+    slopes_a += weight * amplitude * cos_a * k;
+    slopes_b += weight * amplitude * cos_b * k;
+    if (has_flag(FLAG_FOOTPRINT)) {
+      hessian += -weight * amplitude * sin(phase_b) * outerProduct(k, k);
+    }
+  }
+  if (classify) {
+    slope_cov += mat2(u_alias.x, u_alias.y, u_alias.y, u_alias.z); /* culled waves */
   }
   if (classify && has_flag(FLAG_FOOTPRINT)) {
     slope_cov += footprint_covariance(hessian, ray.dpdx, ray.dpdy);
@@ -114,9 +151,10 @@ vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
   vec3 r_a = reflect_dir(incident, surface_normal(slopes_a));
   vec3 r_b = reflect_dir(incident, normal_b);
   bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1]) > COVARIANCE_EPS;
-  float variance;
-  float coverage = segment_coverage(r_a, r_b, ray.hit, incident, slopes_a, slopes_b,
-                                    slope_cov, blurred_path, variance);
+  float variance = 0.0;
+  float coverage = has_flag(FLAG_NO_GLINT) ? 0.0
+                   : segment_coverage(r_a, r_b, ray.hit, incident, slopes_a, slopes_b,
+                                      slope_cov, blurred_path, variance);
   float fres = has_flag(FLAG_FRESNEL) ? fresnel_schlick(-dot(incident, normal_b)) : 1.0;
   env = vec3(0.0);
   water = vec3(0.0);

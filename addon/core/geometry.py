@@ -182,6 +182,16 @@ class Light:
     def moves(self) -> bool:
         return self.position_end is not None and not np.allclose(self.position, self.position_end)
 
+    @property
+    def below_horizon(self) -> bool:
+        """The whole light under the sea plane through the interval: no reflection (which
+        leaves the sea upwards) can reach it.  The light moves linearly, so its ends
+        decide: a sun whose disk lies below the horizon, a sphere under z = 0."""
+        ends = (self.at(0.0), self.at(1.0))
+        if self.kind == "SUN":
+            return all(p[2] < -np.sin(min(0.5 * self.size, 0.5 * np.pi)) for p in ends)
+        return all(p[2] + self.size < 0.0 for p in ends)
+
 
 def point_light_radiance(power, radius):
     """Radiance of a sphere light of ``power`` watts: P = L * pi * 4 pi R^2 (Lambertian sphere)."""

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import arc, environment, rdf
 from .geometry import Camera, Light, light_cone, normalize, pixel_rays, reflect_dir
-from .table import DEFAULT_SHAPE, line_integral, load_table
+from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table
 from .waves import Waves, fold_phases, surface_normal
 
 MODES = ("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL")
@@ -57,6 +57,10 @@ class Settings:
     nyquist_hi: float = rdf.NYQUIST_HI
     fresnel: bool = True
     table_shape: tuple = DEFAULT_SHAPE
+    # skips: each keeps the image (tests/core/test_skips.py) and can be switched off
+    early_out: bool = True   # no light arithmetic where the lobe cannot reach the light
+    cull: bool = True        # waves that alias at every pixel: one constant covariance
+    hidden_light: bool = True  # a light below the horizon: no glint at all
 
     def validate(self) -> None:
         if self.mode not in MODES:
@@ -99,6 +103,28 @@ def sample_times(t0, t1, settings: Settings, frame_time=None):
     return np.array([tf]), np.array([s])
 
 
+def lobe_trace(jacobian, slope_cov):
+    """tr(J Sigma J^T): the RDF's total variance, a bound on its largest eigenvalue."""
+    c0, c1 = jacobian[..., 0], jacobian[..., 1]
+    return (slope_cov[..., 0, 0] * np.sum(c0 * c0, -1) + 2.0 * slope_cov[..., 0, 1]
+            * np.sum(c0 * c1, -1) + slope_cov[..., 1, 1] * np.sum(c1 * c1, -1))
+
+
+def unreachable(r_a, axis, theta, light_dir, alpha, trace):
+    """Pixels whose whole arc stays farther from the light than the lobe can reach.
+
+    Every point of the arc is within theta / 2 of its midpoint.  The table's
+    blurred disk vanishes (to exp(-K^2 / 2) = 4e-6) beyond alpha + K sigma, and
+    the elliptical squeeze moves that edge to at most alpha + (K + 1) sqrt(lambda_max
+    + alpha^2 / 4) (README, skips); lambda_max <= trace.  So the coverage there is 0
+    to 4e-6, and the exact arc's is exactly 0.
+    """
+    mid = arc.rotate_about(r_a, axis, 0.5 * theta)
+    gap = np.arctan2(np.linalg.norm(np.cross(mid, light_dir), axis=-1),
+                     np.sum(mid * light_dir, -1)) - 0.5 * theta
+    return gap > alpha + (SUPPORT_K + 1.0) * np.sqrt(trace + 0.25 * alpha * alpha) + 1e-6
+
+
 def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table):
     """Time fraction in the light over one segment, per pixel."""
     l_a, alpha_a = light_cone(light, point, s_a)
@@ -106,9 +132,14 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     alpha = 0.5 * (alpha_a + alpha_b)
     r_b = arc.relative_to_light(r_b, l_a, l_b) if light.moves else r_b
     axis, theta = arc.arc_from_endpoints(r_a, r_b)
+    far = None
+    if settings.early_out:
+        trace = 0.0 if slope_cov is None else np.maximum(lobe_trace(jac_a, slope_cov),
+                                                         lobe_trace(jac_b, slope_cov))
+        far = unreachable(r_a, axis, theta, l_a, alpha, trace)
     exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
     if slope_cov is None:
-        return exact, np.zeros_like(exact)
+        return (exact if far is None else np.where(far, 0.0, exact)), np.zeros_like(exact)
     h, u0, u1 = arc.arc_coordinates(r_a, axis, theta, l_a)
     foot = arc.rotate_about(r_a, axis, -u0)
     e_along = np.cross(axis, foot)
@@ -130,13 +161,21 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     weight = np.clip(blur / BLEND_SIGMA, 0.0, 1.0)
     has_band = np.trace(slope_cov, axis1=-2, axis2=-1) > COVARIANCE_EPS
     weight = np.where(has_band, weight, 0.0)
-    return exact + weight * (blurred - exact), np.where(has_band, variance, 0.0)
+    coverage = exact + weight * (blurred - exact)
+    variance = np.where(has_band, variance, 0.0)
+    if far is not None:  # as the GLSL, which skips the lobe there, reports no variance
+        coverage = np.where(far, 0.0, coverage)
+        variance = np.where(far, 0.0, variance)
+    return coverage, variance
 
 
 def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
-                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0)):
+                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0),
+                 constant_cov=None):
     """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3), and with
-    a prefiltered World ``env`` the environment's and the water body's radiance (P, 3)."""
+    a prefiltered World ``env`` the environment's and the water body's radiance (P, 3).
+    ``constant_cov`` is the slope covariance of waves culled because they alias at
+    every pixel (``rdf.cull_aliasing``), added to every pixel's."""
     n_pix = rays.hit.shape[0]
     coverage = np.zeros(n_pix)
     variance = np.zeros(n_pix)
@@ -150,6 +189,8 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
         freq = rdf.screen_frequency(k, rays.dpdx, rays.dpdy)
         weight = rdf.nyquist_weight(freq, settings.nyquist_lo, settings.nyquist_hi)
         slope_cov = rdf.aliasing_covariance(k, amp, weight)
+        if constant_cov is not None:
+            slope_cov = slope_cov + constant_cov
     else:
         weight = np.ones((n_pix, len(waves)))
         slope_cov = None
@@ -169,7 +210,8 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
         reflections.append(reflections[0])
         jacobians = jacobians + jacobians
         fractions = np.array([fractions[0], fractions[0]])
-    for j in range(len(reflections) - 1):
+    hidden = settings.hidden_light and light.below_horizon  # coverage and variance stay 0
+    for j in range(0 if hidden else len(reflections) - 1):
         cov_j, var_j = segment_coverage(
             reflections[j], reflections[j + 1], fractions[j], fractions[j + 1], rays.hit, light,
             slope_cov, jacobians[j] if jacobians else None,
@@ -228,6 +270,9 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     rays.valid = valid
     valid = valid.reshape(-1)
     origin = tuple(camera.position[:2])
+    constant_cov = None
+    if settings.cull and settings.classify:
+        waves, constant_cov = rdf.cull_aliasing(waves, camera, settings.nyquist_hi, extent)
     names = ("coverage", "variance", "fresnel") + (("env", "water") if env is not None else ())
     out = {name: np.zeros((valid.shape[0], 3) if name in ("env", "water") else valid.shape[0])
            for name in names}
@@ -235,7 +280,7 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         part = slice(lo, lo + chunk)
         sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])
         shaded = shade_points(waves, sub, light, t0, t1, settings, table, frame_time, origin,
-                              env, water_color)
+                              env, water_color, constant_cov)
         for name in names:
             out[name][part] = shaded[name]
     result = {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}

@@ -145,3 +145,42 @@ def segment_coordinates(q0, q1):
         [np.ones_like(length), np.zeros_like(length)], -1))
     h = np.abs(direction[..., 0] * q0[..., 1] - direction[..., 1] * q0[..., 0])
     return h, np.sum(q0 * direction, -1), np.sum(q1 * direction, -1)
+
+
+CULL_GRID = (33, 19)  # pixel rays sampled to bound the footprint over the image
+CULL_MARGIN = 0.5     # the sampled smallest footprint is trusted to within 2x
+
+
+def cull_aliasing(waves, camera, hi=NYQUIST_HI, extent=None):
+    """Split off the waves that alias at every pixel of the frame: (kept, covariance).
+
+    A wave whose screen frequency is >= ``hi`` has weight 0 everywhere: it adds
+    nothing to the point-sampled slopes or the footprint term, and exactly
+    a^2 k k^T / 2 to every pixel's aliasing covariance.  So those waves are summed
+    once into that constant, and the per-pixel loop runs over the rest.  The test
+    is conservative: the frequency is the smallest over a grid of pixel rays
+    (``CULL_GRID``, corners included), scaled by ``CULL_MARGIN``.
+    """
+    from .geometry import pixel_rays
+    zero = np.zeros((2, 2))
+    if not len(waves):
+        return waves, zero
+    gx = np.linspace(0.0, camera.width, CULL_GRID[0])
+    gy = np.linspace(0.0, camera.height, CULL_GRID[1])
+    px, py = np.meshgrid(gx, gy)
+    rays = pixel_rays(camera, px, py)
+    valid = rays.valid
+    if extent is not None:
+        x, y = rays.hit[..., 0], rays.hit[..., 1]
+        near = max(extent[2] - extent[0], extent[3] - extent[1])  # a visible ocean's
+        valid = valid & (np.abs(x - 0.5 * (extent[0] + extent[2])) <= near) & (
+            np.abs(y - 0.5 * (extent[1] + extent[3])) <= near)
+    if not valid.any():
+        return waves, zero
+    freq = screen_frequency(waves.k, rays.dpdx[valid], rays.dpdy[valid])  # (P, N)
+    gone = CULL_MARGIN * freq.min(axis=0) >= hi
+    if not gone.any():
+        return waves, zero
+    k, a = waves.k[gone], waves.amplitude[gone]
+    cov = 0.5 * np.einsum("n,ni,nj->ij", a * a, k, k)
+    return waves.subset(~gone), cov

@@ -65,6 +65,11 @@ class Waves:
     def __len__(self) -> int:
         return int(self.amplitude.shape[0])
 
+    def subset(self, keep) -> Waves:
+        """The waves selected by a boolean mask or index array."""
+        return Waves(self.amplitude[keep], self.wavelength[keep], self.direction[keep],
+                     self.phase[keep], self.gravity)
+
     @property
     def wavenumber(self) -> np.ndarray:
         """|k| in rad/m."""

@@ -21,14 +21,24 @@ import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
-from ..core import environment
+from ..core import environment, rdf
+from ..core.geometry import Camera
 from ..core.method import BLEND_SIGMA, Settings, sample_times
 from ..core.table import load_table
 from ..core.waves import Waves, fold_phases
 from . import shader
 
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
-         "light_moves": 32, "env": 64, "combined": 128}
+         "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
+         "early_out": 1024, "no_glint": 2048}
+# The renderer's own skips (the method's are in core.method.Settings); each keeps the
+# image, and the benchmark turns them off one at a time to measure them.
+SWITCHES = {
+    "specialize": True,      # flags and wave count compiled in, one shader per combination
+    "static": True,          # both shutter ends at one time: one wave sum, not two
+    "reuse_uniforms": True,  # an unchanged frame re-binds its uniform block, no upload
+    "skip_hidden": True,     # glint-only drawing with the light below the horizon: no draw
+}
 DISPLAYS = ("COMBINED", "GLINT")  # what the viewport variant draws
 
 
@@ -65,6 +75,18 @@ class Resources:
         self._batch_key = None
         self._env = None
         self._env_key = None
+        self._ubo = None
+        self._ubo_key = None
+
+    def uniform_block(self, params: np.ndarray):
+        """The uniform block, uploaded only when its contents change."""
+        key = params.tobytes()
+        if self._ubo is None or not SWITCHES["reuse_uniforms"]:
+            self._ubo = gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
+        elif key != self._ubo_key:
+            self._ubo.update(gpu.types.Buffer("FLOAT", params.size, params))
+        self._ubo_key = key
+        return self._ubo
 
     def env(self, env_map):
         """The environment atlas, re-uploaded only when the map changes (a black texel
@@ -114,8 +136,9 @@ class Resources:
         return 0 if self._env_key is None else self._env_key.nbytes
 
     def free(self):
-        self._table = self._waves = self._batch = self._env = None
+        self._table = self._waves = self._batch = self._env = self._ubo = None
         self._table_shape = self._waves_key = self._batch_key = self._env_key = None
+        self._ubo_key = None
 
 
 BLACK = environment.constant((0.0, 0.0, 0.0))
@@ -208,11 +231,20 @@ def uniforms(frame: Frame):
     flags |= FLAGS["env"] * (frame.env is not None)
     flags |= FLAGS["combined"] * (frame.env is not None and frame.display == "COMBINED")
     env_map = frame.env if frame.env is not None else BLACK
+    waves, alias = frame.waves, np.zeros((2, 2))
+    if settings.cull and settings.classify:
+        waves, alias = rdf.cull_aliasing(waves, Camera(frame.view, frame.projection, frame.width,
+                                                       frame.height),
+                                         settings.nyquist_hi, frame.extent)
+    flags |= FLAGS["cull"] * settings.cull
+    flags |= FLAGS["static"] * (SWITCHES["static"] and t_a == t_b)
+    flags |= FLAGS["early_out"] * settings.early_out
+    flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
     mvp = np.eye(4) if frame.extent is None else vp
     quad = surface_vertices(frame, origin)
     params = np.concatenate([
         np.linalg.inv(vp).T.ravel(), mvp.T.ravel(),  # column-major, as GLSL reads a mat4
-        [frame.width, frame.height, len(frame.waves), flags],
+        [frame.width, frame.height, len(waves), flags],
         [t_a, t_b, s_a, s_b],
         [*start, 1.0 if light.kind == "SUN" else 0.0],
         [*end, light.size],
@@ -222,16 +254,22 @@ def uniforms(frame: Frame):
         [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
+        [alias[0, 0], alias[0, 1], alias[1, 1], 0.0],
     ]).astype(np.float32)
-    return params, pack_waves(frame.waves, origin, t_ref), quad
+    return params, pack_waves(waves, origin, t_ref), quad
 
 
 def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's)."""
     params, packed, quad = uniforms(frame)
-    sh = shader.get(variant)
+    wave_count, flags = int(params[34]), int(params[35])
+    if (variant == "viewport" and frame.env is None and flags & FLAGS["no_glint"]
+            and SWITCHES["skip_hidden"]):
+        return  # the glint alone, and there is none
+    sh = (shader.get(variant, flags, wave_count) if SWITCHES["specialize"]
+          else shader.get(variant))
     batch = resources.batch(sh, variant, quad)
-    ubo = gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
+    ubo = resources.uniform_block(params)
     sh.bind()
     sh.uniform_block("u_params", ubo)
     sh.uniform_sampler("u_waves", resources.waves(packed))

@@ -16,20 +16,19 @@ import gpu
 
 LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl",
         "method_lib.glsl")
-# The per-draw parameters travel in one std140 uniform block (288 bytes, past
+# The per-draw parameters travel in one std140 uniform block (304 bytes, past
 # the 128 bytes of push constants every backend guarantees).  The macros keep
 # the GLSL's names for them.
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
-                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"))
+                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"),
+                 ("vec4", "alias"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
 #define u_inv_vp u_params.inv_vp
 #define u_mvp u_params.mvp
 #define u_size u_params.size_count.xy
-#define u_wave_count int(u_params.size_count.z)
-#define u_flags int(u_params.size_count.w)
 #define u_times u_params.times
 #define u_light_a u_params.light_a
 #define u_light_b u_params.light_b
@@ -39,6 +38,11 @@ PARAMS_MACROS = """
 #define u_env_info u_params.env_info
 #define u_water u_params.water
 #define u_sky u_params.sky
+#define u_alias u_params.alias
+"""
+GENERIC = """
+#define u_wave_count int(u_params.size_count.z)
+#define u_flags int(u_params.size_count.w)
 """
 
 
@@ -56,16 +60,27 @@ def source(name: str) -> str:
     return (shader_dir() / name).read_text()
 
 
-def stage_source(main: str) -> str:
-    return PARAMS_MACROS + "\n".join(source(lib) for lib in LIBS) + "\n" + source(main)
+def specialization(flags=None, wave_count=None) -> str:
+    """The feature flags and the wave count as compile-time constants (the compiler drops
+    the branches and sizes the loop), or read from the uniform block (None)."""
+    if flags is None:
+        return GENERIC
+    return f"\n#define u_wave_count {int(wave_count)}\n#define u_flags {int(flags)}\n"
+
+
+def stage_source(main: str, flags=None, wave_count=None) -> str:
+    return (PARAMS_MACROS + specialization(flags, wave_count)
+            + "\n".join(source(lib) for lib in LIBS) + "\n" + source(main))
 
 
 _CACHE: dict = {}
 
 
-def get(variant: str = "viewport"):
-    """The compiled shader of a variant, built on first use."""
-    if variant not in _CACHE:
+def get(variant: str = "viewport", flags=None, wave_count=None):
+    """The compiled shader of a variant, built on first use; with ``flags`` (and the wave
+    count) a variant specialised for them, cached per combination."""
+    key = (variant, flags, wave_count if flags is not None else None)
+    if key not in _CACHE:
         info = gpu.types.GPUShaderCreateInfo()
         info.typedef_source(PARAMS_TYPEDEF)
         info.uniform_buf(0, "GlintParams", "u_params")
@@ -79,10 +94,10 @@ def get(variant: str = "viewport"):
             info.fragment_out(2, "VEC4", "out_env")
             info.fragment_out(3, "VEC4", "out_water")
             info.define("GLINT_DATA")
-        info.vertex_source(stage_source("glint_vert.glsl"))
-        info.fragment_source(stage_source("glint_frag.glsl"))
-        _CACHE[variant] = gpu.shader.create_from_info(info)
-    return _CACHE[variant]
+        info.vertex_source(stage_source("glint_vert.glsl", flags, wave_count))
+        info.fragment_source(stage_source("glint_frag.glsl", flags, wave_count))
+        _CACHE[key] = gpu.shader.create_from_info(info)
+    return _CACHE[key]
 
 
 def free() -> None:
