@@ -8,8 +8,9 @@
 #define FLAG_LIGHT_MOVES 32
 #define FLAG_ENV 64
 #define FLAG_COMBINED 128
-#define FLAG_CULL 256      /* no trigonometry for a wave that aliases at this pixel */
+#define FLAG_CULL 256      /* the loop stops at the pixel's first fully aliasing wave */
 #define FLAG_STATIC 512    /* both ends of the interval at one time: one wave sum */
+#define FLAG_ROTATE 4096   /* the start's phase by turning the end's: no third trig call */
 #define FLAG_EARLY_OUT 1024
 #define FLAG_NO_GLINT 2048 /* the light is below the horizon: coverage 0 */
 #define SUPPORT_K_EARLY 5.0
@@ -56,6 +57,16 @@ bool unreachable(vec3 r_a, vec3 axis, float theta, vec3 light_dir, float alpha, 
   return gap > alpha + (SUPPORT_K_EARLY + 1.0) * sqrt(trace + 0.25 * alpha * alpha) + 1e-6;
 }
 
+#define FAINT 1e-5
+
+bool faint(float h, float u0, float u1, float sigma2, float alpha)
+{
+  float rho = u0 * u1 <= 0.0 ? abs(h) : sqrt(h * h + min(u0 * u0, u1 * u1));
+  float s2 = max(sigma2, 1e-30);
+  float gap = max(rho - alpha, 0.0);
+  return 0.5 * alpha * alpha / s2 * exp(-0.5 * gap * gap / s2) < FAINT;
+}
+
 float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slopes_a,
                        vec2 slopes_b, mat2 slope_cov, bool blurred_path, out float variance)
 {
@@ -93,19 +104,17 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)
                     + rdf_covariance(jb0, jb1, slope_cov, e_along, axis));
   variance = circular_variance(cov);
-  float blurred, blur;
+  float s2 = variance, a_used = alpha;
   if (has_flag(FLAG_ELLIPTICAL)) {
     vec2 p0 = vec2(u0, -h), p1 = vec2(u1, -h);
-    float sigma2, alpha_e;
-    elliptical_rescale(cov, alpha, p0, p1, sigma2, alpha_e);
+    elliptical_rescale(cov, alpha, p0, p1, s2, a_used);
     segment_coordinates(p0, p1, h, u0, u1);
-    blurred = line_integral(h, u0, u1, sigma2, alpha_e);
-    blur = sqrt(sigma2) / max(alpha_e, 1e-12);
   }
-  else {
-    blurred = line_integral(h, u0, u1, variance, alpha);
-    blur = sqrt(variance) / max(alpha, 1e-12);
+  float blurred = 0.0; /* where faint: the lookup is skipped, its value below FAINT */
+  if (!(has_flag(FLAG_EARLY_OUT) && faint(h, u0, u1, s2, a_used))) {
+    blurred = line_integral(h, u0, u1, s2, a_used);
   }
+  float blur = sqrt(s2) / max(a_used, 1e-12);
   float weight = clamp(blur / u_band.z, 0.0, 1.0);
   return exact + weight * (blurred - exact);
 }
@@ -119,30 +128,39 @@ vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
   bool classify = has_flag(FLAG_CLASSIFY);
   vec2 slopes_a = vec2(0.0), slopes_b = vec2(0.0);
   mat2 slope_cov = mat2(0.0), hessian = mat2(0.0);
+  bool cull = classify && has_flag(FLAG_CULL);
+  float k_cut = cull ? cut_wavenumber(ray.dpdx, ray.dpdy, u_band.y) : 0.0;
   for (int i = 0; i < u_wave_count; i++) {
     vec2 k;
     float omega, amplitude, phase0;
     wave_fetch(i, k, omega, amplitude, phase0);
+    if (cull && length(k) >= k_cut) {
+      slope_cov += wave_suffix(i); /* this wave and all after it: weight 0 */
+      break;
+    }
     float weight = 1.0;
     if (classify) {
       weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
       slope_cov += aliasing_covariance(k, amplitude, weight);
     }
-    if (weight == 0.0 && has_flag(FLAG_CULL)) {
-      continue; /* all of it is in the aliasing band: its terms below are exactly 0 */
-    }
     float phase_b = local_phase(k, omega, phase0, local, u_times.y);
     float cos_b = cos(phase_b);
-    float cos_a = has_flag(FLAG_STATIC) ? cos_b
-                                        : cos(local_phase(k, omega, phase0, local, u_times.x));
+    float cos_a;
+    if (has_flag(FLAG_STATIC)) {
+      cos_a = cos_b;
+    }
+    else if (has_flag(FLAG_ROTATE)) { /* cos(phase_b + w dt) = cos cos(w dt) - sin sin(w dt) */
+      vec2 turn = wave_rotation(i);
+      cos_a = cos_b * turn.x - sin(phase_b) * turn.y;
+    }
+    else {
+      cos_a = cos(local_phase(k, omega, phase0, local, u_times.x));
+    }
     slopes_a += weight * amplitude * cos_a * k;
     slopes_b += weight * amplitude * cos_b * k;
     if (has_flag(FLAG_FOOTPRINT)) {
       hessian += -weight * amplitude * sin(phase_b) * outerProduct(k, k);
     }
-  }
-  if (classify) {
-    slope_cov += mat2(u_alias.x, u_alias.y, u_alias.y, u_alias.z); /* culled waves */
   }
   if (classify && has_flag(FLAG_FOOTPRINT)) {
     slope_cov += footprint_covariance(hessian, ray.dpdx, ray.dpdy);

@@ -9,6 +9,16 @@ float screen_frequency(vec2 k, vec3 dpdx, vec3 dpdy)
   return sqrt(fx * fx + fy * fy) / (2.0 * M_PI);
 }
 
+/* rdf.cut_wavenumber: every wave from this |k| on aliases fully at the pixel. */
+float cut_wavenumber(vec3 dpdx, vec3 dpdy, float hi)
+{
+  float a = dpdx.x, b = dpdy.x, c = dpdx.y, d = dpdy.y;
+  float s1 = a * a + b * b + c * c + d * d;
+  float det = abs(a * d - b * c);
+  float s_min2 = 0.5 * (s1 - sqrt(max(s1 * s1 - 4.0 * det * det, 0.0)));
+  return 2.0 * M_PI * hi / max(sqrt(max(s_min2, 0.0)), 1e-30);
+}
+
 float nyquist_weight(float freq, float lo, float hi)
 {
   return 1.0 - smoothstep(lo, hi, freq);

@@ -35,6 +35,7 @@ from .waves import Waves, fold_phases, surface_normal
 MODES = ("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL")
 WATER_F0 = ((1.333 - 1.0) / (1.333 + 1.0)) ** 2
 COVARIANCE_EPS = 1e-14  # slope variance below which a pixel has no aliasing band
+FAINT = 1e-5  # coverage below which the blurred disk's table lookup is skipped
 BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
 
 
@@ -59,7 +60,7 @@ class Settings:
     table_shape: tuple = DEFAULT_SHAPE
     # skips: each keeps the image (tests/core/test_skips.py) and can be switched off
     early_out: bool = True   # no light arithmetic where the lobe cannot reach the light
-    cull: bool = True        # waves that alias at every pixel: one constant covariance
+    cull: bool = True        # a pixel's fully aliasing waves: one precomputed covariance
     hidden_light: bool = True  # a light below the horizon: no glint at all
 
     def validate(self) -> None:
@@ -125,6 +126,17 @@ def unreachable(r_a, axis, theta, light_dir, alpha, trace):
     return gap > alpha + (SUPPORT_K + 1.0) * np.sqrt(trace + 0.25 * alpha * alpha) + 1e-6
 
 
+def faint(h, u0, u1, sigma2, alpha):
+    """Segments along which the blurred disk stays below ``FAINT``: its value anywhere is
+    at most the disk's area times the Gaussian's largest density over the disk,
+    (alpha^2 / 2 sigma^2) exp(-(rho - alpha)^2 / 2 sigma^2) at distance rho >= alpha."""
+    straddles = u0 * u1 <= 0.0
+    rho = np.where(straddles, np.abs(h), np.sqrt(h * h + np.minimum(u0 * u0, u1 * u1)))
+    s2 = np.maximum(sigma2, 1e-30)
+    gap = np.maximum(rho - alpha, 0.0)
+    return 0.5 * alpha * alpha / s2 * np.exp(-0.5 * gap * gap / s2) < FAINT
+
+
 def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table):
     """Time fraction in the light over one segment, per pixel."""
     l_a, alpha_a = light_cone(light, point, s_a)
@@ -151,11 +163,13 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
         p1 = np.stack([u1, -h], -1)
         sigma2, alpha_e, q0, q1 = rdf.elliptical_rescale(cov, alpha, p0, p1)
         h, u0, u1 = rdf.segment_coordinates(q0, q1)
-        blurred = line_integral(table.values, h, u0, u1, sigma2, alpha_e)
-        blur = np.sqrt(sigma2) / np.maximum(alpha_e, 1e-12)
+        s2, a_used = sigma2, alpha_e
     else:
-        blurred = line_integral(table.values, h, u0, u1, variance, alpha)
-        blur = np.sqrt(variance) / np.maximum(alpha, 1e-12)
+        s2, a_used = variance, alpha
+    blurred = line_integral(table.values, h, u0, u1, s2, a_used)
+    if settings.early_out:  # the GLSL skips the lookup there
+        blurred = np.where(faint(h, u0, u1, s2, a_used), 0.0, blurred)
+    blur = np.sqrt(s2) / np.maximum(a_used, 1e-12)
     # Below two s cells of blur the table's hard-disk level would smear the
     # rim over an h cell; fade into the exact arc integral instead.
     weight = np.clip(blur / BLEND_SIGMA, 0.0, 1.0)
@@ -170,12 +184,12 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
 
 
 def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
-                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0),
-                 constant_cov=None):
+                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0)):
     """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3), and with
     a prefiltered World ``env`` the environment's and the water body's radiance (P, 3).
-    ``constant_cov`` is the slope covariance of waves culled because they alias at
-    every pixel (``rdf.cull_aliasing``), added to every pixel's."""
+    With ``settings.cull`` the waves come in increasing wavenumber and each pixel's
+    fully aliasing ones (``rdf.cut_wavenumber`` on) count as one precomputed suffix
+    covariance (``rdf.aliasing_suffix``), as the GLSL's loop stops there."""
     n_pix = rays.hit.shape[0]
     coverage = np.zeros(n_pix)
     variance = np.zeros(n_pix)
@@ -188,9 +202,16 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
     if settings.classify and len(waves):
         freq = rdf.screen_frequency(k, rays.dpdx, rays.dpdy)
         weight = rdf.nyquist_weight(freq, settings.nyquist_lo, settings.nyquist_hi)
-        slope_cov = rdf.aliasing_covariance(k, amp, weight)
-        if constant_cov is not None:
-            slope_cov = slope_cov + constant_cov
+        if settings.cull:
+            cut = np.searchsorted(waves.wavenumber, rdf.cut_wavenumber(
+                rays.dpdx, rays.dpdy, settings.nyquist_hi))          # first culled wave
+            live = np.arange(len(waves))[None, :] < cut[:, None]
+            weight = np.where(live, weight, 0.0)  # exactly what it is beyond the cut
+            suffix = rdf.aliasing_suffix(k, amp)[cut]
+            slope_cov = (rdf.aliasing_covariance(k, amp, np.where(live, weight, 1.0))
+                         + rdf.sym2(suffix[:, 0], suffix[:, 1], suffix[:, 2]))
+        else:
+            slope_cov = rdf.aliasing_covariance(k, amp, weight)
     else:
         weight = np.ones((n_pix, len(waves)))
         slope_cov = None
@@ -270,9 +291,8 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     rays.valid = valid
     valid = valid.reshape(-1)
     origin = tuple(camera.position[:2])
-    constant_cov = None
-    if settings.cull and settings.classify:
-        waves, constant_cov = rdf.cull_aliasing(waves, camera, settings.nyquist_hi, extent)
+    if settings.cull:  # the loop's order: increasing wavenumber (ties keep their order)
+        waves = waves.subset(np.argsort(waves.wavenumber, kind="stable"))
     names = ("coverage", "variance", "fresnel") + (("env", "water") if env is not None else ())
     out = {name: np.zeros((valid.shape[0], 3) if name in ("env", "water") else valid.shape[0])
            for name in names}
@@ -280,7 +300,7 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         part = slice(lo, lo + chunk)
         sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])
         shaded = shade_points(waves, sub, light, t0, t1, settings, table, frame_time, origin,
-                              env, water_color, constant_cov)
+                              env, water_color)
         for name in names:
             out[name][part] = shaded[name]
     result = {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}

@@ -147,40 +147,25 @@ def segment_coordinates(q0, q1):
     return h, np.sum(q0 * direction, -1), np.sum(q1 * direction, -1)
 
 
-CULL_GRID = (33, 19)  # pixel rays sampled to bound the footprint over the image
-CULL_MARGIN = 0.5     # the sampled smallest footprint is trusted to within 2x
+
+def aliasing_suffix(k, amplitude):
+    """(N + 1, 3): row i is sum_{j >= i} a_j^2 k_j k_j^T / 2 as (xx, xy, yy), row N zero.
+
+    With the waves in increasing wavenumber, a pixel whose cut (``cut_wavenumber``)
+    falls at wave i sees waves i.. entirely in the aliasing band (weight 0), so their
+    whole covariance is this row: the per-pixel loop stops there (wave culling)."""
+    e = 0.5 * amplitude[:, None] ** 2 * np.stack([k[:, 0] ** 2, k[:, 0] * k[:, 1],
+                                                  k[:, 1] ** 2], -1)
+    return np.concatenate([np.cumsum(e[::-1], axis=0)[::-1], np.zeros((1, 3))], axis=0)
 
 
-def cull_aliasing(waves, camera, hi=NYQUIST_HI, extent=None):
-    """Split off the waves that alias at every pixel of the frame: (kept, covariance).
-
-    A wave whose screen frequency is >= ``hi`` has weight 0 everywhere: it adds
-    nothing to the point-sampled slopes or the footprint term, and exactly
-    a^2 k k^T / 2 to every pixel's aliasing covariance.  So those waves are summed
-    once into that constant, and the per-pixel loop runs over the rest.  The test
-    is conservative: the frequency is the smallest over a grid of pixel rays
-    (``CULL_GRID``, corners included), scaled by ``CULL_MARGIN``.
-    """
-    from .geometry import pixel_rays
-    zero = np.zeros((2, 2))
-    if not len(waves):
-        return waves, zero
-    gx = np.linspace(0.0, camera.width, CULL_GRID[0])
-    gy = np.linspace(0.0, camera.height, CULL_GRID[1])
-    px, py = np.meshgrid(gx, gy)
-    rays = pixel_rays(camera, px, py)
-    valid = rays.valid
-    if extent is not None:
-        x, y = rays.hit[..., 0], rays.hit[..., 1]
-        near = max(extent[2] - extent[0], extent[3] - extent[1])  # a visible ocean's
-        valid = valid & (np.abs(x - 0.5 * (extent[0] + extent[2])) <= near) & (
-            np.abs(y - 0.5 * (extent[1] + extent[3])) <= near)
-    if not valid.any():
-        return waves, zero
-    freq = screen_frequency(waves.k, rays.dpdx[valid], rays.dpdy[valid])  # (P, N)
-    gone = CULL_MARGIN * freq.min(axis=0) >= hi
-    if not gone.any():
-        return waves, zero
-    k, a = waves.k[gone], waves.amplitude[gone]
-    cov = 0.5 * np.einsum("n,ni,nj->ij", a * a, k, k)
-    return waves.subset(~gone), cov
+def cut_wavenumber(dpdx, dpdy, hi=NYQUIST_HI):
+    """The wavenumber from which every wave aliases fully at a pixel: screen frequency
+    |J^T k| / 2 pi >= |k| s_min / 2 pi >= hi, s_min the footprint's smallest singular
+    value (J = [dP/dx dP/dy] on the plane)."""
+    a, b = dpdx[..., 0], dpdy[..., 0]
+    c, d = dpdx[..., 1], dpdy[..., 1]
+    s1 = a * a + b * b + c * c + d * d  # sum of squared singular values
+    det = np.abs(a * d - b * c)
+    s_min2 = 0.5 * (s1 - np.sqrt(np.maximum(s1 * s1 - 4.0 * det * det, 0.0)))
+    return 2.0 * np.pi * hi / np.maximum(np.sqrt(np.maximum(s_min2, 0.0)), 1e-30)

@@ -22,7 +22,6 @@ import numpy as np
 from gpu_extras.batch import batch_for_shader
 
 from ..core import environment, rdf
-from ..core.geometry import Camera
 from ..core.method import BLEND_SIGMA, Settings, sample_times
 from ..core.table import load_table
 from ..core.waves import Waves, fold_phases
@@ -30,13 +29,14 @@ from . import shader
 
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
          "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
-         "early_out": 1024, "no_glint": 2048}
+         "early_out": 1024, "no_glint": 2048, "rotate": 4096}
 # The renderer's own skips (the method's are in core.method.Settings); each keeps the
 # image, and the benchmark turns them off one at a time to measure them.
 SWITCHES = {
     "specialize": True,      # flags and wave count compiled in, one shader per combination
     "static": True,          # both shutter ends at one time: one wave sum, not two
-    "reuse_uniforms": True,  # an unchanged frame re-binds its uniform block, no upload
+    "rotate": True,          # the start's phases by a per-wave turn of the end's: 2 trig, not 3
+    "reuse_uniforms": True,  # an unchanged frame: no CPU set-up, no upload, re-bind only
     "skip_hidden": True,     # glint-only drawing with the light below the horizon: no draw
 }
 DISPLAYS = ("COMBINED", "GLINT")  # what the viewport variant draws
@@ -114,7 +114,7 @@ class Resources:
         if self._waves is None or key != self._waves_key:
             width = packed.shape[1]
             data = gpu.types.Buffer("FLOAT", packed.size, packed.ravel())
-            self._waves = gpu.types.GPUTexture((width, 2), format="RGBA32F", data=data)
+            self._waves = gpu.types.GPUTexture((width, 3), format="RGBA32F", data=data)
             self._waves_key = key
         return self._waves
 
@@ -151,6 +151,7 @@ def release():
     final garbage collection, they would be destroyed after it (a crash at exit)."""
     RESOURCES.free()
     shader.free()
+    _UNIFORMS.clear()
 
 
 def rebase(view, origin):
@@ -160,15 +161,19 @@ def rebase(view, origin):
     return view @ shift
 
 
-def pack_waves(waves: Waves, origin, t_ref) -> np.ndarray:
-    """(2, N, 4) float32 texels: (k.x, k.y, omega, a) and (phase0, 0, 0, 0)."""
+def pack_waves(waves: Waves, origin, t_ref, interval=0.0) -> np.ndarray:
+    """(3, N, 4) float32 texels: (k.x, k.y, omega, a), (phase0, suffix covariance) and
+    the phase's turn over the interval, (cos, sin)(omega interval), in float64 first."""
     n = max(len(waves), 1)
-    packed = np.zeros((2, n, 4), np.float32)
+    packed = np.zeros((3, n, 4), np.float32)
     if len(waves):
         packed[0, :, :2] = waves.k
         packed[0, :, 2] = waves.omega
         packed[0, :, 3] = waves.amplitude
         packed[1, :, 0] = fold_phases(waves, origin, t_ref)
+        packed[1, :, 1:] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
+        packed[2, :, 0] = np.cos(waves.omega * interval)
+        packed[2, :, 1] = np.sin(waves.omega * interval)
     return packed
 
 
@@ -231,13 +236,12 @@ def uniforms(frame: Frame):
     flags |= FLAGS["env"] * (frame.env is not None)
     flags |= FLAGS["combined"] * (frame.env is not None and frame.display == "COMBINED")
     env_map = frame.env if frame.env is not None else BLACK
-    waves, alias = frame.waves, np.zeros((2, 2))
-    if settings.cull and settings.classify:
-        waves, alias = rdf.cull_aliasing(waves, Camera(frame.view, frame.projection, frame.width,
-                                                       frame.height),
-                                         settings.nyquist_hi, frame.extent)
+    waves = frame.waves
+    if settings.cull:  # the loop's order, as the numpy twin's
+        waves = waves.subset(np.argsort(waves.wavenumber, kind="stable"))
     flags |= FLAGS["cull"] * settings.cull
     flags |= FLAGS["static"] * (SWITCHES["static"] and t_a == t_b)
+    flags |= FLAGS["rotate"] * SWITCHES["rotate"]
     flags |= FLAGS["early_out"] * settings.early_out
     flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
     mvp = np.eye(4) if frame.extent is None else vp
@@ -254,14 +258,41 @@ def uniforms(frame: Frame):
         [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
-        [alias[0, 0], alias[0, 1], alias[1, 1], 0.0],
     ]).astype(np.float32)
-    return params, pack_waves(waves, origin, t_ref), quad
+    return params, pack_waves(waves, origin, t_ref, t_b - t_a), quad
+
+
+def frame_key(frame: Frame) -> tuple:
+    """Everything ``uniforms`` reads, as a dictionary key."""
+    w, env = frame.waves, frame.env
+    return (w.amplitude.tobytes(), w.wavelength.tobytes(), w.direction.tobytes(),
+            w.phase.tobytes(), w.gravity, repr(frame.light), frame.t0, frame.t1,
+            frame.settings, np.asarray(frame.view).tobytes(),
+            np.asarray(frame.projection).tobytes(), frame.width, frame.height,
+            frame.frame_time, frame.extent, frame.displacement, frame.water_color,
+            frame.display, SWITCHES["static"], SWITCHES["rotate"],
+            None if env is None else (env.levels, env.sigma0, env.yaw,
+                                      tuple(env.irradiance)))
+
+
+_UNIFORMS: dict = {}  # frame_key -> uniforms(), the few most recent
+
+
+def cached_uniforms(frame: Frame):
+    """``uniforms``, computed once per distinct frame (a still viewport redraws the same)."""
+    if not SWITCHES["reuse_uniforms"]:
+        return uniforms(frame)
+    key = frame_key(frame)
+    if key not in _UNIFORMS:
+        if len(_UNIFORMS) >= 8:
+            _UNIFORMS.pop(next(iter(_UNIFORMS)))
+        _UNIFORMS[key] = uniforms(frame)
+    return _UNIFORMS[key]
 
 
 def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's)."""
-    params, packed, quad = uniforms(frame)
+    params, packed, quad = cached_uniforms(frame)
     wave_count, flags = int(params[34]), int(params[35])
     if (variant == "viewport" and frame.env is None and flags & FLAGS["no_glint"]
             and SWITCHES["skip_hidden"]):

@@ -16,13 +16,12 @@ import gpu
 
 LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl",
         "method_lib.glsl")
-# The per-draw parameters travel in one std140 uniform block (304 bytes, past
+# The per-draw parameters travel in one std140 uniform block (288 bytes, past
 # the 128 bytes of push constants every backend guarantees).  The macros keep
 # the GLSL's names for them.
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
-                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"),
-                 ("vec4", "alias"))
+                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
@@ -38,7 +37,6 @@ PARAMS_MACROS = """
 #define u_env_info u_params.env_info
 #define u_water u_params.water
 #define u_sky u_params.sky
-#define u_alias u_params.alias
 """
 GENERIC = """
 #define u_wave_count int(u_params.size_count.z)

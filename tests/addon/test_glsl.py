@@ -183,7 +183,7 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
                  "normalize", "point_light_radiance", "sun_radiance"},
     "method": {"sample_times", "render", "validate"},  # the renderer passes their results
     "rdf": {"smoothstep", "sym2",  # GLSL built-ins: smoothstep, mat2
-            "cull_aliasing"},  # per frame on the CPU; the GLSL gets the kept waves
+            "aliasing_suffix"},  # per frame on the CPU; the GLSL reads it with the waves
     # the map is built on the CPU, once per World; the GLSL only looks it up
     "environment": {"latlong_directions", "row_elevations", "blur_rows", "blur_columns",
                     "spherical_blur", "horizontal_irradiance", "prefilter", "constant"},

@@ -41,12 +41,12 @@ CONFIGS = {
     "smoke": dict(error=(48, 27), frames=2, ref_spatial=12, ss=(1, 2), timing=(160, 90),
                   runs=3, scenes=("calm", "glitter")),
     "quick": dict(error=(96, 54), frames=3, ref_spatial=24, ss=(1, 2, 4), timing=(320, 180),
-                  runs=5, scenes=tuple(SCENES)),
+                  runs=5, scenes=tuple(SCENES), skip_timing=(640, 360)),
     # A 2 % reference of the glitter scene at 320x180 would take about an hour a
     # frame here (24^2 x 4 samples: 33 s, 19 % noise); this fits 25 minutes and
     # reports its noise, and the errors are also given with that noise removed.
     "full": dict(error=(320, 180), frames=8, ref_spatial=24, ss=(1, 2, 4, 8),
-                 timing=(1280, 720), runs=5, scenes=tuple(SCENES)),
+                 timing=(1280, 720), runs=5, scenes=tuple(SCENES), table=(64, 129, 257)),
 }
 GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
          "point": Settings("OFF"), "spatial_only": Settings("SPATIAL"),
@@ -75,8 +75,9 @@ def frame_ms(scene, name, size, runs, env=None):
     """
     frames = method_frames(scene, name, size, env)
     w, h = size
-    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(
-        gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)))
+    # the framebuffer does not own its textures: keep them referenced while it is used
+    targets = [gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)]
+    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
     draws, reads = [], []
     with fb.bind():
         renderer.draw(frames[0], "data")  # compile and upload outside the timing
@@ -138,6 +139,133 @@ def environment_entry(base, cfg) -> dict:
     return out
 
 
+# Each skip, switched off alone: (method Settings changes, renderer.SWITCHES changes, shot)
+SKIPS = {
+    "early_out": ({"early_out": False}, {}, "base"),
+    "cull": ({"cull": False}, {}, "base"),
+    "early_out+cull": ({"early_out": False, "cull": False}, {}, "base"),
+    "specialize": ({}, {"specialize": False}, "base"),
+    "static": ({}, {"static": False}, "still"),          # shutter 0: one time
+    "rotate": ({}, {"rotate": False}, "base"),
+    "all": ({"early_out": False, "cull": False},
+            {"specialize": False, "rotate": False, "static": False}, "base"),
+    "hidden_light": ({"hidden_light": False}, {}, "night"),  # the sun 3 degrees down
+}
+
+
+def skip_shots(base):
+    from dataclasses import replace as copy
+    night = copy(base, light=copy(base.light, position=(
+        np.cos(np.radians(3.0)), 0.0, -np.sin(np.radians(3.0)))))
+    return {"base": base, "still": copy(base, shutter=0.0), "night": night}
+
+
+def timed_draws(cases, size, runs):
+    """(fastest, median) ms of one draw per case, the cases interleaved run by run so that
+    drift and other load spread over all of them alike.  This machine is a shared VM
+    whose medians wander by tens of percent; the fastest run is the steadier figure."""
+    w, h = size
+    targets = [gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)]
+    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
+    times = {name: [] for name in cases}
+    with fb.bind():
+        gpu.state.depth_test_set("NONE")
+        for _ in range(runs + 1):
+            for name, (frame, switches) in cases.items():
+                saved = dict(renderer.SWITCHES)
+                renderer.SWITCHES.update(switches)
+                try:
+                    renderer.draw(frame, "data")  # compile, upload: untimed
+                    fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+                    start = time.perf_counter()
+                    renderer.draw(frame, "data")
+                    fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+                    times[name].append(time.perf_counter() - start)
+                finally:
+                    renderer.SWITCHES.clear()
+                    renderer.SWITCHES.update(saved)
+    return {name: (1000.0 * float(np.min(t[1:])), 1000.0 * float(np.median(t[1:])))
+            for name, t in times.items()}
+
+
+def skips_entry(base, ref, cfg) -> dict:
+    """Every skip on one scene: frame time with and without it (one process, interleaved)
+    and what switching it off changes in the image and in the error."""
+    glint = GLINT["glint_full_elliptical"]
+    shots = skip_shots(base)
+    size = cfg.get("skip_timing", cfg["timing"])
+    cases = {"baseline": (frame_of(shots["base"], glint, size), {})}
+    for name, (changes, switches, shot) in SKIPS.items():
+        from dataclasses import replace as copy
+        cases[f"{name}:on"] = (frame_of(shots[shot], glint, size), {})
+        cases[f"{name}:off"] = (frame_of(shots[shot], copy(glint, **changes), size),
+                                switches)
+    ms = timed_draws(cases, size, max(cfg["runs"], 11))
+    out = {}
+    for name, (changes, switches, shot) in SKIPS.items():
+        from dataclasses import replace as copy
+        on_frame, off_frame = (frame_of(shots[shot], st, cfg["error"])
+                               for st in (glint, copy(glint, **changes)))
+        saved = dict(renderer.SWITCHES)
+        on = renderer.render_offscreen(on_frame)["coverage"]
+        renderer.SWITCHES.update(switches)
+        off = renderer.render_offscreen(off_frame)["coverage"]
+        renderer.SWITCHES.clear()
+        renderer.SWITCHES.update(saved)
+        entry = {"ms_with": ms[f"{name}:on"][0], "ms_without": ms[f"{name}:off"][0],
+                 "ms_with_median": ms[f"{name}:on"][1],
+                 "ms_without_median": ms[f"{name}:off"][1],
+                 "saving": 1.0 - ms[f"{name}:on"][0] / ms[f"{name}:off"][0],
+                 "max_abs_coverage_change": float(np.abs(on - off).max()),
+                 "shot": shot}
+        if shot == "base":
+            entry["rel_l2_with"] = relative_l2(on, ref)
+            entry["rel_l2_without"] = relative_l2(off, ref)
+        out[name] = entry
+    out["size"] = list(size)
+    out["uniform_reuse"] = uniform_reuse_entry(cases["baseline"][0])
+    out["table_cache"] = table_cache_entry(cfg.get("table", (16, 33, 65)))
+    return out
+
+
+def uniform_reuse_entry(frame, calls=50) -> dict:
+    """CPU time of issuing an unchanged frame's draw (a still viewport's redraw), with and
+    without reuse of its set-up; a tiny target keeps the GPU's share out of it."""
+    from dataclasses import replace as copy
+    frame = copy(frame, width=16, height=9)
+    targets = [gpu.types.GPUTexture((16, 9), format="RGBA32F") for _ in range(4)]
+    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
+    result = {}
+    with fb.bind():
+        for reuse in (True, False):
+            renderer.SWITCHES["reuse_uniforms"] = reuse
+            try:
+                renderer.draw(frame, "data")
+                fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+                start = time.perf_counter()
+                for _ in range(calls):
+                    renderer.draw(frame, "data")
+                fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+                result["ms_with" if reuse else "ms_without"] = (
+                    1000.0 * (time.perf_counter() - start) / calls)
+            finally:
+                renderer.SWITCHES["reuse_uniforms"] = True
+    return result
+
+
+def table_cache_entry(shape) -> dict:
+    """Loading the cached line-integral table against computing it (``shape``: the
+    default in the full run, a small one in the quick ones)."""
+    from addon.core import table
+    start = time.perf_counter()
+    table.load_table()
+    loaded = time.perf_counter() - start
+    start = time.perf_counter()
+    table.compute_table(shape)
+    return {"ms_load_cached_default": 1000.0 * loaded, "computed_shape": list(shape),
+            "ms_compute": 1000.0 * (time.perf_counter() - start)}
+
+
 def run(config_name: str) -> dict:
     cfg = CONFIGS[config_name]
     device = ensure_gpu()
@@ -196,6 +324,11 @@ def run(config_name: str) -> dict:
         stage = time.perf_counter()
         entry["environment"] = environment_entry(base, cfg)
         print(f"{scene_name}: environment {time.perf_counter() - stage:.0f} s", flush=True)
+        if scene_name == "glitter":  # the open sea: where the skips are judged
+            stage = time.perf_counter()
+            summary["skips"] = skips_entry(base, refs[0], cfg)
+            summary["skips"]["scene"] = scene_name
+            print(f"{scene_name}: skips {time.perf_counter() - stage:.0f} s", flush=True)
         summary["scenes"][scene_name] = entry
         strips.append((scene_name, [ref_beauty[0], images["point"],
                                     images[f"ss_{cfg['ss'][-1]}x{cfg['ss'][-1]}x{cfg['ss'][-1]}"],
@@ -316,6 +449,27 @@ def report(summary) -> str:
                      f"{e['methods']['point']['rel_l2_env']:.3f} | {eq_text} | "
                      f"{e['env_cost_ms']:.1f} | {g['ms_per_frame']:.1f} / "
                      f"{e['glint_ms_without_env']:.1f} |")
+    skips = summary.get("skips")
+    if skips:
+        lines += ["", f"Skips on the {skips['scene']} scene (each switched off alone, `all`: "
+                  "every per-pixel one at once; fastest of interleaved draws at "
+                  f"{skips.get('size', ['?', '?'])[0]}x{skips.get('size', ['?', '?'])[1]}; "
+                  "coverage change at the error size):", "",
+                  "| skip | ms with | ms without | saving | max coverage change | "
+                  "rel L2 with / without |", "|---|---|---|---|---|---|"]
+        for name in SKIPS:
+            e = skips[name]
+            err = (f"{e['rel_l2_with']:.4f} / {e['rel_l2_without']:.4f}"
+                   if "rel_l2_with" in e else f"({e['shot']} shot)")
+            lines.append(f"| {name} | {e['ms_with']:.1f} | {e['ms_without']:.1f} | "
+                         f"{100 * e['saving']:.0f} % | {e['max_abs_coverage_change']:.1e} | "
+                         f"{err} |")
+        u, t = skips["uniform_reuse"], skips["table_cache"]
+        shape = "x".join(map(str, t["computed_shape"]))
+        lines += ["", f"Reuse of an unchanged frame's set-up: {u['ms_with']:.2f} ms of CPU per "
+                  f"draw against {u['ms_without']:.2f} ms without. Table: the cached default "
+                  f"loads in {t['ms_load_cached_default']:.1f} ms; computing a {shape} one "
+                  f"takes {t['ms_compute']:.0f} ms."]
     lines += ["", "![error against time](error_vs_time.png)", "",
               "Per method and scene: see summary.json (relative L2 of coverage and beauty, "
               "HDR-FLIP of the first frame, flicker ratio, ms per frame, passes).", ""]

@@ -1,0 +1,78 @@
+"""The renderer's skips (``renderer.SWITCHES``) and the method's (Settings) keep the GPU
+image: each switched off alone, on every scene, against the image with all of them on."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from addon.core import Settings
+from addon.core.scenes import SCENES, sky_map, sun
+from addon.render import renderer
+
+SIZE = (96, 54)
+ENV = sky_map(64)
+
+
+def frame(scene, settings, env=None):
+    cam = scene.camera(*SIZE)
+    return renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
+                          cam.projection, *SIZE, env=env)
+
+
+@pytest.fixture
+def switches():
+    saved = dict(renderer.SWITCHES)
+    yield renderer.SWITCHES
+    renderer.SWITCHES.clear()
+    renderer.SWITCHES.update(saved)
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+@pytest.mark.parametrize("skip", ["specialize", "static", "rotate", "reuse_uniforms",
+                                  "early_out", "cull"])
+def test_each_gpu_skip_keeps_the_image(gpu_ready, switches, name, skip):
+    scene = SCENES[name]()
+    if skip == "static":
+        scene = replace(scene, shutter=0.0)  # where it applies
+    on = renderer.render_offscreen(frame(scene, Settings("FULL_ELLIPTICAL"), ENV))
+    settings = Settings("FULL_ELLIPTICAL")
+    if skip in ("early_out", "cull"):
+        settings = replace(settings, **{skip: False})
+    else:
+        switches[skip] = False
+    off = renderer.render_offscreen(frame(scene, settings, ENV))
+    # float32 rounding differs between the two ways to the same phase; the sky's texel
+    # lookups magnify it a little (a tenth of the twins' 2e-3)
+    for what, tol in (("coverage", 2e-5), ("glint", 2e-5), ("env", 2e-4), ("water", 2e-4)):
+        np.testing.assert_allclose(on[what], off[what], rtol=0, atol=tol, err_msg=what)
+
+
+def test_a_hidden_light_is_not_drawn_in_glint_only_views(gpu_ready, switches):
+    import gpu
+    scene = replace(SCENES["glitter"](), light=sun(-3.0, diameter_deg=1.2))
+    f = frame(scene, Settings("FULL_ELLIPTICAL"))
+    assert renderer.uniforms(f)[0][35] >= renderer.FLAGS["no_glint"]
+    offscreen = gpu.types.GPUOffScreen(*SIZE, format="RGBA32F")
+    try:
+        with offscreen.bind():
+            fb = gpu.state.active_framebuffer_get()
+            fb.clear(color=(0.5, 0.5, 0.5, 0.5))
+            gpu.state.depth_test_set("NONE")
+            renderer.draw(f, "viewport")  # skipped: the grey stays
+            assert np.all(renderer.read_rgba(fb, *SIZE) == 0.5)
+    finally:
+        offscreen.free()
+    data = renderer.render_offscreen(f)  # the bake still writes its (empty) glint
+    assert data["coverage"].max() == 0.0 and data["alpha"].max() == 1.0
+
+
+def test_an_unchanged_frame_reuses_its_set_up(gpu_ready, switches):
+    f = frame(SCENES["calm"](), Settings())
+    renderer._UNIFORMS.clear()
+    first = renderer.cached_uniforms(f)
+    assert renderer.cached_uniforms(replace(f)) is first          # equal inputs: reused
+    moved = replace(f, t0=f.t0 + 0.01, t1=f.t1 + 0.01)
+    assert renderer.cached_uniforms(moved) is not first           # a new time: recomputed
+    switches["reuse_uniforms"] = False
+    assert renderer.cached_uniforms(f) is not first

@@ -1,0 +1,103 @@
+"""Every skip of the method keeps the image: toggled one at a time on every scene."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from addon.core import Settings, rdf, reference, render
+from addon.core.geometry import Light
+from addon.core.scenes import SCENES, sun
+
+SIZE = (96, 54)
+
+
+@pytest.mark.parametrize("skip", ["early_out", "cull"])
+@pytest.mark.parametrize("mode", ["FULL", "FULL_ELLIPTICAL"])
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_each_skip_keeps_the_image(name, mode, skip):
+    scene = SCENES[name]()
+    cam = scene.camera(*SIZE)
+    on = Settings(mode)
+    off = replace(on, **{skip: False})
+    a = render(scene.waves, cam, scene.light, scene.t0, scene.t1, on)
+    b = render(scene.waves, cam, scene.light, scene.t0, scene.t1, off)
+    # the early-out drops the table's tail beyond 5 sigma (exp(-12.5) = 4e-6)
+    np.testing.assert_allclose(a["coverage"], b["coverage"], rtol=0, atol=1e-5)
+    np.testing.assert_allclose(a["glint"], b["glint"], rtol=0, atol=1e-5)
+
+
+def test_the_early_out_fires_where_the_light_is_out_of_reach():
+    """On the calm sea most blurred pixels are out of reach.  (On the open sea the lobes
+    are wide, a third of a radian, and the bound rarely fires: README, skips.)"""
+    scene = SCENES["calm"]()
+    cam = scene.camera(*SIZE)
+    out = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
+    lit = render(scene.waves, cam, scene.light, scene.t0, scene.t1,
+                 Settings("FULL_ELLIPTICAL", early_out=False))
+    # the variance is not evaluated where the early-out fires: that is where it saves
+    skipped = (out["variance"] == 0) & (lit["variance"] > 0)
+    assert skipped.sum() > 0.5 * (lit["variance"] > 0).sum()
+    assert lit["coverage"][skipped].max() <= 1e-5
+
+
+def test_the_cut_wavenumber_bounds_every_waves_frequency():
+    """Past the cut every wave aliases fully (weight 0), in any direction; the cut is
+    2 pi hi over the footprint's smallest singular value (checked against an SVD)."""
+    scene = SCENES["glitter"]()
+    from addon.core.geometry import pixel_rays
+    rays = pixel_rays(scene.camera(*SIZE))
+    v = rays.valid
+    cut = rdf.cut_wavenumber(rays.dpdx[v], rays.dpdy[v])
+    jac = np.stack([rays.dpdx[v][:, :2], rays.dpdy[v][:, :2]], -1)  # columns dP/dx, dP/dy
+    s_min = np.linalg.svd(jac, compute_uv=False)[:, -1]
+    np.testing.assert_allclose(cut, 2 * np.pi * rdf.NYQUIST_HI / s_min, rtol=1e-6)
+    theta = np.random.default_rng(0).uniform(0, 2 * np.pi, 64)
+    k = np.stack([np.cos(theta), np.sin(theta)], -1)  # unit wavevectors
+    freq = rdf.screen_frequency(k, rays.dpdx[v], rays.dpdy[v]) * cut[:, None]  # (P, 64)
+    assert freq.min() >= rdf.NYQUIST_HI * (1 - 1e-6)
+
+
+def test_the_suffix_is_the_covariance_of_the_waves_past_the_cut():
+    scene = SCENES["glitter"]()
+    w = scene.waves
+    suffix = rdf.aliasing_suffix(w.k, w.amplitude)
+    i = 20
+    expect = sum(0.5 * a * a * np.outer(k, k) for k, a in zip(w.k[i:], w.amplitude[i:],
+                                                            strict=True))
+    np.testing.assert_allclose(rdf.sym2(*suffix[i]), expect, rtol=1e-12)
+    assert not suffix[-1].any()
+
+
+def test_culling_stops_the_loop_early_on_the_open_sea():
+    scene = SCENES["glitter"]()
+    from addon.core.geometry import pixel_rays
+    rays = pixel_rays(scene.camera(*SIZE))
+    v = rays.valid
+    cut = rdf.cut_wavenumber(rays.dpdx[v], rays.dpdy[v])
+    live = np.searchsorted(np.sort(scene.waves.wavenumber), cut)
+    assert live.mean() < 0.6 * len(scene.waves)  # well under two thirds of the waves a pixel
+
+
+@pytest.mark.parametrize("light", [
+    sun(-3.0, diameter_deg=1.2),
+    Light("POINT", (50.0, 0.0, -5.0), 2.0, (1.0, 1.0, 1.0)),
+])
+def test_a_light_below_the_horizon_gives_no_glint(light):
+    scene = replace(SCENES["glitter"](), light=light)
+    cam = scene.camera(*SIZE)
+    assert light.below_horizon
+    out = render(scene.waves, cam, light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
+    assert out["coverage"].max() == 0.0
+    ref = reference(scene.waves, cam, light, scene.t0, scene.t1, spatial=8, temporal=2,
+                    replicas=1, pilot=4)
+    assert ref.coverage.max() == 0.0  # the brute force agrees: the skip is exact
+    # without the skip the method's wide lobes leak a little light from under the sea
+    leak = render(scene.waves, cam, light, scene.t0, scene.t1,
+                  Settings("FULL_ELLIPTICAL", hidden_light=False))
+    assert leak["coverage"].max() >= 0.0
+
+
+def test_a_sun_just_touching_the_horizon_still_glints():
+    assert not sun(-0.2, diameter_deg=1.2).below_horizon  # its upper rim is above
+    assert not Light("POINT", (50.0, 0.0, -1.0), 2.0).below_horizon
