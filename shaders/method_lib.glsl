@@ -10,7 +10,6 @@
 #define FLAG_COMBINED 128
 #define FLAG_CULL 256      /* the loop stops at the pixel's first fully aliasing wave */
 #define FLAG_STATIC 512    /* both ends of the interval at one time: one wave sum */
-#define FLAG_ROTATE 4096   /* the start's phase by turning the end's: no third trig call */
 #define FLAG_EARLY_OUT 1024
 #define FLAG_NO_GLINT 2048 /* the light is below the horizon: coverage 0 */
 #define SUPPORT_K_EARLY 5.0
@@ -145,17 +144,8 @@ vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
     }
     float phase_b = local_phase(k, omega, phase0, local, u_times.y);
     float cos_b = cos(phase_b);
-    float cos_a;
-    if (has_flag(FLAG_STATIC)) {
-      cos_a = cos_b;
-    }
-    else if (has_flag(FLAG_ROTATE)) { /* cos(phase_b + w dt) = cos cos(w dt) - sin sin(w dt) */
-      vec2 turn = wave_rotation(i);
-      cos_a = cos_b * turn.x - sin(phase_b) * turn.y;
-    }
-    else {
-      cos_a = cos(local_phase(k, omega, phase0, local, u_times.x));
-    }
+    float cos_a = has_flag(FLAG_STATIC) ? cos_b
+                                        : cos(local_phase(k, omega, phase0, local, u_times.x));
     slopes_a += weight * amplitude * cos_a * k;
     slopes_b += weight * amplitude * cos_b * k;
     if (has_flag(FLAG_FOOTPRINT)) {

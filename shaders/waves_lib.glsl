@@ -4,9 +4,8 @@
 
 /* Twin of addon/core/waves.py and the pixel geometry of addon/core/geometry.py.
  *
- * Waves live in the texture u_waves (width = wave count, height 3):
+ * Waves live in the texture u_waves (width = wave count, height 2):
  *   row 0: (k.x, k.y, omega, amplitude)     row 1: (phase0, suffix xx, xy, yy)
- *   row 2: (cos, sin) of omega (t_b - t_a): the phase's turn over the interval
  * in increasing wavenumber when waves are culled; the suffix is rdf.aliasing_suffix.
  * phase0 is fold_phases(): k . x0 - omega t_ref + phi reduced mod 2 pi in
  * float64 on the CPU, so float32 here only sees local positions and times.
@@ -86,11 +85,6 @@ mat2 wave_suffix(int i)
 {
   vec3 s = texelFetch(u_waves, ivec2(i, 1), 0).yzw;
   return mat2(s.x, s.y, s.y, s.z);
-}
-
-vec2 wave_rotation(int i)
-{
-  return texelFetch(u_waves, ivec2(i, 2), 0).xy;
 }
 
 float local_phase(vec2 k, float omega, float phase0, vec2 xy, float t)

@@ -29,13 +29,12 @@ from . import shader
 
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
          "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
-         "early_out": 1024, "no_glint": 2048, "rotate": 4096}
+         "early_out": 1024, "no_glint": 2048}
 # The renderer's own skips (the method's are in core.method.Settings); each keeps the
 # image, and the benchmark turns them off one at a time to measure them.
 SWITCHES = {
     "specialize": True,      # flags and wave count compiled in, one shader per combination
     "static": True,          # both shutter ends at one time: one wave sum, not two
-    "rotate": True,          # the start's phases by a per-wave turn of the end's: 2 trig, not 3
     "reuse_uniforms": True,  # an unchanged frame: no CPU set-up, no upload, re-bind only
     "skip_hidden": True,     # glint-only drawing with the light below the horizon: no draw
 }
@@ -114,7 +113,7 @@ class Resources:
         if self._waves is None or key != self._waves_key:
             width = packed.shape[1]
             data = gpu.types.Buffer("FLOAT", packed.size, packed.ravel())
-            self._waves = gpu.types.GPUTexture((width, 3), format="RGBA32F", data=data)
+            self._waves = gpu.types.GPUTexture((width, 2), format="RGBA32F", data=data)
             self._waves_key = key
         return self._waves
 
@@ -161,19 +160,16 @@ def rebase(view, origin):
     return view @ shift
 
 
-def pack_waves(waves: Waves, origin, t_ref, interval=0.0) -> np.ndarray:
-    """(3, N, 4) float32 texels: (k.x, k.y, omega, a), (phase0, suffix covariance) and
-    the phase's turn over the interval, (cos, sin)(omega interval), in float64 first."""
+def pack_waves(waves: Waves, origin, t_ref) -> np.ndarray:
+    """(2, N, 4) float32 texels: (k.x, k.y, omega, a) and (phase0, suffix covariance)."""
     n = max(len(waves), 1)
-    packed = np.zeros((3, n, 4), np.float32)
+    packed = np.zeros((2, n, 4), np.float32)
     if len(waves):
         packed[0, :, :2] = waves.k
         packed[0, :, 2] = waves.omega
         packed[0, :, 3] = waves.amplitude
         packed[1, :, 0] = fold_phases(waves, origin, t_ref)
         packed[1, :, 1:] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
-        packed[2, :, 0] = np.cos(waves.omega * interval)
-        packed[2, :, 1] = np.sin(waves.omega * interval)
     return packed
 
 
@@ -241,7 +237,6 @@ def uniforms(frame: Frame):
         waves = waves.subset(np.argsort(waves.wavenumber, kind="stable"))
     flags |= FLAGS["cull"] * settings.cull
     flags |= FLAGS["static"] * (SWITCHES["static"] and t_a == t_b)
-    flags |= FLAGS["rotate"] * SWITCHES["rotate"]
     flags |= FLAGS["early_out"] * settings.early_out
     flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
     mvp = np.eye(4) if frame.extent is None else vp
@@ -259,7 +254,7 @@ def uniforms(frame: Frame):
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
     ]).astype(np.float32)
-    return params, pack_waves(waves, origin, t_ref, t_b - t_a), quad
+    return params, pack_waves(waves, origin, t_ref), quad
 
 
 def frame_key(frame: Frame) -> tuple:
@@ -270,7 +265,7 @@ def frame_key(frame: Frame) -> tuple:
             frame.settings, np.asarray(frame.view).tobytes(),
             np.asarray(frame.projection).tobytes(), frame.width, frame.height,
             frame.frame_time, frame.extent, frame.displacement, frame.water_color,
-            frame.display, SWITCHES["static"], SWITCHES["rotate"],
+            frame.display, SWITCHES["static"],
             None if env is None else (env.levels, env.sigma0, env.yaw,
                                       tuple(env.irradiance)))
 

@@ -29,7 +29,7 @@ def switches():
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
-@pytest.mark.parametrize("skip", ["specialize", "static", "rotate", "reuse_uniforms",
+@pytest.mark.parametrize("skip", ["specialize", "static", "reuse_uniforms",
                                   "early_out", "cull"])
 def test_each_gpu_skip_keeps_the_image(gpu_ready, switches, name, skip):
     scene = SCENES[name]()

@@ -146,9 +146,8 @@ SKIPS = {
     "early_out+cull": ({"early_out": False, "cull": False}, {}, "base"),
     "specialize": ({}, {"specialize": False}, "base"),
     "static": ({}, {"static": False}, "still"),          # shutter 0: one time
-    "rotate": ({}, {"rotate": False}, "base"),
     "all": ({"early_out": False, "cull": False},
-            {"specialize": False, "rotate": False, "static": False}, "base"),
+            {"specialize": False, "static": False}, "base"),
     "hidden_light": ({"hidden_light": False}, {}, "night"),  # the sun 3 degrees down
 }
 
@@ -495,13 +494,34 @@ def retime() -> dict:
     return summary
 
 
+def skips_only(size=(1280, 720)) -> dict:
+    """Re-measure the skips table alone at ``size`` into the summary on disk."""
+    summary = json.loads((RESULTS / "summary.json").read_text())
+    cfg = dict(CONFIGS[summary["config"]], skip_timing=tuple(size), table=(64, 129, 257))
+    ensure_gpu()
+    base = SCENES["glitter"]()
+    cam = base.camera(*cfg["error"])
+    ref = reference(base.waves, cam, base.light, base.t0, base.t1, spatial=cfg["ref_spatial"],
+                    temporal=8).coverage
+    summary["skips"] = skips_entry(base, ref, cfg)
+    summary["skips"]["scene"] = "glitter"
+    (RESULTS / "summary.json").write_text(json.dumps(summary, indent=2))
+    (RESULTS / "report.md").write_text(report(summary))
+    return summary
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tests.bench.bench")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--quick", action="store_true")
     group.add_argument("--smoke", action="store_true")
     group.add_argument("--retime", action="store_true")
+    group.add_argument("--skips", action="store_true",
+                       help="re-measure only the skips table, at 1280x720")
     args = parser.parse_args(argv)
+    if args.skips:
+        print(report(skips_only()))
+        return 0
     if args.retime:
         summary = retime()
         print(report(summary))
