@@ -177,9 +177,10 @@ def environment_map(scene, height: int | None = None) -> environment.EnvMap:
     return _CACHE[key]
 
 
-def viewport_map(scene) -> environment.EnvMap | None:
+def viewport_map(scene) -> environment.EnvMap:
     """The map for drawing: the cached one, a one-colour World at once, or else the last
-    map while a timer builds the new one (a Cycles render cannot run inside a draw)."""
+    map (the first time: the World's viewport colour) while a timer builds the new one
+    (a Cycles render cannot run inside a draw)."""
     height = int(scene.glint.environment_resolution)
     key = world_key(scene.world, height)
     if key in _CACHE:
@@ -190,7 +191,8 @@ def viewport_map(scene) -> environment.EnvMap | None:
     if _PENDING.get(scene.name) != key:
         _PENDING[scene.name] = key
         bpy.app.timers.register(lambda name=scene.name: _build_later(name), first_interval=0.2)
-    return next(iter(_CACHE.values()), None)
+    last = next(iter(_CACHE.values()), None)
+    return last if last is not None else environment.constant(tuple(scene.world.color))
 
 
 def _build_later(scene_name):

@@ -38,7 +38,6 @@ SWITCHES = {
     "reuse_uniforms": True,  # an unchanged frame: no CPU set-up, no upload, re-bind only
     "skip_hidden": True,     # glint-only drawing with the light below the horizon: no draw
 }
-DISPLAYS = ("COMBINED", "GLINT")  # what the viewport variant draws
 
 
 @dataclass
@@ -74,18 +73,20 @@ class Resources:
         self._batch_key = None
         self._env = None
         self._env_key = None
-        self._ubo = None
-        self._ubo_key = None
+        self._ubos: dict = {}
 
     def uniform_block(self, params: np.ndarray):
-        """The uniform block, uploaded only when its contents change."""
+        """The uniform block of these parameters, uploaded once and kept while recent (one
+        block per distinct frame: a block is never rewritten under a queued draw)."""
+        if not SWITCHES["reuse_uniforms"]:
+            return gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
         key = params.tobytes()
-        if self._ubo is None or not SWITCHES["reuse_uniforms"]:
-            self._ubo = gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
-        elif key != self._ubo_key:
-            self._ubo.update(gpu.types.Buffer("FLOAT", params.size, params))
-        self._ubo_key = key
-        return self._ubo
+        if key not in self._ubos:
+            if len(self._ubos) >= 8:
+                self._ubos.pop(next(iter(self._ubos)))
+            self._ubos[key] = gpu.types.GPUUniformBuf(
+                gpu.types.Buffer("FLOAT", params.size, params))
+        return self._ubos[key]
 
     def env(self, env_map):
         """The environment atlas, re-uploaded only when the map changes (a black texel
@@ -135,9 +136,9 @@ class Resources:
         return 0 if self._env_key is None else self._env_key.nbytes
 
     def free(self):
-        self._table = self._waves = self._batch = self._env = self._ubo = None
+        self._table = self._waves = self._batch = self._env = None
         self._table_shape = self._waves_key = self._batch_key = self._env_key = None
-        self._ubo_key = None
+        self._ubos = {}
 
 
 BLACK = environment.constant((0.0, 0.0, 0.0))

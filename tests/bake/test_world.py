@@ -148,3 +148,18 @@ def test_wavy_sea_reflects_the_sky_as_cycles_does(gpu_ready, sky_sea):
     assert errors["glint"] < 0.2 and errors["glint"] < errors["point"]
     assert abs(ratio - 1) < 0.05
     assert isinstance(frame.env, environment.EnvMap)
+
+
+def test_the_viewport_never_renders_in_a_draw(empty_file, monkeypatch):
+    """A new World in the viewport: its colour at once, the capture left to a timer."""
+    monkeypatch.setattr(world, "capture", lambda *a, **k: pytest.fail("rendered in a draw"))
+    timers = []
+    monkeypatch.setattr(bpy.app.timers, "register", lambda fn, **k: timers.append(fn))
+    w, _ = sky_texture_world()
+    w.color = (0.1, 0.2, 0.3)
+    empty_file.world = w
+    world.free()
+    env = world.viewport_map(empty_file)
+    np.testing.assert_allclose(env.irradiance, np.pi * np.array([0.1, 0.2, 0.3]), rtol=1e-6)
+    world.viewport_map(empty_file)
+    assert len(timers) == 1  # one build, however often the viewport redraws meanwhile
