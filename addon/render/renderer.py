@@ -37,6 +37,7 @@ SWITCHES = {
     "static": True,          # both shutter ends at one time: one wave sum, not two
     "reuse_uniforms": True,  # an unchanged frame: no CPU set-up, no upload, re-bind only
     "skip_hidden": True,     # glint-only drawing with the light below the horizon: no draw
+    "skip_unseen": True,     # an ocean wholly outside the view: no set-up, no draw
 }
 
 
@@ -177,6 +178,20 @@ def pack_waves(waves: Waves, origin, t_ref) -> np.ndarray:
 GRID = 192  # vertices per side of the displaced surface
 
 
+def in_view(frame: Frame) -> bool:
+    """Whether any of the ocean's box (its extent, raised and lowered by the displaced
+    waves' height) can be inside the view frustum: False when all eight corners lie
+    outside one clip plane."""
+    if frame.extent is None:
+        return True
+    x0, y0, x1, y1 = frame.extent
+    z = frame.displacement * float(np.sum(frame.waves.amplitude)) + 1e-6
+    corners = np.array([(x, y, h, 1.0) for x in (x0, x1) for y in (y0, y1) for h in (-z, z)])
+    clip = corners @ (np.asarray(frame.projection) @ np.asarray(frame.view)).T
+    x, y, zc, w = clip.T
+    return not any(np.all(side < 0.0) for side in (w + x, w - x, w + y, w - y, w + zc, w - zc))
+
+
 def grid_cell(frame: Frame) -> float:
     """Vertex spacing of the displaced surface (0 when the surface is flat)."""
     if frame.displacement <= 0 or frame.extent is None:
@@ -287,7 +302,11 @@ def cached_uniforms(frame: Frame):
 
 
 def draw(frame: Frame, variant="viewport", resources=RESOURCES):
-    """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's)."""
+    """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's).
+    Nothing is drawn (or computed) for an ocean outside the view: its pixels keep the
+    cleared target's zeros, which is what drawing it would leave there."""
+    if SWITCHES["skip_unseen"] and not in_view(frame):
+        return
     params, packed, quad = cached_uniforms(frame)
     wave_count, flags = int(params[34]), int(params[35])
     if (variant == "viewport" and frame.env is None and flags & FLAGS["no_glint"]

@@ -76,3 +76,20 @@ def test_an_unchanged_frame_reuses_its_set_up(gpu_ready, switches):
     assert renderer.cached_uniforms(moved) is not first           # a new time: recomputed
     switches["reuse_uniforms"] = False
     assert renderer.cached_uniforms(f) is not first
+
+
+def test_an_ocean_out_of_view_is_neither_set_up_nor_drawn(gpu_ready, switches, monkeypatch):
+    scene = replace(SCENES["calm"](), target=(-12.0, -1.5, 2.0))  # looking away, level
+    cam = scene.camera(*SIZE)
+    away = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings(), cam.view,
+                          cam.projection, *SIZE, extent=(2.0, -20.0, 60.0, 20.0))
+    assert not renderer.in_view(away)
+    drawn = renderer.render_offscreen(away)
+    switches["skip_unseen"] = False
+    full = renderer.render_offscreen(away)
+    for what in ("alpha", "coverage", "glint"):
+        np.testing.assert_array_equal(drawn[what], full[what])
+    assert full["alpha"].max() == 0.0
+    # in view again: drawn
+    seen = replace(away, view=SCENES["calm"]().camera(*SIZE).view)
+    assert renderer.in_view(seen)

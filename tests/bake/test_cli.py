@@ -94,6 +94,8 @@ def test_backends_agree_and_chunks_are_independent(blend, tmp_path):
         np.testing.assert_array_equal(whole[name], chunk[name])
     assert header["glint.backend"] == "numpy"
     assert np.abs(whole["glint.coverage"] - numpy_["glint.coverage"]).max() <= 1e-3
+    for name in ("env.R", "env.G", "env.B", "water.R", "water.G", "water.B"):
+        assert np.abs(whole[name] - numpy_[name]).max() <= 2e-3, name  # the twins' bound
     np.testing.assert_array_equal(whole["A"], numpy_["A"])
 
 

@@ -222,9 +222,29 @@ def skips_entry(base, ref, cfg) -> dict:
             entry["rel_l2_without"] = relative_l2(off, ref)
         out[name] = entry
     out["size"] = list(size)
+    out["unseen_ocean"] = unseen_entry(base, size)
     out["uniform_reuse"] = uniform_reuse_entry(cases["baseline"][0])
     out["table_cache"] = table_cache_entry(cfg.get("table", (16, 33, 65)))
     return out
+
+
+def unseen_entry(base, size, runs=11) -> dict:
+    """An ocean (a 100 m square ahead) while the camera looks the other way: the whole
+    draw, set-up included, with and without the out-of-view test."""
+    from dataclasses import replace as copy
+    eye = np.asarray(base.eye, np.float64)
+    away = copy(base, target=tuple(eye - (np.asarray(base.target) - eye)))
+    frame = copy(frame_of(away, GLINT["glint_full_elliptical"], size),
+                 extent=(eye[0] + 1.0, eye[1] - 50.0, eye[0] + 101.0, eye[1] + 50.0))
+    ms = {}
+    for skip in (True, False):
+        renderer.SWITCHES["skip_unseen"] = skip
+        renderer.SWITCHES["reuse_uniforms"] = False  # the set-up is what is skipped
+        try:
+            ms[skip] = timed_draws({"away": (frame, {})}, size, runs)["away"][0]
+        finally:
+            renderer.SWITCHES["skip_unseen"] = renderer.SWITCHES["reuse_uniforms"] = True
+    return {"ms_with": ms[True], "ms_without": ms[False]}
 
 
 def uniform_reuse_entry(frame, calls=50) -> dict:
@@ -464,6 +484,10 @@ def report(summary) -> str:
                          f"{100 * e['saving']:.0f} % | {e['max_abs_coverage_change']:.1e} | "
                          f"{err} |")
         u, t = skips["uniform_reuse"], skips["table_cache"]
+        if "unseen_ocean" in skips:
+            o = skips["unseen_ocean"]
+            lines += ["", f"An ocean out of view: {o['ms_with']:.2f} ms a draw with the test, "
+                      f"{o['ms_without']:.2f} ms without."]
         shape = "x".join(map(str, t["computed_shape"]))
         lines += ["", f"Reuse of an unchanged frame's set-up: {u['ms_with']:.2f} ms of CPU per "
                   f"draw against {u['ms_without']:.2f} ms without. Table: the cached default "
