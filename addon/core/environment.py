@@ -35,6 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arc import arc_from_endpoints, rotate_about
+from .rdf import circular_variance, principal_axes
+
 MAX_TAPS = 8     # taps along a lobe's major axis
 MIN_HEIGHT = 2   # rows of the coarsest level
 
@@ -211,7 +214,6 @@ def env_sample(env: EnvMap, direction, sigma):
 def lobe_taps(env: EnvMap, cov):
     """(tap count, level blur, tap spacing, major axis) for Gaussian lobes of covariance
     ``cov`` (..., 2, 2): the level's blur covers the minor width, the taps the rest."""
-    from .rdf import principal_axes
     lmax, lmin, e = principal_axes(cov)
     lmax = np.maximum(lmax, 0.0)
     spread = np.sqrt(np.maximum(lmax - lmin, 0.0))
@@ -226,7 +228,7 @@ def lobe_taps(env: EnvMap, cov):
 def reflection_fresnel(incident, reflected):
     """Schlick's Fresnel of the facet that mirrors ``incident`` into ``reflected``: the
     angle between -v and r is twice the angle of incidence."""
-    from .method import fresnel_schlick
+    from .method import fresnel_schlick  # method imports this module: import late
     cos_2i = -np.sum(incident * reflected, axis=-1)
     return fresnel_schlick(np.sqrt(np.clip(0.5 * (1.0 + cos_2i), 0.0, 1.0)))
 
@@ -252,7 +254,6 @@ def environment_segment(env: EnvMap, r_a, r_b, cov_a, cov_b, circular: bool, inc
     """The environment over one shutter segment: the mean reflection sweeps r_a -> r_b,
     ``cov_a``/``cov_b`` give the RDF at its ends as callables of a tangent basis.  With
     ``incident``, Fresnel-weighted per tap (``env_lobe``)."""
-    from .arc import arc_from_endpoints, rotate_about
     axis, theta = arc_from_endpoints(r_a, r_b)
     mid = rotate_about(r_a, axis, 0.5 * theta)
     along = np.cross(axis, mid)
@@ -261,7 +262,6 @@ def environment_segment(env: EnvMap, r_a, r_b, cov_a, cov_b, circular: bool, inc
     else:
         cov = 0.5 * (cov_a(along, axis) + cov_b(along, axis))
         if circular:
-            from .rdf import circular_variance
             cov = circular_variance(cov)[..., None, None] * np.eye(2)
     cov = cov.copy()
     cov[..., 0, 0] += theta * theta / 12.0
