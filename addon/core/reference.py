@@ -96,28 +96,37 @@ def candidate_pixels(waves: Waves, camera: Camera, light: Light, t0, t1, margin=
     return rays.valid & (near | ~corners_valid)
 
 
-def _sample_pixels(waves, camera, light, t0, t1, ix, iy, spatial, temporal, rng, phase0,
-                   budget):
-    """Mean hit rate of each listed pixel over spatial^2 stratified samples."""
+def _jittered_samples(camera, ix, iy, spatial, temporal, rng, budget, n_waves):
+    """Chunks of the listed pixels' stratified samples: (chunk slice, rays (P, S), shutter
+    fractions s (P, S)).  Each pixel gets a spatial x spatial grid of jittered strata; each
+    stratum a jittered time from one of ``temporal`` time strata, the strata shuffled
+    across the pixel (a Latin-hypercube pairing)."""
     n_sub = spatial * spatial
-    origin = camera.position[:2]
     grid = np.arange(spatial) / spatial
     gx, gy = (g.reshape(-1) for g in np.meshgrid(grid, grid, indexing="xy"))
-    out = np.zeros(len(ix))
-    per_chunk = max(1, budget // max(1, n_sub * max(len(waves), 1)))
+    per_chunk = max(1, budget // max(1, n_sub * max(n_waves, 1)))
     for lo in range(0, len(ix), per_chunk):
         cx, cy = ix[lo:lo + per_chunk], iy[lo:lo + per_chunk]
         jx = gx + rng.random((len(cx), n_sub)) / spatial
         jy = gy + rng.random((len(cx), n_sub)) / spatial
         strata = np.argsort(rng.random((len(cx), n_sub)), axis=1) % temporal
         s = (strata + rng.random((len(cx), n_sub))) / temporal
-        rays = pixel_rays(camera, cx[:, None] + 0.0 + jx, cy[:, None] + jy)
+        yield slice(lo, lo + per_chunk), pixel_rays(camera, cx[:, None] + jx, cy[:, None] + jy), s
+
+
+def _sample_pixels(waves, camera, light, t0, t1, ix, iy, spatial, temporal, rng, phase0,
+                   budget):
+    """Mean hit rate of each listed pixel over spatial^2 stratified samples."""
+    origin = camera.position[:2]
+    out = np.zeros(len(ix))
+    for part, rays, s in _jittered_samples(camera, ix, iy, spatial, temporal, rng, budget,
+                                           len(waves)):
         slopes = _pixel_slopes(waves, rays.hit[..., :2] - origin, (t1 - t0) * s - (t1 - t0),
                                phase0)
         r = reflect_dir(normalize(rays.direction), surface_normal(slopes))
         direction, alpha = light_cone(light, rays.hit, s)
         hit = (_angle(r, direction) <= alpha) & (r[..., 2] > 0) & rays.valid
-        out[lo:lo + per_chunk] = hit.mean(axis=1)
+        out[part] = hit.mean(axis=1)
     return out
 
 
@@ -172,22 +181,14 @@ def environment_reference(waves: Waves, camera: Camera, t0: float, t1: float, en
     the facet that makes the same reflection."""
     from .environment import env_sample, reflection_fresnel
     rng = np.random.default_rng(seed)
-    n_sub = spatial * spatial
     origin = camera.position[:2]
     phase0 = fold_phases(waves, origin, t1)
-    grid = np.arange(spatial) / spatial
-    gx, gy = (g.reshape(-1) for g in np.meshgrid(grid, grid, indexing="xy"))
     iy, ix = (a.reshape(-1) for a in np.meshgrid(np.arange(camera.height),
                                                   np.arange(camera.width), indexing="ij"))
     out = np.zeros((len(ix), 3))
-    per_chunk = max(1, budget // max(1, n_sub * max(len(waves), 1)))
-    for lo in range(0, len(ix), per_chunk):
-        cx, cy = ix[lo:lo + per_chunk], iy[lo:lo + per_chunk]
-        jx = gx + rng.random((len(cx), n_sub)) / spatial
-        jy = gy + rng.random((len(cx), n_sub)) / spatial
-        s = (np.argsort(rng.random((len(cx), n_sub)), axis=1) + rng.random((len(cx), n_sub)))
-        s = s / n_sub
-        rays = pixel_rays(camera, cx[:, None] + jx, cy[:, None] + jy)
+    # as many time strata as spatial ones: every sample its own time stratum
+    for part, rays, s in _jittered_samples(camera, ix, iy, spatial, spatial * spatial, rng,
+                                           budget, len(waves)):
         normal = surface_normal(_pixel_slopes(waves, rays.hit[..., :2] - origin,
                                               (t1 - t0) * (s - 1.0), phase0))
         incident = normalize(rays.direction)
@@ -195,5 +196,5 @@ def environment_reference(waves: Waves, camera: Camera, t0: float, t1: float, en
         weight = reflection_fresnel(incident, r)[..., None] if fresnel else 1.0
         r = np.concatenate([r[..., :2], np.abs(r[..., 2:])], -1)
         radiance = weight * env_sample(env, r, 0.0)
-        out[lo:lo + per_chunk] = np.where(rays.valid[..., None], radiance, 0.0).mean(axis=1)
+        out[part] = np.where(rays.valid[..., None], radiance, 0.0).mean(axis=1)
     return out.reshape(camera.height, camera.width, 3)
