@@ -14,6 +14,7 @@ float32 only sees local coordinates and times within the shutter interval.
 from __future__ import annotations
 
 import atexit
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import bpy  # noqa: F401  (with the bpy wheel, gpu exists only once bpy is imported)
@@ -62,6 +63,34 @@ class Frame:
     display: str = "GLINT"                  # viewport variant: COMBINED or GLINT
 
 
+def remember(cache: dict, key, make, size=8):
+    """``cache[key]``, made on a miss; the oldest of ``size`` entries makes way."""
+    if key not in cache:
+        if len(cache) >= size:
+            cache.pop(next(iter(cache)))
+        cache[key] = make()
+    return cache[key]
+
+
+@contextmanager
+def switched(**changes):
+    """``SWITCHES`` changed for the duration of a ``with`` block, then restored."""
+    saved = dict(SWITCHES)
+    SWITCHES.update(changes)
+    try:
+        yield
+    finally:
+        SWITCHES.clear()
+        SWITCHES.update(saved)
+
+
+def pass_framebuffer(width, height):
+    """(framebuffer, its four RGBA32F textures) of the data variant's passes.  A
+    GPUFrameBuffer does not own its textures: keep them referenced while it is used."""
+    targets = [gpu.types.GPUTexture((width, height), format="RGBA32F") for _ in range(4)]
+    return gpu.types.GPUFrameBuffer(color_slots=tuple(targets)), targets
+
+
 class Resources:
     """GPU textures created lazily, reused while their inputs are unchanged, and freed."""
 
@@ -79,15 +108,11 @@ class Resources:
     def uniform_block(self, params: np.ndarray):
         """The uniform block of these parameters, uploaded once and kept while recent (one
         block per distinct frame: a block is never rewritten under a queued draw)."""
-        if not SWITCHES["reuse_uniforms"]:
+        def make():
             return gpu.types.GPUUniformBuf(gpu.types.Buffer("FLOAT", params.size, params))
-        key = params.tobytes()
-        if key not in self._ubos:
-            if len(self._ubos) >= 8:
-                self._ubos.pop(next(iter(self._ubos)))
-            self._ubos[key] = gpu.types.GPUUniformBuf(
-                gpu.types.Buffer("FLOAT", params.size, params))
-        return self._ubos[key]
+        if not SWITCHES["reuse_uniforms"]:
+            return make()
+        return remember(self._ubos, params.tobytes(), make)
 
     def env(self, env_map):
         """The environment atlas, re-uploaded only when the map changes (a black texel
@@ -293,12 +318,7 @@ def cached_uniforms(frame: Frame):
     """``uniforms``, computed once per distinct frame (a still viewport redraws the same)."""
     if not SWITCHES["reuse_uniforms"]:
         return uniforms(frame)
-    key = frame_key(frame)
-    if key not in _UNIFORMS:
-        if len(_UNIFORMS) >= 8:
-            _UNIFORMS.pop(next(iter(_UNIFORMS)))
-        _UNIFORMS[key] = uniforms(frame)
-    return _UNIFORMS[key]
+    return remember(_UNIFORMS, frame_key(frame), lambda: uniforms(frame))
 
 
 def draw(frame: Frame, variant="viewport", resources=RESOURCES):
@@ -351,8 +371,7 @@ def render_accumulated(frames, resources=RESOURCES) -> dict:
     projections and frame times (``supersample_frames``).
     """
     w, h = int(frames[0].width), int(frames[0].height)
-    targets = [gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)]
-    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
+    fb, _targets = pass_framebuffer(w, h)
     with fb.bind():
         fb.clear(color=(0.0, 0.0, 0.0, 0.0))
         gpu.state.depth_test_set("NONE")

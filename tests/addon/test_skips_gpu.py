@@ -22,10 +22,8 @@ def frame(scene, settings, env=None):
 
 @pytest.fixture
 def switches():
-    saved = dict(renderer.SWITCHES)
-    yield renderer.SWITCHES
-    renderer.SWITCHES.clear()
-    renderer.SWITCHES.update(saved)
+    with renderer.switched():  # whatever a test changes is restored
+        yield renderer.SWITCHES
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))

@@ -24,6 +24,7 @@ import itertools
 import json
 import sys
 import time
+from dataclasses import replace as copy
 from pathlib import Path
 
 import bpy  # noqa: F401  (the wheel provides gpu once bpy is imported)
@@ -75,9 +76,7 @@ def frame_ms(scene, name, size, runs, env=None):
     """
     frames = method_frames(scene, name, size, env)
     w, h = size
-    # the framebuffer does not own its textures: keep them referenced while it is used
-    targets = [gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)]
-    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
+    fb, _targets = renderer.pass_framebuffer(w, h)
     draws, reads = [], []
     with fb.bind():
         renderer.draw(frames[0], "data")  # compile and upload outside the timing
@@ -153,7 +152,6 @@ SKIPS = {
 
 
 def skip_shots(base):
-    from dataclasses import replace as copy
     night = copy(base, light=copy(base.light, position=(
         np.cos(np.radians(3.0)), 0.0, -np.sin(np.radians(3.0)))))
     return {"base": base, "still": copy(base, shutter=0.0), "night": night}
@@ -163,26 +161,19 @@ def timed_draws(cases, size, runs):
     """(fastest, median) ms of one draw per case, the cases interleaved run by run so that
     drift and other load spread over all of them alike.  This machine is a shared VM
     whose medians wander by tens of percent; the fastest run is the steadier figure."""
-    w, h = size
-    targets = [gpu.types.GPUTexture((w, h), format="RGBA32F") for _ in range(4)]
-    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
+    fb, _targets = renderer.pass_framebuffer(*size)
     times = {name: [] for name in cases}
     with fb.bind():
         gpu.state.depth_test_set("NONE")
         for _ in range(runs + 1):
             for name, (frame, switches) in cases.items():
-                saved = dict(renderer.SWITCHES)
-                renderer.SWITCHES.update(switches)
-                try:
+                with renderer.switched(**switches):
                     renderer.draw(frame, "data")  # compile, upload: untimed
                     fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                     start = time.perf_counter()
                     renderer.draw(frame, "data")
                     fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                     times[name].append(time.perf_counter() - start)
-                finally:
-                    renderer.SWITCHES.clear()
-                    renderer.SWITCHES.update(saved)
     return {name: (1000.0 * float(np.min(t[1:])), 1000.0 * float(np.median(t[1:])))
             for name, t in times.items()}
 
@@ -195,22 +186,17 @@ def skips_entry(base, ref, cfg) -> dict:
     size = cfg.get("skip_timing", cfg["timing"])
     cases = {"baseline": (frame_of(shots["base"], glint, size), {})}
     for name, (changes, switches, shot) in SKIPS.items():
-        from dataclasses import replace as copy
         cases[f"{name}:on"] = (frame_of(shots[shot], glint, size), {})
         cases[f"{name}:off"] = (frame_of(shots[shot], copy(glint, **changes), size),
                                 switches)
     ms = timed_draws(cases, size, max(cfg["runs"], 11))
     out = {}
     for name, (changes, switches, shot) in SKIPS.items():
-        from dataclasses import replace as copy
         on_frame, off_frame = (frame_of(shots[shot], st, cfg["error"])
                                for st in (glint, copy(glint, **changes)))
-        saved = dict(renderer.SWITCHES)
         on = renderer.render_offscreen(on_frame)["coverage"]
-        renderer.SWITCHES.update(switches)
-        off = renderer.render_offscreen(off_frame)["coverage"]
-        renderer.SWITCHES.clear()
-        renderer.SWITCHES.update(saved)
+        with renderer.switched(**switches):
+            off = renderer.render_offscreen(off_frame)["coverage"]
         entry = {"ms_with": ms[f"{name}:on"][0], "ms_without": ms[f"{name}:off"][0],
                  "ms_with_median": ms[f"{name}:on"][1],
                  "ms_without_median": ms[f"{name}:off"][1],
@@ -231,34 +217,25 @@ def skips_entry(base, ref, cfg) -> dict:
 def unseen_entry(base, size, runs=11) -> dict:
     """An ocean (a 100 m square ahead) while the camera looks the other way: the whole
     draw, set-up included, with and without the out-of-view test."""
-    from dataclasses import replace as copy
     eye = np.asarray(base.eye, np.float64)
     away = copy(base, target=tuple(eye - (np.asarray(base.target) - eye)))
     frame = copy(frame_of(away, GLINT["glint_full_elliptical"], size),
                  extent=(eye[0] + 1.0, eye[1] - 50.0, eye[0] + 101.0, eye[1] + 50.0))
-    ms = {}
-    for skip in (True, False):
-        renderer.SWITCHES["skip_unseen"] = skip
-        renderer.SWITCHES["reuse_uniforms"] = False  # the set-up is what is skipped
-        try:
-            ms[skip] = timed_draws({"away": (frame, {})}, size, runs)["away"][0]
-        finally:
-            renderer.SWITCHES["skip_unseen"] = renderer.SWITCHES["reuse_uniforms"] = True
-    return {"ms_with": ms[True], "ms_without": ms[False]}
+    # with the set-up's reuse off: the set-up is what the test skips
+    ms = timed_draws({skip: (frame, {"skip_unseen": skip, "reuse_uniforms": False})
+                      for skip in (True, False)}, size, runs)
+    return {"ms_with": ms[True][0], "ms_without": ms[False][0]}
 
 
 def uniform_reuse_entry(frame, calls=50) -> dict:
     """CPU time of issuing an unchanged frame's draw (a still viewport's redraw), with and
     without reuse of its set-up; a tiny target keeps the GPU's share out of it."""
-    from dataclasses import replace as copy
     frame = copy(frame, width=16, height=9)
-    targets = [gpu.types.GPUTexture((16, 9), format="RGBA32F") for _ in range(4)]
-    fb = gpu.types.GPUFrameBuffer(color_slots=tuple(targets))
+    fb, _targets = renderer.pass_framebuffer(16, 9)
     result = {}
     with fb.bind():
         for reuse in (True, False):
-            renderer.SWITCHES["reuse_uniforms"] = reuse
-            try:
+            with renderer.switched(reuse_uniforms=reuse):
                 renderer.draw(frame, "data")
                 fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                 start = time.perf_counter()
@@ -267,8 +244,6 @@ def uniform_reuse_entry(frame, calls=50) -> dict:
                 fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                 result["ms_with" if reuse else "ms_without"] = (
                     1000.0 * (time.perf_counter() - start) / calls)
-            finally:
-                renderer.SWITCHES["reuse_uniforms"] = True
     return result
 
 
