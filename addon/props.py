@@ -148,8 +148,9 @@ class GlintScene(AttachedGroup):
     environment_resolution: EnumProperty(
         name="World Map", description="Rows of the World's lat-long map (columns: twice as "
         "many); more is sharper in calm water and costs memory and capture time",
-        items=[("128", "128", "256 x 128, 0.7 MB"), ("256", "256", "512 x 256, 2.8 MB"),
-               ("512", "512", "1024 x 512, 11 MB")], default="256")
+        items=[("128", "128", "256 x 128, 1.0 MB with its levels"),
+               ("256", "256", "512 x 256, 4.2 MB with its levels"),
+               ("512", "512", "1024 x 512, 16.7 MB with its levels")], default="256")
 
 
 CLASSES = (GlintWave, GlintSpectrum, GlintOcean, GlintScene)

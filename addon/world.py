@@ -30,10 +30,14 @@ _CACHE: dict[str, environment.EnvMap] = {}
 _PENDING: dict[str, str] = {}  # world name -> key a timer will build
 
 
-def _socket_value(socket):
-    value = getattr(socket, "default_value", None)
+def _plain(value):
+    """A node setting or socket value as something hashable and stable."""
     if value is None or isinstance(value, (int, float, str, bool)):
         return value
+    if isinstance(value, bpy.types.Image):
+        return (value.name, value.filepath, value.is_dirty, tuple(value.size))
+    if isinstance(value, bpy.types.ID):
+        return value.name
     try:
         return tuple(value)
     except TypeError:
@@ -46,17 +50,7 @@ def _node_state(node):
         if prop.is_readonly or prop.identifier in {"name", "label", "location", "width",
                                                     "height", "select", "color"}:
             continue
-        value = getattr(node, prop.identifier, None)
-        if isinstance(value, bpy.types.Image):
-            value = (value.name, value.filepath, value.is_dirty, tuple(value.size))
-        elif isinstance(value, bpy.types.ID) or value is None:
-            value = getattr(value, "name", None)
-        elif not isinstance(value, (int, float, str, bool)):
-            try:
-                value = tuple(value)
-            except TypeError:
-                value = repr(value)
-        props.append((prop.identifier, value))
+        props.append((prop.identifier, _plain(getattr(node, prop.identifier, None))))
     mapping = getattr(node, "texture_mapping", None)
     if mapping is not None:  # a texture node's own rotation of an HDRI
         props.append(("mapping", tuple(mapping.translation), tuple(mapping.rotation),
@@ -64,7 +58,8 @@ def _node_state(node):
     image = getattr(node, "image", None)
     if image is not None:  # an image edited in place keeps its name: hash what it shows
         props.append(("image.colorspace", image.colorspace_settings.name))
-    inputs = [(s.identifier, _socket_value(s)) for s in node.inputs if not s.is_linked]
+    inputs = [(s.identifier, _plain(getattr(s, "default_value", None)))
+              for s in node.inputs if not s.is_linked]
     return node.bl_idname, node.name, node.mute, props, inputs
 
 

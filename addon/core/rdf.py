@@ -147,7 +147,6 @@ def segment_coordinates(q0, q1):
     return h, np.sum(q0 * direction, -1), np.sum(q1 * direction, -1)
 
 
-
 def aliasing_suffix(k, amplitude):
     """(N + 1, 3): row i is sum_{j >= i} a_j^2 k_j k_j^T / 2 as (xx, xy, yy), row N zero.
 

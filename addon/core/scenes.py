@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .environment import latlong_directions, prefilter
 from .geometry import Camera, Light
 from .spectrum import SpectrumSettings, generate_waves
 from .waves import Waves
@@ -97,5 +98,4 @@ def sky(d):
 
 def sky_map(height=128):
     """``sky`` as a prefiltered map."""
-    from .environment import latlong_directions, prefilter
     return prefilter(sky(latlong_directions(height)))
