@@ -118,6 +118,20 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   return exact + weight * (blurred - exact);
 }
 
+/* One wave's point-sampled terms, amplitude a (times its weight): its slope at the
+ * end of the shutter (phase) and at the start (phase + d, by the wave's turn), and
+ * its Hessian at the end for the footprint covariance. */
+void point_sampled(vec2 k, float a, float phase, vec4 turn, inout vec2 slopes_a,
+                   inout vec2 slopes_b, inout mat2 hessian)
+{
+  float c = cos(phase), s = sin(phase);
+  slopes_a += a * (has_flag(FLAG_STATIC) ? c : wave_turn(c, s, turn)) * k;
+  slopes_b += a * c * k;
+  if (has_flag(FLAG_FOOTPRINT)) {
+    hessian -= a * s * outerProduct(k, k);
+  }
+}
+
 /* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points), and
  * with FLAG_ENV the environment's and the water body's radiance. */
 vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
@@ -127,30 +141,40 @@ vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
   bool classify = has_flag(FLAG_CLASSIFY);
   vec2 slopes_a = vec2(0.0), slopes_b = vec2(0.0);
   mat2 slope_cov = mat2(0.0), hessian = mat2(0.0);
+  /* With FLAG_CULL the waves come in increasing wavenumber and split in three runs at
+   * the pixel's band edges (rdf.sharp_wavenumber, rdf.cut_wavenumber): weight 1 (the
+   * point-sampled sum alone), the soft split, and weight 0 (one suffix covariance).
+   * Both edges are exact: the skipped terms are zero there. */
   bool cull = classify && has_flag(FLAG_CULL);
-  float k_cut = cull ? cut_wavenumber(ray.dpdx, ray.dpdy, u_band.y) : 0.0;
-  for (int i = 0; i < u_wave_count; i++) {
+  float k_sharp = cull ? sharp_wavenumber(ray.dpdx, ray.dpdy, u_band.x) : -1.0;
+  float k_cut = cull ? cut_wavenumber(ray.dpdx, ray.dpdy, u_band.y) : 1e38;
+  int i = 0;
+  for (; i < u_wave_count; i++) {
     vec2 k;
     float omega, amplitude, phase0;
-    wave_fetch(i, k, omega, amplitude, phase0);
-    if (cull && length(k) >= k_cut) {
-      slope_cov += wave_suffix(i); /* this wave and all after it: weight 0 */
-      break;
+    vec4 turn;
+    wave_fetch(i, k, omega, amplitude, phase0, turn);
+    if (classify && turn.w > k_sharp) {
+      break; /* the rest need their weights */
     }
-    float weight = 1.0;
-    if (classify) {
-      weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
-      slope_cov += aliasing_covariance(k, amplitude, weight);
+    point_sampled(k, amplitude, local_phase(k, omega, phase0, local, u_times.y), turn,
+                  slopes_a, slopes_b, hessian);
+  }
+  for (; i < u_wave_count; i++) {
+    vec2 k;
+    float omega, amplitude, phase0;
+    vec4 turn;
+    wave_fetch(i, k, omega, amplitude, phase0, turn);
+    if (turn.w >= k_cut) {
+      break; /* this wave and all after it: weight 0, the suffix below */
     }
-    float phase_b = local_phase(k, omega, phase0, local, u_times.y);
-    float cos_b = cos(phase_b);
-    float cos_a = has_flag(FLAG_STATIC) ? cos_b
-                                        : cos(local_phase(k, omega, phase0, local, u_times.x));
-    slopes_a += weight * amplitude * cos_a * k;
-    slopes_b += weight * amplitude * cos_b * k;
-    if (has_flag(FLAG_FOOTPRINT)) {
-      hessian += -weight * amplitude * sin(phase_b) * outerProduct(k, k);
-    }
+    float weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
+    slope_cov += aliasing_covariance(k, amplitude, weight);
+    point_sampled(k, weight * amplitude, local_phase(k, omega, phase0, local, u_times.y),
+                  turn, slopes_a, slopes_b, hessian);
+  }
+  if (i < u_wave_count) {
+    slope_cov += wave_suffix(i);
   }
   if (classify && has_flag(FLAG_FOOTPRINT)) {
     slope_cov += footprint_covariance(hessian, ray.dpdx, ray.dpdy);

@@ -9,14 +9,26 @@ float screen_frequency(vec2 k, vec3 dpdx, vec3 dpdy)
   return sqrt(fx * fx + fy * fy) / (2.0 * M_PI);
 }
 
-/* rdf.cut_wavenumber: every wave from this |k| on aliases fully at the pixel. */
-float cut_wavenumber(vec3 dpdx, vec3 dpdy, float hi)
+/* (s_min, s_max) of the footprint [dP/dx dP/dy] on the plane. */
+vec2 footprint_stretch(vec3 dpdx, vec3 dpdy)
 {
   float a = dpdx.x, b = dpdy.x, c = dpdx.y, d = dpdy.y;
   float s1 = a * a + b * b + c * c + d * d;
   float det = abs(a * d - b * c);
-  float s_min2 = 0.5 * (s1 - sqrt(max(s1 * s1 - 4.0 * det * det, 0.0)));
-  return 2.0 * M_PI * hi / max(sqrt(max(s_min2, 0.0)), 1e-30);
+  float root = sqrt(max(s1 * s1 - 4.0 * det * det, 0.0));
+  return vec2(sqrt(max(0.5 * (s1 - root), 0.0)), sqrt(0.5 * (s1 + root)));
+}
+
+/* rdf.cut_wavenumber: every wave from this |k| on aliases fully at the pixel. */
+float cut_wavenumber(vec3 dpdx, vec3 dpdy, float hi)
+{
+  return 2.0 * M_PI * hi / max(footprint_stretch(dpdx, dpdy).x, 1e-30);
+}
+
+/* rdf.sharp_wavenumber: every wave up to this |k| is wholly point-sampled (weight 1). */
+float sharp_wavenumber(vec3 dpdx, vec3 dpdy, float lo)
+{
+  return 2.0 * M_PI * lo / max(footprint_stretch(dpdx, dpdy).y, 1e-30);
 }
 
 float nyquist_weight(float freq, float lo, float hi)

@@ -4,9 +4,14 @@
 
 /* Twin of addon/core/waves.py and the pixel geometry of addon/core/geometry.py.
  *
- * Waves live in the texture u_waves (width = wave count, height 2):
- *   row 0: (k.x, k.y, omega, amplitude)     row 1: (phase0, suffix xx, xy, yy)
- * in increasing wavenumber when waves are culled; the suffix is rdf.aliasing_suffix.
+ * Per wave, in the loop's order (increasing wavenumber when waves are culled),
+ * renderer.pack_waves gives two rows:
+ *   wave: (k.x, k.y, amplitude, phase0)     turn: (cos d, sin d, omega, |k|)
+ * from the uniform block u_wavebuf (or, past shader.WAVE_SLOTS_MAX waves, rows 0
+ * and 1 of the texture u_waves, WAVES_IN_TEXTURE).  d = omega (t_b - t_a) is the
+ * phase a wave advances over the shutter: the start's cosine is the end's turned
+ * by d (wave_turn), not a second cosine.  Row 2 of u_waves holds the suffix
+ * covariance rdf.aliasing_suffix (xx, xy, yy), read once at a pixel's cut.
  * phase0 is fold_phases(): k . x0 - omega t_ref + phi reduced mod 2 pi in
  * float64 on the CPU, so float32 here only sees local positions and times.
  */
@@ -72,19 +77,32 @@ PixelRay pixel_rays(vec2 pixel)
   return ray;
 }
 
-void wave_fetch(int i, out vec2 k, out float omega, out float amplitude, out float phase0)
+void wave_fetch(int i, out vec2 k, out float omega, out float amplitude, out float phase0,
+                out vec4 turn)
 {
+#ifdef WAVES_IN_TEXTURE
   vec4 a = texelFetch(u_waves, ivec2(i, 0), 0);
+  turn = texelFetch(u_waves, ivec2(i, 1), 0);
+#else
+  vec4 a = u_wavebuf.wave[i];
+  turn = u_wavebuf.turn[i];
+#endif
   k = a.xy;
-  omega = a.z;
-  amplitude = a.w;
-  phase0 = texelFetch(u_waves, ivec2(i, 1), 0).x;
+  amplitude = a.z;
+  phase0 = a.w;
+  omega = turn.z;
 }
 
 mat2 wave_suffix(int i)
 {
-  vec3 s = texelFetch(u_waves, ivec2(i, 1), 0).yzw;
+  vec3 s = texelFetch(u_waves, ivec2(i, 2), 0).xyz;
   return mat2(s.x, s.y, s.y, s.z);
+}
+
+/* cos(phase + d) from cos and sin of phase and the wave's turn (cos d, sin d). */
+float wave_turn(float cos_phase, float sin_phase, vec4 turn)
+{
+  return cos_phase * turn.x - sin_phase * turn.y;
 }
 
 float local_phase(vec2 k, float omega, float phase0, vec2 xy, float t)
@@ -100,7 +118,8 @@ float wave_height(vec2 xy, float t, float cell)
   for (int i = 0; i < u_wave_count; i++) {
     vec2 k;
     float omega, amplitude, phase0;
-    wave_fetch(i, k, omega, amplitude, phase0);
+    vec4 turn;
+    wave_fetch(i, k, omega, amplitude, phase0, turn);
     float weight = 1.0 - smoothstep(0.15, 0.3, cell * length(k) / (2.0 * M_PI));
     h += weight * amplitude * sin(local_phase(k, omega, phase0, xy, t));
   }

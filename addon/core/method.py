@@ -189,7 +189,9 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
     a prefiltered World ``env`` the environment's and the water body's radiance (P, 3).
     With ``settings.cull`` the waves come in increasing wavenumber and each pixel's
     fully aliasing ones (``rdf.cut_wavenumber`` on) count as one precomputed suffix
-    covariance (``rdf.aliasing_suffix``), as the GLSL's loop stops there."""
+    covariance (``rdf.aliasing_suffix``), as the GLSL's loop stops there; the wholly
+    point-sampled ones (up to ``rdf.sharp_wavenumber``) take weight 1 without their
+    screen frequency, as the GLSL's first loop does."""
     n_pix = rays.hit.shape[0]
     coverage = np.zeros(n_pix)
     variance = np.zeros(n_pix)
@@ -207,6 +209,9 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
                 rays.dpdx, rays.dpdy, settings.nyquist_hi))          # first culled wave
             live = np.arange(len(waves))[None, :] < cut[:, None]
             weight = np.where(live, weight, 0.0)  # exactly what it is beyond the cut
+            sharp = waves.wavenumber[None, :] <= rdf.sharp_wavenumber(
+                rays.dpdx, rays.dpdy, settings.nyquist_lo)[:, None]
+            weight = np.where(sharp, 1.0, weight)  # and below the sharp edge
             suffix = rdf.aliasing_suffix(k, amp)[cut]
             slope_cov = (rdf.aliasing_covariance(k, amp, np.where(live, weight, 1.0))
                          + rdf.sym2(suffix[:, 0], suffix[:, 1], suffix[:, 2]))

@@ -158,13 +158,24 @@ def aliasing_suffix(k, amplitude):
     return np.concatenate([np.cumsum(e[::-1], axis=0)[::-1], np.zeros((1, 3))], axis=0)
 
 
-def cut_wavenumber(dpdx, dpdy, hi=NYQUIST_HI):
-    """The wavenumber from which every wave aliases fully at a pixel: screen frequency
-    |J^T k| / 2 pi >= |k| s_min / 2 pi >= hi, s_min the footprint's smallest singular
-    value (J = [dP/dx dP/dy] on the plane)."""
+def footprint_stretch(dpdx, dpdy):
+    """(s_min, s_max): the singular values of the footprint J = [dP/dx dP/dy] on the plane,
+    the least and the most a unit wavevector's screen frequency |J^T k| can be."""
     a, b = dpdx[..., 0], dpdy[..., 0]
     c, d = dpdx[..., 1], dpdy[..., 1]
     s1 = a * a + b * b + c * c + d * d  # sum of squared singular values
     det = np.abs(a * d - b * c)
-    s_min2 = 0.5 * (s1 - np.sqrt(np.maximum(s1 * s1 - 4.0 * det * det, 0.0)))
-    return 2.0 * np.pi * hi / np.maximum(np.sqrt(np.maximum(s_min2, 0.0)), 1e-30)
+    root = np.sqrt(np.maximum(s1 * s1 - 4.0 * det * det, 0.0))
+    return (np.sqrt(np.maximum(0.5 * (s1 - root), 0.0)), np.sqrt(0.5 * (s1 + root)))
+
+
+def cut_wavenumber(dpdx, dpdy, hi=NYQUIST_HI):
+    """The wavenumber from which every wave aliases fully at a pixel: screen frequency
+    |J^T k| / 2 pi >= |k| s_min / 2 pi >= hi."""
+    return 2.0 * np.pi * hi / np.maximum(footprint_stretch(dpdx, dpdy)[0], 1e-30)
+
+
+def sharp_wavenumber(dpdx, dpdy, lo=NYQUIST_LO):
+    """The wavenumber up to which every wave is wholly point-sampled at a pixel (weight 1,
+    no aliasing term): |J^T k| / 2 pi <= |k| s_max / 2 pi <= lo."""
+    return 2.0 * np.pi * lo / np.maximum(footprint_stretch(dpdx, dpdy)[1], 1e-30)

@@ -140,7 +140,8 @@ class Resources:
         if self._waves is None or key != self._waves_key:
             width = packed.shape[1]
             data = gpu.types.Buffer("FLOAT", packed.size, packed.ravel())
-            self._waves = gpu.types.GPUTexture((width, 2), format="RGBA32F", data=data)
+            self._waves = gpu.types.GPUTexture((width, packed.shape[0]), format="RGBA32F",
+                                               data=data)
             self._waves_key = key
         return self._waves
 
@@ -187,17 +188,28 @@ def rebase(view, origin):
     return view @ shift
 
 
-def pack_waves(waves: Waves, origin, t_ref) -> np.ndarray:
-    """(2, N, 4) float32 texels: (k.x, k.y, omega, a) and (phase0, suffix covariance)."""
+def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
+    """(3, N, 4) float32 rows, in the loop's order: (k.x, k.y, a, phase0), the turn
+    (cos d, sin d, omega, |k|) with d = omega ``turn_time`` the phase the wave advances
+    from the shutter's start to its end, and the suffix covariance (xx, xy, yy, 0)."""
     n = max(len(waves), 1)
-    packed = np.zeros((2, n, 4), np.float32)
+    packed = np.zeros((3, n, 4), np.float32)
     if len(waves):
+        turn = waves.omega * float(turn_time)  # float64: the GPU only rotates by it
         packed[0, :, :2] = waves.k
-        packed[0, :, 2] = waves.omega
-        packed[0, :, 3] = waves.amplitude
-        packed[1, :, 0] = fold_phases(waves, origin, t_ref)
-        packed[1, :, 1:] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
+        packed[0, :, 2] = waves.amplitude
+        packed[0, :, 3] = fold_phases(waves, origin, t_ref)
+        packed[1] = np.stack([np.cos(turn), np.sin(turn), waves.omega, waves.wavenumber], -1)
+        packed[2, :, :3] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
     return packed
+
+
+def wave_block(packed: np.ndarray, slots: int) -> np.ndarray:
+    """The waves' uniform block (``shader.waves_typedef``): ``slots`` wave rows, then as
+    many turn rows, zero past the last wave."""
+    block = np.zeros((2, slots, 4), np.float32)
+    block[:, :packed.shape[1]] = packed[:2]
+    return block.ravel()
 
 
 GRID = 192  # vertices per side of the displaced surface
@@ -245,7 +257,8 @@ def surface_vertices(frame: Frame, origin) -> np.ndarray:
 
 def uniforms(frame: Frame):
     """The uniform block (float32, std140 order of ``shader.PARAMS_FIELDS``), the packed
-    waves and the quad's vertices for a frame.  Pure numpy: testable alone."""
+    waves, their uniform block (None past ``shader.WAVE_SLOTS_MAX``) and the quad's
+    vertices for a frame.  Pure numpy: testable alone."""
     settings = frame.settings
     if int(settings.segments) != 1:
         raise ValueError("the GPU renderer integrates one shutter segment (segments=1)")
@@ -295,7 +308,9 @@ def uniforms(frame: Frame):
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
     ]).astype(np.float32)
-    return params, pack_waves(waves, origin, t_ref), quad
+    packed = pack_waves(waves, origin, t_ref, t_b - t_a)
+    slots = shader.wave_slots(len(waves), SWITCHES["specialize"])
+    return params, packed, wave_block(packed, slots) if slots else None, quad
 
 
 def frame_key(frame: Frame) -> tuple:
@@ -306,7 +321,7 @@ def frame_key(frame: Frame) -> tuple:
             frame.settings, np.asarray(frame.view).tobytes(),
             np.asarray(frame.projection).tobytes(), frame.width, frame.height,
             frame.frame_time, frame.extent, frame.displacement, frame.water_color,
-            frame.display, SWITCHES["static"],
+            frame.display, SWITCHES["static"], SWITCHES["specialize"],
             None if env is None else (env.levels, env.sigma0, env.yaw,
                                       tuple(env.irradiance)))
 
@@ -327,17 +342,21 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     cleared target's zeros, which is what drawing it would leave there."""
     if SWITCHES["skip_unseen"] and not in_view(frame):
         return
-    params, packed, quad = cached_uniforms(frame)
+    params, packed, block, quad = cached_uniforms(frame)
     wave_count, flags = int(params[34]), int(params[35])
     if (variant == "viewport" and frame.env is None and flags & FLAGS["no_glint"]
             and SWITCHES["skip_hidden"]):
         return  # the glint alone, and there is none
-    sh = (shader.get(variant, flags, wave_count) if SWITCHES["specialize"]
-          else shader.get(variant))
+    specialized = SWITCHES["specialize"]
+    sh = shader.get(variant, flags if specialized else None, wave_count)
     batch = resources.batch(sh, variant, quad)
+    # held until the draws are issued: a bound block does not keep its buffer alive
     ubo = resources.uniform_block(params)
+    wave_ubo = None if block is None else resources.uniform_block(block)
     sh.bind()
     sh.uniform_block("u_params", ubo)
+    if wave_ubo is not None:
+        sh.uniform_block("u_wavebuf", wave_ubo)
     sh.uniform_sampler("u_waves", resources.waves(packed))
     sh.uniform_sampler("u_table", resources.table(frame.settings.table_shape))
     sh.uniform_sampler("u_env", resources.env(frame.env))

@@ -4,6 +4,12 @@ The stages are assembled from ``shaders/``: the ``*_lib.glsl`` files in
 dependency order, then ``glint_vert.glsl`` or ``glint_frag.glsl``.  Two variants
 exist: ``viewport`` (one premultiplied output for additive blending) and
 ``data`` (the bake's passes in four colour attachments).
+
+The waves' parameters reach the per-pixel loop through a uniform block (read
+once per wave for all pixels alike: a constant-cache broadcast on a GPU, one
+scalar load on llvmpipe, where the same data as texels cost a gather each and
+took two thirds of point sampling's frame).  Past ``WAVE_SLOTS_MAX`` waves they
+come from the waves texture instead (``WAVES_IN_TEXTURE``).
 """
 
 from __future__ import annotations
@@ -44,6 +50,23 @@ GENERIC = """
 """
 
 
+# Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
+WAVE_SLOTS_MAX = 512
+
+
+def wave_slots(wave_count: int, specialized: bool) -> int:
+    """Entries of the waves' uniform block: the count when it is compiled in, the
+    maximum for the generic shader, 0 (the texture) for more waves than fit."""
+    if int(wave_count) > WAVE_SLOTS_MAX:
+        return 0
+    return max(int(wave_count), 1) if specialized else WAVE_SLOTS_MAX
+
+
+def waves_typedef(slots: int) -> str:
+    return (f"struct GlintWaves {{\n  vec4 wave[{slots}];\n  vec4 turn[{slots}];\n}};\n"
+            if slots else "")
+
+
 def shader_dir() -> Path:
     """``shaders/`` beside the package when installed, or at the repository's top."""
     here = Path(__file__).resolve().parent.parent
@@ -74,14 +97,20 @@ def stage_source(main: str, flags=None, wave_count=None) -> str:
 _CACHE: dict = {}
 
 
-def get(variant: str = "viewport", flags=None, wave_count=None):
-    """The compiled shader of a variant, built on first use; with ``flags`` (and the wave
-    count) a variant specialised for them, cached per combination."""
-    key = (variant, flags, wave_count if flags is not None else None)
+def get(variant: str = "viewport", flags=None, wave_count=0):
+    """The compiled shader of a variant for ``wave_count`` waves, built on first use; with
+    ``flags`` a variant specialised for them and the count, cached per combination."""
+    specialized = flags is not None
+    slots = wave_slots(wave_count, specialized)
+    key = (variant, flags, wave_count if specialized else None, slots)
     if key not in _CACHE:
         info = gpu.types.GPUShaderCreateInfo()
-        info.typedef_source(PARAMS_TYPEDEF)
+        info.typedef_source(PARAMS_TYPEDEF + waves_typedef(slots))
         info.uniform_buf(0, "GlintParams", "u_params")
+        if slots:
+            info.uniform_buf(1, "GlintWaves", "u_wavebuf")
+        else:
+            info.define("WAVES_IN_TEXTURE")
         info.sampler(0, "FLOAT_2D", "u_waves")
         info.sampler(1, "FLOAT_3D", "u_table")
         info.sampler(2, "FLOAT_2D", "u_env")

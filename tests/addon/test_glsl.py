@@ -81,6 +81,25 @@ def test_glsl_stays_accurate_far_from_the_origin_and_late(gpu_ready):
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
 
 
+@pytest.mark.parametrize("specialize", [True, False])
+def test_waves_past_the_uniform_block_come_from_the_texture(gpu_ready, monkeypatch, specialize):
+    """More waves than the uniform block holds take the texture path (WAVES_IN_TEXTURE):
+    the same image, here forced by shrinking the block to 4 waves."""
+    from addon.render import shader
+    frame, cam = core_frame(SCENES["glitter"](), "FULL_ELLIPTICAL")
+    with renderer.switched(specialize=specialize):
+        block = renderer.render_offscreen(frame)
+        monkeypatch.setattr(shader, "WAVE_SLOTS_MAX", 4)
+        renderer._UNIFORMS.clear()  # their block was sized for the old maximum
+        assert renderer.uniforms(frame)[2] is None
+        texture = renderer.render_offscreen(frame)
+    renderer._UNIFORMS.clear()
+    for what in ("coverage", "variance", "glint"):
+        np.testing.assert_allclose(texture[what], block[what], rtol=0, atol=1e-6, err_msg=what)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    assert_twins_agree(texture, cpu_out, "FULL_ELLIPTICAL")
+
+
 def test_glsl_against_the_brute_force_reference(gpu_ready):
     """The core issue's bound, on the GPU path: 5x better than point sampling."""
     scene = SCENES["glitter"]()

@@ -58,6 +58,29 @@ def test_the_cut_wavenumber_bounds_every_waves_frequency():
     assert freq.min() >= rdf.NYQUIST_HI * (1 - 1e-6)
 
 
+def test_below_the_sharp_wavenumber_every_wave_is_point_sampled():
+    """Up to the sharp edge every wave has weight 1 exactly, in any direction; the edge is
+    2 pi lo over the footprint's largest singular value (checked against an SVD)."""
+    scene = SCENES["glitter"]()
+    from addon.core.geometry import pixel_rays
+    rays = pixel_rays(scene.camera(*SIZE))
+    v = rays.valid
+    sharp = rdf.sharp_wavenumber(rays.dpdx[v], rays.dpdy[v])
+    jac = np.stack([rays.dpdx[v][:, :2], rays.dpdy[v][:, :2]], -1)
+    s_max = np.linalg.svd(jac, compute_uv=False)[:, 0]
+    np.testing.assert_allclose(sharp, 2 * np.pi * rdf.NYQUIST_LO / s_max, rtol=1e-6)
+    theta = np.random.default_rng(1).uniform(0, 2 * np.pi, 64)
+    k = np.stack([np.cos(theta), np.sin(theta)], -1)
+    freq = rdf.screen_frequency(k, rays.dpdx[v], rays.dpdy[v]) * sharp[:, None]
+    assert freq.max() <= rdf.NYQUIST_LO * (1 + 1e-6)
+    assert np.all(rdf.nyquist_weight(freq * (1 - 1e-9)) == 1.0)
+    # most of the open sea's waves are point-sampled at 720p: the loop's cheap run
+    wide = pixel_rays(scene.camera(1280, 720))
+    n_sharp = np.searchsorted(np.sort(scene.waves.wavenumber),
+                              rdf.sharp_wavenumber(wide.dpdx[wide.valid], wide.dpdy[wide.valid]))
+    assert n_sharp.mean() > 0.5 * len(scene.waves)
+
+
 def test_the_suffix_is_the_covariance_of_the_waves_past_the_cut():
     scene = SCENES["glitter"]()
     w = scene.waves
