@@ -71,6 +71,13 @@ float arc_fraction(vec3 r0, vec3 axis, float theta, vec3 light, float alpha)
   return min(covered / theta, 1.0); /* rounding of a light covering the arc: 1 + 1 ulp */
 }
 
+vec3 arc_foot(vec3 r0, vec3 axis, vec3 light)
+{
+  vec3 p = light - dot(light, axis) * axis;
+  float len = length(p);
+  return len > 1e-12 ? p / len : r0;
+}
+
 void arc_coordinates(vec3 r0, vec3 axis, float theta, vec3 light,
                      out float h, out float u0, out float u1)
 {

@@ -12,6 +12,7 @@
 #define FLAG_STATIC 512    /* both ends of the interval at one time: one wave sum */
 #define FLAG_EARLY_OUT 1024
 #define FLAG_NO_GLINT 2048 /* the light is below the horizon: coverage 0 */
+#define FLAG_SUN 4096      /* the light is a sun (else a sphere): one of light_cone's paths */
 #define SUPPORT_K_EARLY 5.0
 #define COVARIANCE_EPS 1e-14
 #define WATER_F0 0.020373
@@ -26,7 +27,7 @@ float light_cone(vec3 point, float s, out vec3 direction)
 {
   vec3 p = mix(u_light_a.xyz, u_light_b.xyz, s);
   float size = u_light_b.w;
-  if (u_light_a.w > 0.5) { /* SUN */
+  if (has_flag(FLAG_SUN)) {
     direction = normalize(p);
     return 0.5 * size;
   }
@@ -40,7 +41,8 @@ float light_cone(vec3 point, float s, out vec3 direction)
 float fresnel_schlick(float cos_theta)
 {
   float c = clamp(cos_theta, 0.0, 1.0);
-  return WATER_F0 + (1.0 - WATER_F0) * pow(1.0 - c, 5.0);
+  float m = 1.0 - c, m2 = m * m;
+  return WATER_F0 + (1.0 - WATER_F0) * (m2 * m2 * m);
 }
 
 float lobe_trace(vec3 c0, vec3 c1, mat2 slope_cov)
@@ -49,11 +51,12 @@ float lobe_trace(vec3 c0, vec3 c1, mat2 slope_cov)
          + slope_cov[1][1] * dot(c1, c1);
 }
 
-bool unreachable(vec3 r_a, vec3 axis, float theta, vec3 light_dir, float alpha, float trace)
+bool unreachable(vec3 r_a, vec3 r_b, float theta, vec3 light_dir, float alpha, float trace)
 {
-  vec3 mid = rotate_about(r_a, axis, 0.5 * theta);
+  vec3 mid = r_a + r_b; /* atan below needs no unit vector */
   float gap = atan(length(cross(mid, light_dir)), dot(mid, light_dir)) - 0.5 * theta;
-  return gap > alpha + (SUPPORT_K_EARLY + 1.0) * sqrt(trace + 0.25 * alpha * alpha) + 1e-6;
+  return length(mid) > 1e-3
+         && gap > alpha + (SUPPORT_K_EARLY + 1.0) * sqrt(trace + 0.25 * alpha * alpha) + 1e-6;
 }
 
 #define FAINT 1e-5
@@ -88,7 +91,7 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   if (has_flag(FLAG_EARLY_OUT)) {
     float trace = blurred_path ? max(lobe_trace(ja0, ja1, slope_cov),
                                      lobe_trace(jb0, jb1, slope_cov)) : 0.0;
-    if (unreachable(r_a, axis, theta, l_a, alpha, trace)) {
+    if (unreachable(r_a, r_b, theta, l_a, alpha, trace)) {
       return 0.0; /* variance 0 too, in both twins: the lobe is not evaluated */
     }
   }
@@ -98,7 +101,7 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   }
   float h, u0, u1;
   arc_coordinates(r_a, axis, theta, l_a, h, u0, u1);
-  vec3 foot = rotate_about(r_a, axis, -u0);
+  vec3 foot = arc_foot(r_a, axis, l_a);
   vec3 e_along = cross(axis, foot);
   mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)
                     + rdf_covariance(jb0, jb1, slope_cov, e_along, axis));

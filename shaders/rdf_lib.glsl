@@ -86,8 +86,9 @@ void principal_axes(mat2 cov, out float lmax, out float lmin, out vec2 e)
   float r = sqrt(0.25 * (a - c) * (a - c) + b * b);
   lmax = mean + r;
   lmin = max(mean - r, 0.0);
-  float angle = 0.5 * atan(2.0 * b, a - c);
-  e = vec2(cos(angle), sin(angle));
+  vec2 v = a >= c ? vec2(lmax - c, b) : vec2(b, lmax - a);
+  float len = length(v);
+  e = len > 0.0 ? v / len : vec2(1.0, 0.0);
 }
 
 void elliptical_rescale(mat2 cov, float alpha, inout vec2 p0, inout vec2 p1,

@@ -110,6 +110,15 @@ def arc_fraction(r0, axis, theta, light, alpha):
     return np.where(moving, fraction, point_hit)
 
 
+def arc_foot(r0, axis, light):
+    """The point of the arc's great circle nearest the light, from which
+    ``arc_coordinates`` measures u: the light projected on the circle's plane (r0 when
+    the light sits on the axis)."""
+    p = light - np.sum(light * axis, -1, keepdims=True) * axis
+    norm = np.linalg.norm(p, axis=-1, keepdims=True)
+    return np.where(norm > 1e-12, p / np.maximum(norm, 1e-300), r0)
+
+
 def arc_coordinates(r0, axis, theta, light):
     """The arc in the light's frame, for the blurred (table) path.
 

@@ -111,19 +111,23 @@ def lobe_trace(jacobian, slope_cov):
             * np.sum(c0 * c1, -1) + slope_cov[..., 1, 1] * np.sum(c1 * c1, -1))
 
 
-def unreachable(r_a, axis, theta, light_dir, alpha, trace):
-    """Pixels whose whole arc stays farther from the light than the lobe can reach.
+def unreachable(r_a, r_b, theta, light_dir, alpha, trace):
+    """Pixels whose whole arc (from r_a through theta to r_b) stays farther from the light
+    than the lobe can reach.
 
-    Every point of the arc is within theta / 2 of its midpoint.  The table's
+    Every point of the arc is within theta / 2 of its midpoint, (r_a + r_b) / |r_a + r_b|
+    (an arc within 0.002 rad of a half turn is never judged out of reach).  The table's
     blurred disk vanishes (to exp(-K^2 / 2) = 4e-6) beyond alpha + K sigma, and
     the elliptical squeeze moves that edge to at most alpha + (K + 1) sqrt(lambda_max
     + alpha^2 / 4) (README, skips); lambda_max <= trace.  So the coverage there is 0
     to 4e-6, and the exact arc's is exactly 0.
     """
-    mid = arc.rotate_about(r_a, axis, 0.5 * theta)
+    mid = r_a + r_b
+    norm = np.linalg.norm(mid, axis=-1)
     gap = np.arctan2(np.linalg.norm(np.cross(mid, light_dir), axis=-1),
                      np.sum(mid * light_dir, -1)) - 0.5 * theta
-    return gap > alpha + (SUPPORT_K + 1.0) * np.sqrt(trace + 0.25 * alpha * alpha) + 1e-6
+    return (norm > 1e-3) & (gap > alpha + (SUPPORT_K + 1.0) * np.sqrt(trace + 0.25 * alpha
+                                                                       * alpha) + 1e-6)
 
 
 def faint(h, u0, u1, sigma2, alpha):
@@ -148,12 +152,12 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     if settings.early_out:
         trace = 0.0 if slope_cov is None else np.maximum(lobe_trace(jac_a, slope_cov),
                                                          lobe_trace(jac_b, slope_cov))
-        far = unreachable(r_a, axis, theta, l_a, alpha, trace)
+        far = unreachable(r_a, r_b, theta, l_a, alpha, trace)
     exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
     if slope_cov is None:
         return (exact if far is None else np.where(far, 0.0, exact)), np.zeros_like(exact)
     h, u0, u1 = arc.arc_coordinates(r_a, axis, theta, l_a)
-    foot = arc.rotate_about(r_a, axis, -u0)
+    foot = arc.arc_foot(r_a, axis, l_a)
     e_along = np.cross(axis, foot)
     cov = 0.5 * (rdf.rdf_covariance(jac_a, slope_cov, e_along, axis)
                  + rdf.rdf_covariance(jac_b, slope_cov, e_along, axis))

@@ -106,8 +106,14 @@ def principal_axes(cov):
     mean = 0.5 * (a + c)
     r = np.sqrt(0.25 * (a - c) ** 2 + b * b)
     lmax, lmin = mean + r, np.maximum(mean - r, 0.0)
-    angle = 0.5 * np.arctan2(2.0 * b, a - c)
-    return lmax, lmin, np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    # (lmax - c, b) and (b, lmax - a) both solve (M - lmax) e = 0; take the one whose
+    # components cannot both cancel (round matrices: r = 0, any axis, (1, 0))
+    wide = a >= c
+    e = np.stack([np.where(wide, lmax - c, b), np.where(wide, b, lmax - a)], axis=-1)
+    norm = np.linalg.norm(e, axis=-1, keepdims=True)
+    round_ = norm[..., 0] <= 0.0
+    e = np.where(round_[..., None], np.array([1.0, 0.0]), e / np.where(norm > 0.0, norm, 1.0))
+    return lmax, lmin, e
 
 
 def elliptical_rescale(cov, alpha, p0, p1):

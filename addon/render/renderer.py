@@ -30,7 +30,7 @@ from . import shader
 
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
          "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
-         "early_out": 1024, "no_glint": 2048}
+         "early_out": 1024, "no_glint": 2048, "sun": 4096}
 # The renderer's own skips (the method's are in core.method.Settings); each keeps the
 # image, and the benchmark turns them off one at a time to measure them.
 SWITCHES = {
@@ -283,6 +283,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["footprint"] * settings.use_footprint
     flags |= FLAGS["fresnel"] * settings.fresnel
     flags |= FLAGS["light_moves"] * light.moves
+    flags |= FLAGS["sun"] * (light.kind == "SUN")
     flags |= FLAGS["env"] * (frame.env is not None)
     flags |= FLAGS["combined"] * (frame.env is not None and frame.display == "COMBINED")
     env_map = frame.env if frame.env is not None else BLACK
