@@ -37,6 +37,8 @@ WATER_F0 = ((1.333 - 1.0) / (1.333 + 1.0)) ** 2
 COVARIANCE_EPS = 1e-14  # slope variance below which a pixel has no aliasing band
 FAINT = 1e-5  # coverage below which the blurred disk's table lookup is skipped
 BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
+# what the early-out left out at a pixel: nothing, the table lookup, the whole lobe
+SKIPPED_NONE, SKIPPED_LOOKUP, SKIPPED_LOBE = 0, 1, 2
 
 
 @dataclass(frozen=True)
@@ -142,7 +144,8 @@ def faint(h, u0, u1, sigma2, alpha):
 
 
 def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table):
-    """Time fraction in the light over one segment, per pixel."""
+    """Time fraction in the light over one segment and the RDF variance, per pixel, and
+    how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out)."""
     l_a, alpha_a = light_cone(light, point, s_a)
     l_b, alpha_b = light_cone(light, point, s_b)
     alpha = 0.5 * (alpha_a + alpha_b)
@@ -155,7 +158,10 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
         far = unreachable(r_a, r_b, theta, l_a, alpha, trace)
     exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
     if slope_cov is None:
-        return (exact if far is None else np.where(far, 0.0, exact)), np.zeros_like(exact)
+        skipped = np.where(far, SKIPPED_LOBE, SKIPPED_NONE) if far is not None else (
+            np.zeros(np.shape(exact), np.int8))
+        return (exact if far is None else np.where(far, 0.0, exact)), np.zeros_like(exact), (
+            skipped)
     h, u0, u1 = arc.arc_coordinates(r_a, axis, theta, l_a)
     foot = arc.arc_foot(r_a, axis, l_a)
     e_along = np.cross(axis, foot)
@@ -171,8 +177,11 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     else:
         s2, a_used = variance, alpha
     blurred = line_integral(table.values, h, u0, u1, s2, a_used)
+    skipped = np.zeros(np.shape(exact), np.int8)
     if settings.early_out:  # the GLSL skips the lookup there
-        blurred = np.where(faint(h, u0, u1, s2, a_used), 0.0, blurred)
+        dim = faint(h, u0, u1, s2, a_used)
+        blurred = np.where(dim, 0.0, blurred)
+        skipped = np.where(dim, SKIPPED_LOOKUP, SKIPPED_NONE)
     blur = np.sqrt(s2) / np.maximum(a_used, 1e-12)
     # Below two s cells of blur the table's hard-disk level would smear the
     # rim over an h cell; fade into the exact arc integral instead.
@@ -184,13 +193,15 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     if far is not None:  # as the GLSL, which skips the lobe there, reports no variance
         coverage = np.where(far, 0.0, coverage)
         variance = np.where(far, 0.0, variance)
-    return coverage, variance
+        skipped = np.where(far, SKIPPED_LOBE, skipped)
+    return coverage, variance, skipped.astype(np.int8)
 
 
 def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
                  frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0)):
-    """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3), and with
-    a prefiltered World ``env`` the environment's and the water body's radiance (P, 3).
+    """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3), what the
+    early-out skipped (``skipped``: ``SKIPPED_*``), and with a prefiltered World ``env``
+    the environment's and the water body's radiance (P, 3).
     With ``settings.cull`` the waves come in increasing wavenumber and each pixel's
     fully aliasing ones (``rdf.cut_wavenumber`` on) count as one precomputed suffix
     covariance (``rdf.aliasing_suffix``), as the GLSL's loop stops there; the wholly
@@ -241,20 +252,23 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
         jacobians = jacobians + jacobians
         fractions = np.array([fractions[0], fractions[0]])
     hidden = settings.hidden_light and light.below_horizon  # coverage and variance stay 0
+    skipped = np.full(n_pix, SKIPPED_LOBE, np.int8)
     for j in range(0 if hidden else len(reflections) - 1):
-        cov_j, var_j = segment_coverage(
+        cov_j, var_j, skip_j = segment_coverage(
             reflections[j], reflections[j + 1], fractions[j], fractions[j + 1], rays.hit, light,
             slope_cov, jacobians[j] if jacobians else None,
             jacobians[j + 1] if jacobians else None, settings, table)
         coverage += cov_j
         variance += var_j
+        skipped = np.minimum(skipped, skip_j)  # left out only where every segment left it
     segments = len(reflections) - 1
     coverage /= segments
     variance /= segments
     fres = fresnel_schlick(-np.sum(incident * normal, -1)) if settings.fresnel else np.ones(n_pix)
     valid = rays.valid
     out = {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
-           "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0)}
+           "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0),
+           "skipped": np.where(valid, skipped, SKIPPED_LOBE)}  # off the sea: no shading
     if env is not None:
         sky = np.zeros((n_pix, 3))
         for j in range(segments):
@@ -281,7 +295,8 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     time point sampling uses (default ``t1``: Blender's shutter position END).
     ``extent`` (x0, y0, x1, y1) limits the sea to a rectangle of the plane.
     With ``env`` (a ``core.environment.EnvMap``) the passes include ``env``,
-    ``water`` (the body of albedo ``water_color``) and ``combined``.
+    ``water`` (the body of albedo ``water_color``) and ``combined``.  ``skipped``
+    (int8, ``SKIPPED_*``) tells what the early-out left out at each pixel.
     """
     settings.validate()
     waves.validate()
@@ -302,9 +317,10 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     origin = tuple(camera.position[:2])
     if settings.cull:  # the loop's order: increasing wavenumber (ties keep their order)
         waves = waves.subset(np.argsort(waves.wavenumber, kind="stable"))
-    names = ("coverage", "variance", "fresnel") + (("env", "water") if env is not None else ())
-    out = {name: np.zeros((valid.shape[0], 3) if name in ("env", "water") else valid.shape[0])
-           for name in names}
+    names = ("coverage", "variance", "fresnel", "skipped") + (
+        ("env", "water") if env is not None else ())
+    out = {name: np.zeros((valid.shape[0], 3) if name in ("env", "water") else valid.shape[0],
+                          np.int8 if name == "skipped" else np.float64) for name in names}
     for lo in range(0, valid.shape[0], chunk):
         part = slice(lo, lo + chunk)
         sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])

@@ -27,18 +27,30 @@ def test_each_skip_keeps_the_image(name, mode, skip):
     np.testing.assert_allclose(a["glint"], b["glint"], rtol=0, atol=1e-5)
 
 
-def test_the_early_out_fires_where_the_light_is_out_of_reach():
-    """On the calm sea most blurred pixels are out of reach.  (On the open sea the lobes
-    are wide, a third of a radian, and the bound rarely fires: README, skips.)"""
-    scene = SCENES["calm"]()
+@pytest.mark.parametrize("name", ["calm", "glitter"])
+def test_the_early_out_fires_where_the_light_is_out_of_reach(name):
+    """What the early-out leaves out (``skipped``) is where the full evaluation finds no
+    light: the whole lobe on most of the calm sea's blurred pixels, the table lookup on
+    most of the open sea (its lobes, a third of a radian wide, rarely clear the first
+    bound: README, skips)."""
+    from addon.core.method import SKIPPED_LOBE, SKIPPED_LOOKUP, SKIPPED_NONE
+    scene = SCENES[name]()
     cam = scene.camera(*SIZE)
     out = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
     lit = render(scene.waves, cam, scene.light, scene.t0, scene.t1,
                  Settings("FULL_ELLIPTICAL", early_out=False))
-    # the variance is not evaluated where the early-out fires: that is where it saves
-    skipped = (out["variance"] == 0) & (lit["variance"] > 0)
-    assert skipped.sum() > 0.5 * (lit["variance"] > 0).sum()
-    assert lit["coverage"][skipped].max() <= 1e-5
+    sea = out["alpha"] > 0
+    assert np.all(lit["skipped"][sea] == SKIPPED_NONE)
+    for stage in (SKIPPED_LOOKUP, SKIPPED_LOBE):
+        where = sea & (out["skipped"] == stage)
+        assert lit["coverage"][where].max(initial=0.0) <= 1e-5, stage
+        assert np.all(out["coverage"][where] == 0.0)
+    blurred = sea & (lit["variance"] > 0)
+    if name == "calm":
+        assert (out["skipped"][blurred] == SKIPPED_LOBE).mean() > 0.5
+        assert np.all(out["variance"][out["skipped"] == SKIPPED_LOBE] == 0.0)
+    else:
+        assert (out["skipped"][sea] >= SKIPPED_LOOKUP).mean() > 0.8
 
 
 def test_the_cut_wavenumber_bounds_every_waves_frequency():

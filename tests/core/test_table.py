@@ -5,10 +5,12 @@ sigma from 0.035 to 3 alpha, inputs out of range on both sides, and a scan of
 the rim h in [0.8, 1.2] alpha): the table's fraction is within 4e-3 of direct
 integration, about 2e-4 on average.
 
-The hard-disk level (sigma = 0) is exact in u, but its rim, h = alpha, is
-interpolated over one h cell (alpha / 64).  The method never relies on that
-level alone: below ``method.BLEND_SIGMA`` of blur it fades into the exact arc
-integral.
+The hard-disk level (sigma = 0) is exact in u at an h node, but between two
+nodes the chord's end, sqrt(1 - h^2), moves by up to dh h / sqrt(1 - h^2) (dh one
+h cell, alpha / 64) and the interpolation blends the two ends: the covered
+length is off by up to a quarter of that, and at the rim, h = alpha, the chord
+is interpolated over one h cell.  The method never relies on that level alone:
+below ``method.BLEND_SIGMA`` of blur it fades into the exact arc integral.
 """
 
 import math
@@ -111,11 +113,15 @@ def test_rim_scan(values, sigma, half_length):
 @settings(max_examples=80, deadline=None)
 @given(st.floats(0, 2.5), st.floats(-3.5, 3.5), st.floats(0.05, 3.0), st.floats(1e-3, 0.2))
 def test_hard_disk_level_away_from_its_rim(values, h, u0, length, alpha):
-    """Exact at the h nodes; between them the chord sqrt(1 - h^2) is linear."""
+    """Exact at the h nodes; between them the two nodes' chord ends are blended, which
+    misplaces the end by at most a quarter of their spread (module docstring)."""
     if 0.9 < h <= 1.0:
         h = 0.9
     got = float(line_integral(values, h * alpha, u0 * alpha, (u0 + length) * alpha, 0.0, alpha))
-    assert got == pytest.approx(direct_fraction(h, u0, u0 + length, 0.0), abs=1e-3)
+    dh = 2.0 / (values.shape[1] - 1)  # one h cell, in light radii
+    slope = h / math.sqrt(1.0 - h * h) if h < 1.0 else 0.0
+    tol = 1e-3 + 0.25 * dh * slope / length  # the chord's end, blended over one cell
+    assert got == pytest.approx(direct_fraction(h, u0, u0 + length, 0.0), abs=tol)
 
 
 def test_static_limit_is_the_blurred_disk(values):
