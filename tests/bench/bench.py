@@ -6,10 +6,12 @@ Every method draws through the same GPU pipeline (the add-on's renderer; Mesa
 llvmpipe here).  Supersampling is N x N regular sub-pixel offsets x M frame
 times, point-sampled, summed on the GPU and read back once.  Errors are
 against the core's brute-force reference (its own noise is reported next to
-them); times are medians of runs in this one process, so ratios hold.  A
-supersampling time is its pass count times the median time of one pass's draw
-(the passes are identical draws) plus one readback, which keeps 8x8x8 at
-1280x720 affordable; Glint's is one draw plus one readback.
+them); times are medians of runs in this one process, so ratios hold.  A time
+is the GPU work of a frame's draws: a supersampling time is its pass count
+times the median time of one pass's draw (the passes are identical draws),
+which keeps 8x8x8 at 1280x720 affordable; Glint's is one draw.  Reading the
+passes back, which the bake does once a frame whatever the method, is timed
+apart (``readback_ms``): added to every method it only flattens the ratios.
 
 ``--retime`` measures the times again for an existing summary.json (all
 methods in one process) and rewrites the outputs, keeping the errors.
@@ -68,29 +70,37 @@ def method_frames(scene, name, size, env=None):
     return renderer.supersample_frames(frame_of(scene, Settings("OFF"), size, env), n, m)
 
 
-def frame_ms(scene, name, size, runs, env=None):
-    """Median milliseconds of one frame of a method: its passes' draws, then one readback.
+def methods_ms(scene, cases, size, runs) -> dict:
+    """Milliseconds of the GPU work of one frame of each case, label -> (method, env map or
+    None): the method's pass count times the
+    median of ``runs`` draws of one pass (the passes of supersampling are identical
+    draws), each synchronised by a one-pixel read, every method's draws interleaved run
+    by run so that the machine's drift falls on all of them alike.  Reading the passes
+    back is the bake's cost, the same for every method, and is timed apart
+    (``readback_ms``): the viewport reads nothing back."""
+    frames = {label: method_frames(scene, name, size, env)
+              for label, (name, env) in cases.items()}
+    ms = timed_draws({label: (f[0], {}) for label, f in frames.items()}, size, runs)
+    return {label: len(frames[label]) * ms[label][1] for label in cases}
 
-    A pass is timed as a draw synchronised by a one-pixel read; the frame's full float
-    readback is timed once, as supersampling accumulates on the GPU and reads once too.
-    """
-    frames = method_frames(scene, name, size, env)
-    w, h = size
-    fb, _targets = renderer.pass_framebuffer(w, h)
-    draws, reads = [], []
+
+def plain(names) -> dict:
+    """``methods_ms`` cases of the methods alone (no environment)."""
+    return {name: (name, None) for name in names}
+
+
+def readback_ms(size, slots, runs) -> float:
+    """Median milliseconds of reading ``slots`` float passes back to numpy (the bake's
+    per-frame cost on top of any method's draws)."""
+    fb, _targets = renderer.pass_framebuffer(*size)
+    reads = []
     with fb.bind():
-        renderer.draw(frames[0], "data")  # compile and upload outside the timing
-        fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
         for _ in range(runs):
             start = time.perf_counter()
-            renderer.draw(frames[0], "data")
-            fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
-            middle = time.perf_counter()
-            for slot in range(2 if env is None else 4):
-                renderer.read_rgba(fb, w, h, slot)
-            draws.append(middle - start)
-            reads.append(time.perf_counter() - middle)
-    return 1000.0 * (len(frames) * float(np.median(draws)) + float(np.median(reads)))
+            for slot in range(slots):
+                renderer.read_rgba(fb, *size, slot)
+            reads.append(time.perf_counter() - start)
+    return 1000.0 * float(np.median(reads))
 
 
 def flicker(images):
@@ -121,13 +131,14 @@ def environment_entry(base, cfg) -> dict:
     names = ["point", "glint_full", "glint_full_elliptical"] + [
         f"ss_{k}x{k}x{j}" for k in cfg["ss"] for j in cfg["ss"]]
     out = {"reference": f"ss_{n}x{n}x{m}", "methods": {}}
+    cases = {name: (name, env) for name in names}
+    cases["without_env"] = ("glint_full_elliptical", None)
+    ms = methods_ms(base, cases, cfg["timing"], cfg["runs"])
     for name in names:
         img = renderer.render_accumulated(method_frames(base, name, size, env))["env"]
-        out["methods"][name] = {"rel_l2_env": relative_l2(img, ref),
-                                "ms_per_frame": frame_ms(base, name, cfg["timing"],
-                                                         cfg["runs"], env)}
+        out["methods"][name] = {"rel_l2_env": relative_l2(img, ref), "ms_per_frame": ms[name]}
     glint = out["methods"]["glint_full_elliptical"]
-    without = frame_ms(base, "glint_full_elliptical", cfg["timing"], cfg["runs"])
+    without = ms["without_env"]
     out["glint_ms_without_env"] = without
     out["env_cost_ms"] = glint["ms_per_frame"] - without
     ss = sorted((v["ms_per_frame"], k) for k, v in out["methods"].items()
@@ -208,10 +219,35 @@ def skips_entry(base, ref, cfg) -> dict:
             entry["rel_l2_without"] = relative_l2(off, ref)
         out[name] = entry
     out["size"] = list(size)
+    out["warp_skips"] = warp_entry(base, size)
     out["unseen_ocean"] = unseen_entry(base, size)
     out["uniform_reuse"] = uniform_reuse_entry(cases["baseline"][0])
     out["table_cache"] = table_cache_entry(cfg.get("table", (16, 33, 65)))
     return out
+
+
+def warp_entry(base, size, tile=(8, 4)) -> dict:
+    """Where a SIMT GPU would skip the early-out's work: the share of the sea's 8x4 tiles
+    (one 32-wide warp) in which every sea pixel's early-out fires, per stage, from the
+    numpy twin.  llvmpipe runs both sides of every branch under a mask (a branch whose
+    condition is false for all pixels still costs its body), so on this machine no
+    per-pixel early-out saves time; a GPU skips a branch no thread of a warp takes."""
+    from addon.core import render
+    from addon.core.method import SKIPPED_LOBE, SKIPPED_LOOKUP
+    out = render(base.waves, base.camera(*size), base.light, base.t0, base.t1,
+                 GLINT["glint_full_elliptical"])
+    tw, th = tile
+    h, w = (out["skipped"].shape[0] // th) * th, (out["skipped"].shape[1] // tw) * tw
+    sea = (out["alpha"] > 0)[:h, :w]
+    skipped = out["skipped"][:h, :w]
+    tiles = sea.reshape(h // th, th, w // tw, tw).any(axis=(1, 3))
+    entry = {"tile": list(tile)}
+    for name, stage in (("lookup", SKIPPED_LOOKUP), ("lobe", SKIPPED_LOBE)):
+        fired = (skipped >= stage) | ~sea
+        whole = fired.reshape(h // th, th, w // tw, tw).all(axis=(1, 3)) & tiles
+        entry[f"{name}_pixels"] = float(((skipped >= stage) & sea).sum() / sea.sum())
+        entry[f"{name}_tiles"] = float(whole.sum() / tiles.sum())
+    return entry
 
 
 def unseen_entry(base, size, runs=11) -> dict:
@@ -306,13 +342,17 @@ def run(config_name: str) -> dict:
             flip_err = hdr_flip(beauty[0], ref_beauty[0])
             flick = flicker(cov) / max(reference_flicker(refs, stderr), 1e-12)
             passes = len(method_frames(shots[0], name, cfg["timing"]))
-            ms = frame_ms(shots[0], name, cfg["timing"], cfg["runs"])
             entry["methods"][name] = {"rel_l2_coverage": err,
                                       "rel_l2_coverage_noise_corrected": corrected,
                                       "rel_l2_beauty": err_b,
                                       "flip_hdr": flip_err, "flicker_ratio": flick,
-                                      "ms_per_frame": ms, "passes": passes}
+                                      "passes": passes}
             images[name] = beauty[0]
+        for name, ms in methods_ms(shots[0], plain(methods), cfg["timing"],
+                                   cfg["runs"]).items():
+            entry["methods"][name]["ms_per_frame"] = ms
+        entry["readback_ms"] = {"glint_passes": readback_ms(cfg["timing"], 2, cfg["runs"]),
+                                "with_env": readback_ms(cfg["timing"], 4, cfg["runs"])}
         entry["methods_seconds"] = time.perf_counter() - stage
         print(f"{scene_name}: methods {entry['methods_seconds']:.0f} s", flush=True)
         stage = time.perf_counter()
@@ -407,12 +447,20 @@ def plot(summary):
     plt.close(fig)
 
 
+def readback_text(summary) -> str:
+    values = [e["readback_ms"]["glint_passes"] for e in summary["scenes"].values()
+              if "readback_ms" in e]
+    return f"{min(values):.0f}-{max(values):.0f}" if values else "?"
+
+
 def report(summary) -> str:
     h = summary["headline"]
     lines = [f"# Glint benchmark ({summary['config']})", "",
              f"Device: {summary['device']}. Errors at {summary['error_size'][0]}x"
              f"{summary['error_size'][1]} over {summary['frames']} consecutive frames, times at "
-             f"{summary['timing_size'][0]}x{summary['timing_size'][1]}. "
+             f"{summary['timing_size'][0]}x{summary['timing_size'][1]}: the draws' GPU "
+             "work, synchronised (reading the passes back for a bake adds "
+             f"{readback_text(summary)} ms a frame to every method alike). "
              f"{summary['gpu_device_timing']}.", "",
              "| scene | reference noise | Glint rel L2 (noise removed) | point rel L2 | "
              "overhead vs point | equal-error speedup | flicker ratio |",
@@ -459,6 +507,16 @@ def report(summary) -> str:
                          f"{100 * e['saving']:.0f} % | {e['max_abs_coverage_change']:.1e} | "
                          f"{err} |")
         u, t = skips["uniform_reuse"], skips["table_cache"]
+        if "warp_skips" in skips:
+            ws = skips["warp_skips"]
+            lines += ["", "llvmpipe runs both sides of every branch under a mask, so no "
+                      "per-pixel early-out can save time here (the loop's early ends can). "
+                      "Where a GPU would skip: the early-out's table-lookup stage fires on "
+                      f"{100 * ws['lookup_pixels']:.0f} % of the sea's pixels and on every "
+                      f"pixel of {100 * ws['lookup_tiles']:.0f} % of its "
+                      f"{ws['tile'][0]}x{ws['tile'][1]} tiles (32-thread warps); the "
+                      f"whole-lobe stage on {100 * ws['lobe_pixels']:.0f} % of pixels and "
+                      f"{100 * ws['lobe_tiles']:.0f} % of tiles (not timed: no GPU)."]
         if "unseen_ocean" in skips:
             o = skips["unseen_ocean"]
             lines += ["", f"An ocean out of view: {o['ms_with']:.2f} ms a draw with the test, "
@@ -483,9 +541,10 @@ def retime() -> dict:
     cfg = CONFIGS[summary["config"]]
     ensure_gpu()
     for scene_name, entry in summary["scenes"].items():
-        scene = SCENES[scene_name]()
+        ms = methods_ms(SCENES[scene_name](), plain(entry["methods"]), cfg["timing"],
+                        cfg["runs"])
         for name, values in entry["methods"].items():
-            values["ms_per_frame"] = frame_ms(scene, name, cfg["timing"], cfg["runs"])
+            values["ms_per_frame"] = ms[name]
     summary["headline"] = headline(summary)
     (RESULTS / "summary.json").write_text(json.dumps(summary, indent=2))
     plot(summary)
