@@ -28,9 +28,7 @@ from ..core.table import load_table
 from ..core.waves import Waves, fold_phases
 from . import shader
 
-FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
-         "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
-         "early_out": 1024, "no_glint": 2048, "sun": 4096}
+FLAGS = shader.FLAGS
 # The renderer's own skips (the method's are in core.method.Settings); each keeps the
 # image, and the benchmark turns them off one at a time to measure them.
 SWITCHES = {

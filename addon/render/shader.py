@@ -50,6 +50,11 @@ GENERIC = """
 """
 
 
+# The shader's feature bits (method_lib.glsl's FLAG_*), set per frame by the renderer.
+FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
+         "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
+         "early_out": 1024, "no_glint": 2048, "sun": 4096}
+
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512
 
@@ -83,10 +88,18 @@ def source(name: str) -> str:
 
 def specialization(flags=None, wave_count=None) -> str:
     """The feature flags and the wave count as compile-time constants (the compiler drops
-    the branches and sizes the loop), or read from the uniform block (None)."""
+    the branches and sizes the loop), or read from the uniform block (None).
+
+    A culled loop keeps its count in the uniform block: with a known trip count the
+    compiler unrolls it, and an unrolled loop's early exits are only masks, so every
+    pixel pays for every wave (llvmpipe, 1280x720, grazing scene: 110 ms a frame
+    unrolled against 75 ms as a loop; point sampling, which never leaves early, runs
+    12 % faster unrolled)."""
     if flags is None:
         return GENERIC
-    return f"\n#define u_wave_count {int(wave_count)}\n#define u_flags {int(flags)}\n"
+    culled = flags & FLAGS["classify"] and flags & FLAGS["cull"]
+    count = "int(u_params.size_count.z)" if culled else str(int(wave_count))
+    return f"\n#define u_wave_count {count}\n#define u_flags {int(flags)}\n"
 
 
 def stage_source(main: str, flags=None, wave_count=None) -> str:

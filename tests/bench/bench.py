@@ -450,7 +450,10 @@ def plot(summary):
 def readback_text(summary) -> str:
     values = [e["readback_ms"]["glint_passes"] for e in summary["scenes"].values()
               if "readback_ms" in e]
-    return f"{min(values):.0f}-{max(values):.0f}" if values else "?"
+    if not values:
+        return "?"
+    lo, hi = f"{min(values):.0f}", f"{max(values):.0f}"
+    return lo if lo == hi else f"{lo}-{hi}"
 
 
 def report(summary) -> str:
