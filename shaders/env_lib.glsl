@@ -76,10 +76,8 @@ vec3 env_lobe(vec3 mean, vec3 e1, vec3 e2, mat2 cov, vec3 incident, bool fresnel
   lobe_taps(cov, n, sigma, spacing, e);
   vec3 major = e.x * e1 + e.y * e2;
   vec3 total = vec3(0.0);
-  for (int j = 0; j < MAX_TAPS; j++) {
-    if (float(j) >= n) {
-      break;
-    }
+  int taps = int(n); /* a per-pixel trip count: the loop stays a loop (see shader.py) */
+  for (int j = 0; j < taps; j++) {
     float x = (float(j) - 0.5 * (n - 1.0)) * spacing;
     vec3 d = normalize(cos(x) * mean + sin(x) * major);
     float weight = fresnel ? reflection_fresnel(incident, d) : 1.0;
