@@ -226,6 +226,23 @@ def skips_entry(base, ref, cfg) -> dict:
     return out
 
 
+def error_sources_entry(shot, ref, methods) -> dict:
+    """Where Glint's remaining error comes from, each approximation switched off where it
+    can be: the circular lobe (the paper's FULL against FULL_ELLIPTICAL, from this run's
+    methods), linear motion within a frame (the numpy core's shutter split into 8 arcs
+    against 1, first frame) and, what neither removes, the Gaussian model of few
+    aliasing waves."""
+    from addon.core import render
+    cam = shot.camera(*ref.shape[::-1])
+    one, eight = (render(shot.waves, cam, shot.light, shot.t0, shot.t1,
+                         copy(GLINT["glint_full_elliptical"], segments=n))["coverage"]
+                  for n in (1, 8))
+    return {"circular_lobe": methods["glint_full"]["rel_l2_coverage"],
+            "elliptical_lobe": methods["glint_full_elliptical"]["rel_l2_coverage"],
+            "one_arc": relative_l2(one, ref), "eight_arcs": relative_l2(eight, ref),
+            "motion_image_change": relative_l2(one, eight)}
+
+
 def warp_entry(base, size, tile=(8, 4)) -> dict:
     """Where a SIMT GPU would skip the early-out's work: the share of the sea's 8x4 tiles
     (one 32-wide warp) in which every sea pixel's early-out fires, per stage, from the
@@ -351,6 +368,7 @@ def run(config_name: str) -> dict:
         for name, ms in methods_ms(shots[0], plain(methods), cfg["timing"],
                                    cfg["runs"]).items():
             entry["methods"][name]["ms_per_frame"] = ms
+        entry["error_sources"] = error_sources_entry(shots[0], refs[0], entry["methods"])
         entry["readback_ms"] = {"glint_passes": readback_ms(cfg["timing"], 2, cfg["runs"]),
                                 "with_env": readback_ms(cfg["timing"], 4, cfg["runs"])}
         entry["methods_seconds"] = time.perf_counter() - stage
@@ -479,6 +497,22 @@ def report(summary) -> str:
                      f"{m['point']['rel_l2_coverage']:.2f} | "
                      f"{h['overhead_vs_point'][scene]:.2f} | {speed} | "
                      f"{h['flicker_ratio'][scene]:.2f} |")
+    sources = {s: e["error_sources"] for s, e in summary["scenes"].items()
+               if "error_sources" in e}
+    if sources:
+        lines += ["", "Where Glint's error comes from (relative L2 of coverage; the lobe over "
+                  "all frames on the GPU, the motion on the first frame in the numpy core):",
+                  "", "| scene | circular lobe | elliptical lobe | 1 arc a frame | 8 arcs | "
+                  "image change from 1 to 8 arcs |", "|---|---|---|---|---|---|"]
+        for scene, e in sources.items():
+            lines.append(f"| {scene} | {e['circular_lobe']:.3f} | {e['elliptical_lobe']:.3f} "
+                         f"| {e['one_arc']:.3f} | {e['eight_arcs']:.3f} | "
+                         f"{100 * e['motion_image_change']:.1f} % |")
+        lines += ["", "The circular lobe of the paper costs the difference of the first two "
+                  "columns; linear motion within a frame (one great-circle arc per "
+                  "shutter) the difference of the next two; what is left with both "
+                  "removed is the aliasing band's Gaussian, exact only for many waves, "
+                  "against the reference's own noise (first table)."]
     lines += ["", "Environment pass (an analytic sky; reference: "
               f"{ENV_REFERENCE[0]}x{ENV_REFERENCE[0]}x{ENV_REFERENCE[1]} supersampling):", "",
               "| scene | Glint env rel L2 | point | cheapest supersampling at Glint's error | "

@@ -53,43 +53,43 @@ def test_the_early_out_fires_where_the_light_is_out_of_reach(name):
         assert (out["skipped"][sea] >= SKIPPED_LOOKUP).mean() > 0.8
 
 
-def test_the_cut_wavenumber_bounds_every_waves_frequency():
-    """Past the cut every wave aliases fully (weight 0), in any direction; the cut is
-    2 pi hi over the footprint's smallest singular value (checked against an SVD)."""
+@pytest.mark.parametrize("edge", ["cut", "sharp"])
+def test_the_band_edges_bound_every_waves_frequency(edge):
+    """Past the cut every wave aliases fully (weight 0), up to the sharp edge every wave
+    is wholly point-sampled (weight 1), in any direction: the edges are 2 pi hi over the
+    footprint's smallest singular value and 2 pi lo over its largest (checked against an
+    SVD)."""
     scene = SCENES["glitter"]()
     from addon.core.geometry import pixel_rays
     rays = pixel_rays(scene.camera(*SIZE))
     v = rays.valid
-    cut = rdf.cut_wavenumber(rays.dpdx[v], rays.dpdy[v])
     jac = np.stack([rays.dpdx[v][:, :2], rays.dpdy[v][:, :2]], -1)  # columns dP/dx, dP/dy
-    s_min = np.linalg.svd(jac, compute_uv=False)[:, -1]
-    np.testing.assert_allclose(cut, 2 * np.pi * rdf.NYQUIST_HI / s_min, rtol=1e-6)
+    singular = np.linalg.svd(jac, compute_uv=False)
+    if edge == "cut":
+        k_edge = rdf.cut_wavenumber(rays.dpdx[v], rays.dpdy[v])
+        np.testing.assert_allclose(k_edge, 2 * np.pi * rdf.NYQUIST_HI / singular[:, -1],
+                                   rtol=1e-6)
+    else:
+        k_edge = rdf.sharp_wavenumber(rays.dpdx[v], rays.dpdy[v])
+        np.testing.assert_allclose(k_edge, 2 * np.pi * rdf.NYQUIST_LO / singular[:, 0],
+                                   rtol=1e-6)
     theta = np.random.default_rng(0).uniform(0, 2 * np.pi, 64)
     k = np.stack([np.cos(theta), np.sin(theta)], -1)  # unit wavevectors
-    freq = rdf.screen_frequency(k, rays.dpdx[v], rays.dpdy[v]) * cut[:, None]  # (P, 64)
-    assert freq.min() >= rdf.NYQUIST_HI * (1 - 1e-6)
+    freq = rdf.screen_frequency(k, rays.dpdx[v], rays.dpdy[v]) * k_edge[:, None]  # (P, 64)
+    if edge == "cut":
+        assert freq.min() >= rdf.NYQUIST_HI * (1 - 1e-6)
+    else:
+        assert freq.max() <= rdf.NYQUIST_LO * (1 + 1e-6)
+        assert np.all(rdf.nyquist_weight(freq * (1 - 1e-9)) == 1.0)
 
 
-def test_below_the_sharp_wavenumber_every_wave_is_point_sampled():
-    """Up to the sharp edge every wave has weight 1 exactly, in any direction; the edge is
-    2 pi lo over the footprint's largest singular value (checked against an SVD)."""
+def test_most_of_the_open_seas_waves_take_the_loops_cheap_run_at_720p():
     scene = SCENES["glitter"]()
     from addon.core.geometry import pixel_rays
-    rays = pixel_rays(scene.camera(*SIZE))
+    rays = pixel_rays(scene.camera(1280, 720))
     v = rays.valid
-    sharp = rdf.sharp_wavenumber(rays.dpdx[v], rays.dpdy[v])
-    jac = np.stack([rays.dpdx[v][:, :2], rays.dpdy[v][:, :2]], -1)
-    s_max = np.linalg.svd(jac, compute_uv=False)[:, 0]
-    np.testing.assert_allclose(sharp, 2 * np.pi * rdf.NYQUIST_LO / s_max, rtol=1e-6)
-    theta = np.random.default_rng(1).uniform(0, 2 * np.pi, 64)
-    k = np.stack([np.cos(theta), np.sin(theta)], -1)
-    freq = rdf.screen_frequency(k, rays.dpdx[v], rays.dpdy[v]) * sharp[:, None]
-    assert freq.max() <= rdf.NYQUIST_LO * (1 + 1e-6)
-    assert np.all(rdf.nyquist_weight(freq * (1 - 1e-9)) == 1.0)
-    # most of the open sea's waves are point-sampled at 720p: the loop's cheap run
-    wide = pixel_rays(scene.camera(1280, 720))
     n_sharp = np.searchsorted(np.sort(scene.waves.wavenumber),
-                              rdf.sharp_wavenumber(wide.dpdx[wide.valid], wide.dpdy[wide.valid]))
+                              rdf.sharp_wavenumber(rays.dpdx[v], rays.dpdy[v]))
     assert n_sharp.mean() > 0.5 * len(scene.waves)
 
 
