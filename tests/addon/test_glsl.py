@@ -100,6 +100,17 @@ def test_waves_past_the_uniform_block_come_from_the_texture(gpu_ready, monkeypat
     assert_twins_agree(texture, cpu_out, "FULL_ELLIPTICAL")
 
 
+def test_a_culled_loop_keeps_its_count_in_the_uniform_block():
+    """Unrolled, a loop's early exits are only lane masks (README, performance): a culled
+    loop reads its count at run time; one that never leaves early has it compiled in."""
+    from addon.render import shader
+    f = shader.FLAGS
+    dynamic = "#define u_wave_count int(u_params.size_count.z)"
+    assert dynamic in shader.specialization(f["classify"] | f["cull"], 32)
+    assert "#define u_wave_count 32\n" in shader.specialization(f["classify"], 32)
+    assert "#define u_wave_count 32\n" in shader.specialization(f["cull"], 32)  # point
+
+
 def test_glsl_against_the_brute_force_reference(gpu_ready):
     """The core issue's bound, on the GPU path: 5x better than point sampling."""
     scene = SCENES["glitter"]()
