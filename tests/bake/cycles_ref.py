@@ -32,7 +32,8 @@ def mirror_material(waves, origin_phase_node_value, fresnel=True):
     k.x - w_i t + phi_i, with ``t`` set per subframe through a Value node.
     """
     mat = bpy.data.materials.new("GlintCyclesMirror")
-    mat.use_nodes = True
+    if mat.node_tree is None:  # Blender 4.x; 5.x gives every new material its nodes
+        mat.use_nodes = True
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
     nodes.clear()
     geo = nodes.new("ShaderNodeNewGeometry")
