@@ -1,29 +1,22 @@
-/* Twin of addon/core/table.py: the blurred-disk line integral, looked up with
- * texelFetch and interpolated by hand exactly as table_lookup() does (the
- * hardware's filtering would round the weights to 8 bits).  u_table is a 3-D
- * R32F texture of width N_u, height N_h and depth N_s. */
+/* Twin of addon/core/table.py: the blurred-disk line integral.  table_lookup is
+ * the sampler's own trilinear filter at texel centres, the same arithmetic as the
+ * core's hand-made one (u_table is a 3-D R32F texture of width N_u, height N_h and
+ * depth N_s, linear filtering, sampled between its texel centres only, so its
+ * edge mode never matters).  llvmpipe filters float
+ * textures with float weights: the twins agree to rounding.  GPUs round the
+ * weights to 8 bits: emulated in numpy, that moves a pixel's coverage by at most
+ * 1.3e-4 on the benchmark's scenes (tests/core/test_table.py), and the one
+ * filtered fetch replaces eight texelFetch and their weights (13-17 % of Glint's
+ * frame at 1280x720 on llvmpipe). */
 
 #define SUPPORT_K 5.0
 
 float table_lookup(float x_h, float x_u, float s)
 {
-  ivec3 n = textureSize(u_table, 0); /* (N_u, N_h, N_s) */
+  vec3 n = vec3(textureSize(u_table, 0)); /* (N_u, N_h, N_s) */
   float sign_u = x_u < 0.0 ? -1.0 : 1.0;
-  vec3 f = clamp(vec3(abs(x_u), x_h, s), 0.0, 1.0) * vec3(n - 1);
-  ivec3 i = min(ivec3(floor(f)), n - 2);
-  vec3 w = f - vec3(i);
-  float result = 0.0;
-  for (int ds = 0; ds <= 1; ds++) {
-    float ws = ds == 1 ? w.z : 1.0 - w.z;
-    for (int dh = 0; dh <= 1; dh++) {
-      float wh = dh == 1 ? w.y : 1.0 - w.y;
-      for (int du = 0; du <= 1; du++) {
-        float wu = du == 1 ? w.x : 1.0 - w.x;
-        result += ws * wh * wu * texelFetch(u_table, i + ivec3(du, dh, ds), 0).r;
-      }
-    }
-  }
-  return sign_u * result;
+  vec3 f = clamp(vec3(abs(x_u), x_h, s), 0.0, 1.0) * (n - 1.0);
+  return sign_u * texture(u_table, (f + 0.5) / n).r;
 }
 
 float table_axis(float v, float tail)

@@ -27,8 +27,9 @@ N_u, height N_h and depth N_s; grid points sit on both ends of each axis and,
 with N_h and N_u odd, on x = 1/2, the rim.
 
 :func:`table_lookup` interpolates trilinearly from the eight neighbouring grid
-values in float32 arithmetic, which is exactly what the GLSL does with
-texelFetch (hardware filtering would round the weights to 8 bits).
+values in float32 arithmetic: the GLSL's sampler filter at texel centres does
+the same (a GPU rounds its weights to 8 bits; measured harmless in
+tests/core/test_table.py).
 """
 
 from __future__ import annotations

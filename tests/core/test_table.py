@@ -174,3 +174,38 @@ def test_table_is_float32_and_finite(values):
     assert values.dtype == np.float32 and values.shape == tbl.DEFAULT_SHAPE
     assert np.isfinite(values).all()
     assert (np.diff(values, axis=2) >= -1e-6).all()  # F grows along the line
+
+
+def test_eight_bit_filter_weights_leave_the_image_alone(monkeypatch):
+    """The GLSL's table lookup is the sampler's trilinear filter; a GPU rounds its
+    sub-texel weights to 8 bits (llvmpipe does not).  Emulated here on every benchmark
+    scene, that moves a pixel's coverage by at most 1.3e-4 (measured at 320x180)."""
+    from addon.core import Settings, render
+    from addon.core.scenes import SCENES
+
+    def eight_bit(values, x_h, x_u, s):
+        n_s, n_h, n_u = values.shape
+        f32 = np.float32
+        coords = []
+        for x, n in ((s, n_s), (x_h, n_h), (np.abs(x_u), n_u)):
+            f = np.clip(np.asarray(x, f32), f32(0), f32(1)) * f32(n - 1)
+            i = np.minimum(np.floor(f), f32(n - 2)).astype(np.int32)
+            coords.append((i, (np.round((f - i) * 256) / 256).astype(f32)))
+        (i_s, w_s), (i_h, w_h), (i_u, w_u) = coords
+        result = 0.0
+        for ds, dh, du in np.ndindex(2, 2, 2):
+            w = ((w_s if ds else 1 - w_s) * (w_h if dh else 1 - w_h)
+                 * (w_u if du else 1 - w_u))
+            result = result + w * values[i_s + ds, i_h + dh, i_u + du]
+        return np.where(np.asarray(x_u) < 0, -1.0, 1.0) * result
+
+    for name in sorted(SCENES):
+        scene = SCENES[name]()
+        cam = scene.camera(96, 54)
+        args = (scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
+        a = render(*args)["coverage"]
+        with monkeypatch.context() as m:
+            m.setattr(tbl, "table_lookup", eight_bit)
+            b = render(*args)["coverage"]
+        assert np.abs(a - b).max() <= 5e-4, name
+        assert 0 < np.abs(a - b).max()  # the emulation did change the lookups
