@@ -1,8 +1,13 @@
 /* Twin of addon/core/environment.py: the World reflected through the pixel's
  * reflection distribution, and the water body's colour.  u_env is the
- * prefiltered map's atlas (RGBA32F, width 2 H0): level l in rows
- * [2 H0 - 2 H_l, 2 H0 - H_l), columns [0, 2 H_l).  Lookups interpolate by hand
- * with texelFetch, as env_fetch() does.  u_env_info = (levels, sigma0, yaw, 0). */
+ * prefiltered map's atlas with one wrap column on each side of every level
+ * (renderer.padded_atlas; RGBA32F, width 2 H0 + 2): level l in rows
+ * [2 H0 - 2 H_l, 2 H0 - H_l), columns [1, 2 H_l + 1), column 0 a copy of its last
+ * and column 2 H_l + 1 of its first.  So env_fetch is one bilinear sample of the
+ * sampler's own filter, wrapping in u and clamped to the level's row centres in v,
+ * the arithmetic of the core's hand-made one (float weights on llvmpipe; a GPU's
+ * 8-bit weights move a lookup by at most 1/512 of a texel step).
+ * u_env_info = (levels, sigma0, yaw, 0). */
 
 #define MAX_TAPS 8
 
@@ -17,22 +22,13 @@ vec2 env_uv(vec3 direction, float yaw)
 
 vec3 env_fetch(int level, vec2 uv)
 {
-  int h0 = textureSize(u_env, 0).x / 2;
+  vec2 size = vec2(textureSize(u_env, 0));
+  int h0 = (int(size.x) - 2) / 2;
   int hi = h0 >> level;
-  float h = float(hi), w = 2.0 * h;
-  float x = uv.x * w - 0.5;
-  float y = clamp(uv.y * h - 0.5, 0.0, h - 1.0);
-  float x0 = floor(x);
-  float y0 = min(floor(y), h - 2.0);
-  float fx = x - x0, fy = y - y0;
-  int xi0 = int(mod(x0, w));
-  int xi1 = int(mod(x0 + 1.0, w));
-  int row = 2 * h0 - 2 * hi + int(y0);
-  vec3 top = mix(texelFetch(u_env, ivec2(xi0, row), 0).rgb,
-                 texelFetch(u_env, ivec2(xi1, row), 0).rgb, fx);
-  vec3 bottom = mix(texelFetch(u_env, ivec2(xi0, row + 1), 0).rgb,
-                    texelFetch(u_env, ivec2(xi1, row + 1), 0).rgb, fx);
-  return mix(top, bottom, fy);
+  float h = float(hi);
+  float x = fract(uv.x) * 2.0 * h + 1.0; /* texel i's centre is at i + 1.5 */
+  float y = float(2 * h0 - 2 * hi) + clamp(uv.y * h, 0.5, h - 0.5);
+  return texture(u_env, vec2(x, y) / size).rgb;
 }
 
 float env_level(float sigma)

@@ -117,7 +117,7 @@ class Resources:
         stands in when there is none: the sampler must be bound)."""
         env_map = env_map if env_map is not None else BLACK
         if self._env is None or self._env_key is not env_map.atlas:
-            atlas = np.ascontiguousarray(env_map.atlas, np.float32)
+            atlas = padded_atlas(env_map)
             data = gpu.types.Buffer("FLOAT", atlas.size, atlas.ravel())
             self._env = gpu.types.GPUTexture((atlas.shape[1], atlas.shape[0]),
                                              format="RGBA32F", data=data)
@@ -158,12 +158,26 @@ class Resources:
 
     @property
     def env_bytes(self) -> int:
-        return 0 if self._env_key is None else self._env_key.nbytes
+        return 0 if self._env is None else 16 * self._env.width * self._env.height
 
     def free(self):
         self._table = self._waves = self._batch = self._env = None
         self._table_shape = self._waves_key = self._batch_key = self._env_key = None
         self._ubos = {}
+
+
+def padded_atlas(env_map) -> np.ndarray:
+    """The map's atlas as the GPU samples it (``env_lib.glsl``): every level framed by one
+    wrap column on each side, so that the sampler's own bilinear filter wraps in u."""
+    atlas = env_map.atlas
+    out = np.zeros((atlas.shape[0], atlas.shape[1] + 2, 4), np.float32)
+    for level in range(env_map.levels):
+        row, h = env_map.offset(level), env_map.height0 >> level
+        block = atlas[row:row + h, :2 * h]
+        out[row:row + h, 1:2 * h + 1] = block
+        out[row:row + h, 0] = block[:, -1]
+        out[row:row + h, 2 * h + 1] = block[:, 0]
+    return out
 
 
 BLACK = environment.constant((0.0, 0.0, 0.0))

@@ -66,3 +66,33 @@ def test_no_world_means_no_env_and_no_water(gpu_ready):
     lit = renderer.render_offscreen(
         renderer.Frame(**{**frame.__dict__, "env": ENV, "water_color": WATER}))
     np.testing.assert_array_equal(out["glint"], lit["glint"])  # the glint is untouched
+
+
+def test_the_gpu_atlas_frames_every_level_with_its_wrap_columns():
+    padded = renderer.padded_atlas(ENV)
+    assert padded.shape == (ENV.atlas.shape[0], ENV.atlas.shape[1] + 2, 4)
+    for level in range(ENV.levels):
+        row, h = ENV.offset(level), ENV.height0 >> level
+        block = padded[row:row + h, :2 * h + 2, :3]
+        np.testing.assert_array_equal(block[:, 1:-1], ENV.level(level))
+        np.testing.assert_array_equal(block[:, 0], ENV.level(level)[:, -1])
+        np.testing.assert_array_equal(block[:, -1], ENV.level(level)[:, 0])
+
+
+def test_the_env_twins_agree_across_the_maps_seam(gpu_ready):
+    """Mirror directions straddling u = 0 / 1 (azimuth pi, the map's left and right
+    edges): the GPU's wrap columns against the core's modular lookup."""
+    from dataclasses import replace
+    scene = SCENES["calm"]()
+    seam = replace(scene, target=(-12.0, 0.0, 0.0))  # looking along -x: the seam ahead
+    cam = seam.camera(*SIZE)
+    frame = renderer.Frame(seam.waves, seam.light, seam.t0, seam.t1,
+                           Settings("FULL_ELLIPTICAL"), cam.view, cam.projection, *SIZE,
+                           env=ENV, water_color=WATER)
+    gpu_out = renderer.render_offscreen(frame)
+    cpu = render(seam.waves, cam, seam.light, seam.t0, seam.t1, Settings("FULL_ELLIPTICAL"),
+                 env=ENV, water_color=WATER)
+    u, _ = env_mod.env_uv(pixel_rays(cam).direction * np.array([1.0, 1.0, -1.0]))
+    near_seam = (np.minimum(u % 1.0, 1.0 - u % 1.0) < 0.02) & (cpu["alpha"] > 0)
+    assert near_seam.sum() > 50  # the test looks where it means to
+    np.testing.assert_allclose(gpu_out["env"], cpu["env"], rtol=0, atol=2e-3)
