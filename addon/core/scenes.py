@@ -58,9 +58,9 @@ def calm() -> Scene:
     return Scene("calm", waves, light, (0.0, 0.0, 2.0), (12.0, 1.5, 0.0), np.radians(50), 10.0)
 
 
-def glitter() -> Scene:
-    """A broad wind sea down to 6 cm under a low sun: the glitter path."""
-    waves = generate_waves(SpectrumSettings(count=32, wind_velocity=9.0, wave_scale_min=0.06,
+def glitter(count: int = 32) -> Scene:
+    """A broad wind sea down to 6 cm under a low sun: the glitter path (``count`` waves)."""
+    waves = generate_waves(SpectrumSettings(count=count, wind_velocity=9.0, wave_scale_min=0.06,
                                             wave_scale_max=60.0, spread=0.7, random_seed=3))
     return Scene("glitter", waves, sun(5.0, diameter_deg=1.2), (0.0, 0.0, 8.0),
                  (80.0, 0.0, 0.0), np.radians(40), 20.0)
