@@ -72,12 +72,11 @@ def method_frames(scene, name, size, env=None):
 
 def methods_ms(scene, cases, size, runs) -> dict:
     """Milliseconds of the GPU work of one frame of each case, label -> (method, env map or
-    None): the method's pass count times the
-    median of ``runs`` draws of one pass (the passes of supersampling are identical
-    draws), each synchronised by a one-pixel read, every method's draws interleaved run
-    by run so that the machine's drift falls on all of them alike.  Reading the passes
-    back is the bake's cost, the same for every method, and is timed apart
-    (``readback_ms``): the viewport reads nothing back."""
+    None): the method's pass count times the median of ``runs`` draws of one pass (the
+    passes of supersampling are identical draws), each synchronised by a one-pixel read,
+    every case's draws interleaved run by run so that the machine's drift falls on all of
+    them alike.  Reading the passes back is the bake's cost, the same for every method,
+    and is timed apart (``readback_ms``): the viewport reads nothing back."""
     frames = {label: method_frames(scene, name, size, env)
               for label, (name, env) in cases.items()}
     ms = timed_draws({label: (f[0], {}) for label, f in frames.items()}, size, runs)
