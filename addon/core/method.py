@@ -151,17 +151,15 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     alpha = 0.5 * (alpha_a + alpha_b)
     r_b = arc.relative_to_light(r_b, l_a, l_b) if light.moves else r_b
     axis, theta = arc.arc_from_endpoints(r_a, r_b)
-    far = None
+    far = np.zeros(np.shape(theta), bool)  # the lobe out of reach: skipped, no variance
     if settings.early_out:
         trace = 0.0 if slope_cov is None else np.maximum(lobe_trace(jac_a, slope_cov),
                                                          lobe_trace(jac_b, slope_cov))
         far = unreachable(r_a, r_b, theta, l_a, alpha, trace)
     exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
     if slope_cov is None:
-        skipped = np.where(far, SKIPPED_LOBE, SKIPPED_NONE) if far is not None else (
-            np.zeros(np.shape(exact), np.int8))
-        return (exact if far is None else np.where(far, 0.0, exact)), np.zeros_like(exact), (
-            skipped)
+        skipped = np.where(far, SKIPPED_LOBE, SKIPPED_NONE).astype(np.int8)
+        return np.where(far, 0.0, exact), np.zeros_like(exact), skipped
     h, u0, u1 = arc.arc_coordinates(r_a, axis, theta, l_a)
     foot = arc.arc_foot(r_a, axis, l_a)
     e_along = np.cross(axis, foot)
@@ -177,11 +175,9 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     else:
         s2, a_used = variance, alpha
     blurred = line_integral(table.values, h, u0, u1, s2, a_used)
-    skipped = np.zeros(np.shape(exact), np.int8)
-    if settings.early_out:  # the GLSL skips the lookup there
-        dim = faint(h, u0, u1, s2, a_used)
-        blurred = np.where(dim, 0.0, blurred)
-        skipped = np.where(dim, SKIPPED_LOOKUP, SKIPPED_NONE)
+    # where faint, the GLSL skips the lookup
+    dim = faint(h, u0, u1, s2, a_used) if settings.early_out else np.zeros_like(far)
+    blurred = np.where(dim, 0.0, blurred)
     blur = np.sqrt(s2) / np.maximum(a_used, 1e-12)
     # Below two s cells of blur the table's hard-disk level would smear the
     # rim over an h cell; fade into the exact arc integral instead.
@@ -190,10 +186,10 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     weight = np.where(has_band, weight, 0.0)
     coverage = exact + weight * (blurred - exact)
     variance = np.where(has_band, variance, 0.0)
-    if far is not None:  # as the GLSL, which skips the lobe there, reports no variance
-        coverage = np.where(far, 0.0, coverage)
-        variance = np.where(far, 0.0, variance)
-        skipped = np.where(far, SKIPPED_LOBE, skipped)
+    # as the GLSL, which skips the lobe where it is out of reach and reports no variance
+    coverage = np.where(far, 0.0, coverage)
+    variance = np.where(far, 0.0, variance)
+    skipped = np.where(far, SKIPPED_LOBE, np.where(dim, SKIPPED_LOOKUP, SKIPPED_NONE))
     return coverage, variance, skipped.astype(np.int8)
 
 
