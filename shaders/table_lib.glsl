@@ -1,13 +1,12 @@
 /* Twin of addon/core/table.py: the blurred-disk line integral.  table_lookup is
  * the sampler's own trilinear filter at texel centres, the same arithmetic as the
  * core's hand-made one (u_table is a 3-D R32F texture of width N_u, height N_h and
- * depth N_s, linear filtering, sampled between its texel centres only, so its
- * edge mode never matters).  llvmpipe filters float
- * textures with float weights: the twins agree to rounding.  GPUs round the
- * weights to 8 bits: emulated in numpy, that moves a pixel's coverage by at most
- * 1.3e-4 on the benchmark's scenes (tests/core/test_table.py), and the one
- * filtered fetch replaces eight texelFetch and their weights (13-17 % of Glint's
- * frame at 1280x720 on llvmpipe). */
+ * depth N_s, filtered linearly and sampled between its texel centres only, so its
+ * edge mode never matters).  llvmpipe filters float textures with float weights:
+ * the twins agree to rounding.  GPUs round the weights to 8 bits: emulated in
+ * numpy, that moves a pixel's coverage by at most 1.3e-4 on the benchmark's
+ * scenes (tests/core/test_table.py).  The one filtered fetch replaces eight
+ * texelFetch and their weights (13-17 % of Glint's frame at 1280x720, llvmpipe). */
 
 #define SUPPORT_K 5.0
 

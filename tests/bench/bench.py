@@ -56,6 +56,11 @@ GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL
          "temporal_only": Settings("TEMPORAL")}
 
 
+def supersampling(counts) -> list:
+    """The supersampling methods ss_NxNxM, N and M in ``counts``."""
+    return [f"ss_{n}x{n}x{m}" for n in counts for m in counts]
+
+
 def frame_of(scene, settings, size, env=None):
     cam = scene.camera(*size)
     return renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
@@ -127,8 +132,7 @@ def environment_entry(base, cfg) -> dict:
     n, m = ENV_REFERENCE
     ref = renderer.render_accumulated(renderer.supersample_frames(
         frame_of(base, Settings("OFF"), size, env), n, m))["env"]
-    names = ["point", "glint_full", "glint_full_elliptical"] + [
-        f"ss_{k}x{k}x{j}" for k in cfg["ss"] for j in cfg["ss"]]
+    names = ["point", "glint_full", "glint_full_elliptical", *supersampling(cfg["ss"])]
     out = {"reference": f"ss_{n}x{n}x{m}", "methods": {}}
     cases = {name: (name, env) for name in names}
     cases["without_env"] = ("glint_full_elliptical", None)
@@ -315,7 +319,7 @@ def table_cache_entry(shape) -> dict:
 def run(config_name: str) -> dict:
     cfg = CONFIGS[config_name]
     device = ensure_gpu()
-    methods = list(GLINT) + [f"ss_{n}x{n}x{m}" for n in cfg["ss"] for m in cfg["ss"]]
+    methods = list(GLINT) + supersampling(cfg["ss"])
     summary = {"config": config_name, "device": device, "error_size": cfg["error"],
                "timing_size": cfg["timing"], "frames": cfg["frames"], "scenes": {},
                "gpu_device_timing": gpu_timing_text() or (
@@ -407,7 +411,7 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
     from addon.core.scenes import glitter
     device = ensure_gpu()
     scene = glitter(GPU_TIMING["waves"])
-    names = list(GLINT) + [f"ss_{n}x{n}x{m}" for n in (1, 2, 4, 8) for m in (1, 2, 4, 8)]
+    names = list(GLINT) + supersampling(CONFIGS["full"]["ss"])
     ms = methods_ms(scene, plain(names), tuple(size), runs)
     result = {"device": device, "size": list(size), "waves": GPU_TIMING["waves"],
               "runs": runs, "ms_per_frame": ms,
