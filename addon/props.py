@@ -4,7 +4,8 @@ registered and detaches when unregistered, as Blender's hydra_storm add-on does.
 The scripting API (keep these names): ``obj.glint.is_ocean``, ``obj.glint.waves``
 (``amplitude``, ``wavelength``, ``direction``, ``phase``), ``obj.glint.light``,
 ``obj.glint.shutter``, ``obj.glint.shutter_position``, ``obj.glint.displacement``,
-``obj.glint.gravity``, ``obj.glint.antialiasing``, ``obj.glint.water_color`` and
+``obj.glint.gravity``, ``obj.glint.antialiasing``, ``obj.glint.refine_cells``,
+``obj.glint.water_color`` and
 ``obj.glint.spectrum``; ``scene.glint.show_viewport``, ``scene.glint.viewport_display``
 and ``scene.glint.environment_resolution``.
 """
@@ -24,7 +25,7 @@ from bpy.props import (
     PointerProperty,
 )
 
-from .core.method import MODES
+from .core.method import MODES, REFINE_CELLS
 
 ANTIALIASING_ITEMS = [
     ("OFF", "Off", "Point sampling: one ray through the pixel centre at the frame time"),
@@ -32,7 +33,8 @@ ANTIALIASING_ITEMS = [
     ("TEMPORAL", "Temporal", "Integrate the reflection over the shutter interval, no filtering"),
     ("FULL", "Full", "The paper's method: band split, temporal arc, circular lobe"),
     ("FULL_ELLIPTICAL", "Full Elliptical",
-     "Full, with an elliptical reflection lobe and the pixel spread of the resolved waves"),
+     "Full, with an elliptical reflection lobe, the pixel spread of the resolved waves and "
+     "lit pixels cut into cells"),
 ]
 assert tuple(item[0] for item in ANTIALIASING_ITEMS) == MODES
 
@@ -127,6 +129,11 @@ class GlintOcean(AttachedGroup):
                            unit="ACCELERATION", default=9.81, min=0.01, max=1000.0)
     antialiasing: EnumProperty(name="Antialiasing", description="How the glint is antialiased",
                                items=ANTIALIASING_ITEMS, default="FULL_ELLIPTICAL")
+    refine_cells: IntProperty(
+        name="Lit Pixel Cells", default=REFINE_CELLS, min=1, max=16,
+        description="Full Elliptical: cut each pixel the light reaches into this many cells "
+                    "along its footprint, shaded apart (1: none). More is sharper and truer "
+                    "where few waves alias, and costs only where the glint is")
     water_color: FloatVectorProperty(
         name="Water Color", subtype="COLOR", size=3, min=0.0, max=1.0,
         default=(0.01, 0.035, 0.045),

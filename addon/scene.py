@@ -117,7 +117,9 @@ def water_color(obj) -> tuple:
 
 
 def ocean_settings(obj) -> Settings:
-    return Settings(mode=obj.glint.antialiasing)
+    mode = obj.glint.antialiasing
+    return Settings(mode=mode, refine=obj.glint.refine_cells if mode == "FULL_ELLIPTICAL"
+                    else None)
 
 
 def ocean_extent(obj):

@@ -36,6 +36,9 @@ class GLINT_PT_ocean(ObjectPanel):
         for message in scene.problems(obj, context.scene) + draw.errors_for(obj):
             layout.label(text=message, icon="ERROR")
         layout.prop(props, "antialiasing")
+        row = layout.row()
+        row.active = props.antialiasing == "FULL_ELLIPTICAL"
+        row.prop(props, "refine_cells")
         layout.prop(props, "light")
         col = layout.column(align=True)
         col.prop(props, "shutter")

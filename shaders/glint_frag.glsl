@@ -14,7 +14,7 @@ void main()
     return;
   }
   vec3 env, water;
-  vec3 shade = shade_points(ray, env, water);
+  vec3 shade = shade_points(ray, gl_FragCoord.xy, env, water);
   out_glint = vec4(shade.x * shade.z * u_radiance.rgb, 1.0);
   out_data = vec4(shade.x, shade.y, shade.z, 1.0);
   out_env = vec4(env, 1.0);
@@ -24,7 +24,7 @@ void main()
     discard;
   }
   vec3 env, water;
-  vec3 shade = shade_points(ray, env, water);
+  vec3 shade = shade_points(ray, gl_FragCoord.xy, env, water);
   vec3 glint = shade.x * shade.z * u_radiance.rgb;
   out_glint = has_flag(FLAG_COMBINED) ? vec4(glint + env + water, 1.0) : vec4(glint, 0.0);
 #endif

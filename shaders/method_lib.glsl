@@ -13,6 +13,9 @@
 #define FLAG_EARLY_OUT 1024
 #define FLAG_NO_GLINT 2048 /* the light is below the horizon: coverage 0 */
 #define FLAG_SUN 4096      /* the light is a sun (else a sphere): one of light_cone's paths */
+#define FLAG_REFINE 8192   /* lit pixels are cut into u_grid.y cells (method.refine_cells) */
+#define REFINE_FROM 1e-4
+#define REFINE_FULL 1e-3
 #define SUPPORT_K_EARLY 5.0
 #define COVARIANCE_EPS 1e-14
 #define WATER_F0 0.020373
@@ -135,9 +138,19 @@ void point_sampled(vec2 k, float a, float phase, vec4 turn, inout vec2 slopes_a,
   }
 }
 
-/* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points), and
- * with FLAG_ENV the environment's and the water body's radiance. */
-vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
+/* What the environment pass reuses of a pixel's lobe (method.shade_cell's "lobe"). */
+struct Lobe {
+  vec3 incident;
+  vec2 slopes_a;
+  vec2 slopes_b;
+  mat2 slope_cov;
+  vec3 r_a;
+  vec3 r_b;
+};
+
+/* The coverage, RDF variance and Fresnel factor of a pixel or of one of its cells
+ * (method.shade_cell), and its lobe. */
+vec3 shade_cell(PixelRay ray, out Lobe lobe)
 {
   vec3 incident = normalize(ray.direction);
   vec2 local = ray.hit.xy;
@@ -191,19 +204,80 @@ vec3 shade_points(PixelRay ray, out vec3 env, out vec3 water)
                    : segment_coverage(r_a, r_b, ray.hit, incident, slopes_a, slopes_b,
                                       slope_cov, blurred_path, variance);
   float fres = has_flag(FLAG_FRESNEL) ? fresnel_schlick(-dot(incident, normal_b)) : 1.0;
+  lobe = Lobe(incident, slopes_a, slopes_b, slope_cov, r_a, r_b);
+  return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
+}
+
+float refine_weight(float coverage)
+{
+  return clamp((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0);
+}
+
+/* The whole pixel (shade_cell) and, where its lobe lights it (refine_weight), the mean
+ * of its cells in its coverage (method.refine_cells).  One loop runs both: pass 0 is
+ * the whole pixel (offset 0, no squeeze: its own ray), passes 1.. its cells.  A lane
+ * pays for a loop's later passes only if it or a neighbour needs them (llvmpipe's 8
+ * pixels, a GPU's warp), but llvmpipe runs the body of an if, and a loop's first pass,
+ * for every lane: the cells after the whole pixel's shading, in a loop of their own,
+ * cost a whole pass everywhere (calm sea, 1280x720: 100 ms against 79 ms this way). */
+vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
+{
+  Lobe cell_lobe;
+  vec3 whole = vec3(0.0);
+  float n = 1.0, total = 0.0, weight = 0.0;
+  vec2 axis = vec2(0.0);
+  int passes = 1;
+  for (int q = 0; q < passes; q++) {
+    PixelRay cell = pixel_rays(pixel + cell_offset(float(q - 1), n) * axis);
+    cell_footprint(cell.dpdx, cell.dpdy, axis, n);
+    vec3 shade = shade_cell(cell, cell_lobe);
+    if (q == 0) {
+      whole = shade;
+      lobe = cell_lobe;
+      weight = has_flag(FLAG_REFINE) ? refine_weight(shade.x) : 0.0;
+      if (weight > 0.0) {
+        n = u_grid.y;
+        passes = 1 + int(n);
+        axis = refine_axis(ray.dpdx, ray.dpdy);
+      }
+    }
+    else {
+      total += shade.x;
+    }
+  }
+  whole.x = weight > 0.0 ? whole.x + weight * (total / n - whole.x) : whole.x;
+  return whole;
+}
+
+/* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points), refined
+ * where lit with FLAG_REFINE, and with FLAG_ENV the environment's and the water body's
+ * radiance from the whole pixel's lobe.  Without FLAG_REFINE a specialised shader runs
+ * no loop: a loop's masked stores cost the calm sea's frame 18 ms (56 -> 74 ms). */
+vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
+{
+  Lobe lobe;
+#ifdef GLINT_GENERIC
+  vec3 whole = shade_refined(ray, pixel, lobe); /* flags unknown: one path, not both */
+#else
+  vec3 whole = has_flag(FLAG_REFINE) ? shade_refined(ray, pixel, lobe)
+                                     : shade_cell(ray, lobe);
+#endif
+  float coverage = whole.x;
   env = vec3(0.0);
   water = vec3(0.0);
   if (has_flag(FLAG_ENV)) {
+    bool classify = has_flag(FLAG_CLASSIFY);
     vec3 ja0 = vec3(0.0), ja1 = vec3(0.0), jb0 = vec3(0.0), jb1 = vec3(0.0);
     if (classify) {
-      rdf_jacobian(incident, slopes_a, ja0, ja1);
-      rdf_jacobian(incident, slopes_b, jb0, jb1);
+      rdf_jacobian(lobe.incident, lobe.slopes_a, ja0, ja1);
+      rdf_jacobian(lobe.incident, lobe.slopes_b, jb0, jb1);
     }
-    env = environment_segment(r_a, r_b, ja0, ja1, jb0, jb1, slope_cov, classify,
-                              !has_flag(FLAG_ELLIPTICAL), incident, has_flag(FLAG_FRESNEL));
+    env = environment_segment(lobe.r_a, lobe.r_b, ja0, ja1, jb0, jb1, lobe.slope_cov,
+                              classify, !has_flag(FLAG_ELLIPTICAL), lobe.incident,
+                              has_flag(FLAG_FRESNEL));
     vec3 l_dir;
     float l_alpha = light_cone(ray.hit, u_times.w, l_dir);
-    water = water_radiance(fres, l_dir, l_alpha);
+    water = water_radiance(whole.z, l_dir, l_alpha);
   }
-  return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
+  return vec3(clamp(coverage, 0.0, 1.0), whole.y, whole.z);
 }

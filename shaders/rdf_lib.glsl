@@ -114,3 +114,29 @@ void segment_coordinates(vec2 q0, vec2 q1, out float h, out float u0, out float 
   u0 = dot(q0, dir);
   u1 = dot(q1, dir);
 }
+
+#define ROUND 1e-3
+
+/* rdf.refine_axis: the screen direction the footprint stretches most along (y if round). */
+vec2 refine_axis(vec3 dpdx, vec3 dpdy)
+{
+  float a = dpdx.x, b = dpdy.x, c = dpdx.y, d = dpdy.y;
+  float lmax, lmin;
+  vec2 e;
+  principal_axes(mat2(a * a + c * c, a * b + c * d, a * b + c * d, b * b + d * d), lmax, lmin,
+                 e);
+  return lmax - lmin <= ROUND * (lmax + lmin) ? vec2(0.0, 1.0) : e;
+}
+
+/* rdf.cell_footprint: one of n cells cut along axis, the pixel's box squeezed along it. */
+void cell_footprint(inout vec3 dpdx, inout vec3 dpdy, vec2 axis, float cells)
+{
+  vec3 squeeze = (1.0 - 1.0 / cells) * (axis.x * dpdx + axis.y * dpdy);
+  dpdx -= axis.x * squeeze;
+  dpdy -= axis.y * squeeze;
+}
+
+float cell_offset(float cell, float cells)
+{
+  return (cell + 0.5) / cells - 0.5;
+}

@@ -23,7 +23,7 @@ through the transmitted part (``water``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,6 +39,9 @@ FAINT = 1e-5  # coverage below which the blurred disk's table lookup is skipped
 BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
 # what the early-out left out at a pixel: nothing, the table lookup, the whole lobe
 SKIPPED_NONE, SKIPPED_LOOKUP, SKIPPED_LOBE = 0, 1, 2
+REFINE_CELLS = 4  # cells a lit pixel is cut into in FULL_ELLIPTICAL (``refine_cells``)
+# the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
+REFINE_FROM, REFINE_FULL = 1e-4, 1e-3
 
 
 @dataclass(frozen=True)
@@ -49,12 +52,14 @@ class Settings:
     SPATIAL         band split and RDF at the frame time, no temporal integral
     TEMPORAL        every wave point-sampled, analytic arc over the interval
     FULL            the paper: band split, arc integral, circular RDF
-    FULL_ELLIPTICAL FULL with the elliptical RDF and the footprint variance
+    FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance and lit
+                    pixels cut into ``REFINE_CELLS`` cells (``refine_cells``)
     """
 
     mode: str = "FULL"
     elliptical: bool | None = None
     footprint: bool | None = None
+    refine: int | None = None  # cells a lit pixel is cut into; 1: none
     segments: int = 1
     nyquist_lo: float = rdf.NYQUIST_LO
     nyquist_hi: float = rdf.NYQUIST_HI
@@ -70,6 +75,8 @@ class Settings:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
         if not 1 <= int(self.segments) <= 64:
             raise ValueError("segments must be between 1 and 64")
+        if self.refine is not None and not 1 <= int(self.refine) <= 16:
+            raise ValueError("refine must be between 1 and 16 cells")
         if not 0.0 <= self.nyquist_lo < self.nyquist_hi:
             raise ValueError("need 0 <= nyquist_lo < nyquist_hi")
 
@@ -84,6 +91,13 @@ class Settings:
     @property
     def use_elliptical(self) -> bool:
         return self.mode == "FULL_ELLIPTICAL" if self.elliptical is None else self.elliptical
+
+    @property
+    def refine_cells(self) -> int:
+        if not self.classify:
+            return 1
+        default = REFINE_CELLS if self.mode == "FULL_ELLIPTICAL" else 1
+        return default if self.refine is None else int(self.refine)
 
     @property
     def use_footprint(self) -> bool:
@@ -193,11 +207,11 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     return coverage, variance, skipped.astype(np.int8)
 
 
-def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
-                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0)):
-    """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3), what the
-    early-out skipped (``skipped``: ``SKIPPED_*``), and with a prefiltered World ``env``
-    the environment's and the water body's radiance (P, 3).
+def shade_cell(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
+               frame_time=None, origin=(0.0, 0.0)):
+    """Coverage, RDF variance and Fresnel factor for flattened rays (P, 3) that each stand
+    for a pixel or a cell of one (their footprints dpdx, dpdy), what the early-out skipped
+    (``skipped``: ``SKIPPED_*``) and, under ``"lobe"``, what the environment pass reuses.
     With ``settings.cull`` the waves come in increasing wavenumber and each pixel's
     fully aliasing ones (``rdf.cut_wavenumber`` on) count as one precomputed suffix
     covariance (``rdf.aliasing_suffix``), as the GLSL's loop stops there; the wholly
@@ -262,11 +276,69 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
     variance /= segments
     fres = fresnel_schlick(-np.sum(incident * normal, -1)) if settings.fresnel else np.ones(n_pix)
     valid = rays.valid
-    out = {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
-           "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0),
-           "skipped": np.where(valid, skipped, SKIPPED_LOBE)}  # off the sea: no shading
+    return {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
+            "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0),
+            "skipped": np.where(valid, skipped, SKIPPED_LOBE),  # off the sea: no shading
+            "lobe": (reflections, jacobians, slope_cov, fractions, incident)}
+
+
+def refine_weight(coverage):
+    """How far a pixel's coverage is replaced by its cells' mean: 0 up to ``REFINE_FROM``,
+    1 from ``REFINE_FULL`` on, linear between (no hard switch: the image and the twins
+    stay continuous).  Below 1e-4 the cells change the error by under 0.5 % on every bench
+    scene but would run on a quarter to a half more of its 8-pixel blocks (320x180)."""
+    return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
+
+
+def refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table, frame_time,
+                 origin, coverage):
+    """The pixels' coverage with the lit ones cut into ``settings.refine_cells`` cells along
+    the footprint's long axis (``rdf.refine_axis``), each shaded as a pixel of its own.
+
+    Beyond the paper.  The aliasing band's Gaussian is exact only for many waves; a few
+    waves near the Nyquist limit (a pixel holding part of one period) are where it fails
+    (measured: refinement halves the calm sea's error).  A cell is ``cells`` times
+    narrower along the axis, so those waves move back into its point-sampled band.  Only
+    pixels the whole pixel's lobe lights (``refine_weight`` > 0) are cut."""
+    weight = refine_weight(coverage)
+    lit = np.nonzero(weight > 0.0)[0]
+    if not len(lit):
+        return coverage
+    n = settings.refine_cells
+    axis = rdf.refine_axis(rays.dpdx[lit], rays.dpdy[lit])
+    cell_settings = replace(settings, refine=1)
+    total = np.zeros(len(lit))
+    for cell in range(n):
+        shift = rdf.cell_offset(cell, n) * axis
+        sub = pixel_rays(camera, pixels[lit, 0] + shift[:, 0], pixels[lit, 1] + shift[:, 1])
+        sub.dpdx, sub.dpdy = rdf.cell_footprint(sub.dpdx, sub.dpdy, axis, n)
+        total += shade_cell(waves, sub, light, t0, t1, cell_settings, table, frame_time,
+                            origin)["coverage"]
+    out = coverage.copy()
+    out[lit] += weight[lit] * (total / n - coverage[lit])
+    return out
+
+
+def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
+                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0),
+                 camera=None, pixels=None):
+    """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3) through
+    ``pixels`` (P, 2) of ``camera`` (``shade_cell``, then ``refine_cells`` where
+    ``settings.refine_cells`` > 1), what the early-out skipped (``skipped``), and with a
+    prefiltered World ``env`` the environment's and the water body's radiance (P, 3),
+    both from the whole pixel's lobe."""
+    out = shade_cell(waves, rays, light, t0, t1, settings, table, frame_time, origin)
+    reflections, jacobians, slope_cov, fractions, incident = out.pop("lobe")
+    if settings.refine_cells > 1 and not (settings.hidden_light and light.below_horizon):
+        if camera is None or pixels is None:
+            raise ValueError("refinement needs the camera and the pixels' positions")
+        coverage = refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table,
+                                frame_time, origin, out["coverage"])
+        out["coverage"] = np.where(rays.valid, coverage, 0.0)
     if env is not None:
-        sky = np.zeros((n_pix, 3))
+        segments = len(reflections) - 1
+        valid = rays.valid
+        sky = np.zeros((len(valid), 3))
         for j in range(segments):
             ends = [None, None] if slope_cov is None else [
                 (lambda e1, e2, jac=jac: rdf.rdf_covariance(jac, slope_cov, e1, e2))
@@ -275,7 +347,7 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
                                                    *ends, not settings.use_elliptical,
                                                    incident if settings.fresnel else None)
         l_dir, l_alpha = light_cone(light, rays.hit, fractions[-1])
-        water = environment.water_radiance(env, water_color, fres, l_dir, l_alpha,
+        water = environment.water_radiance(env, water_color, out["fresnel"], l_dir, l_alpha,
                                            light.radiance)
         out["env"] = np.where(valid[:, None], sky / segments, 0.0)
         out["water"] = np.where(valid[:, None], water, 0.0)
@@ -304,6 +376,9 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     shape = rays.hit.shape[:2]
     flat = {name: getattr(rays, name).reshape(-1, 3)
             for name in ("origin", "direction", "hit", "dpdx", "dpdy")}
+    py, px = np.meshgrid(np.arange(camera.height) + 0.5, np.arange(camera.width) + 0.5,
+                         indexing="ij")
+    pixels = np.stack([px.reshape(-1), py.reshape(-1)], -1)
     valid = rays.valid
     if extent is not None:
         x, y = rays.hit[..., 0], rays.hit[..., 1]
@@ -321,7 +396,7 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         part = slice(lo, lo + chunk)
         sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])
         shaded = shade_points(waves, sub, light, t0, t1, settings, table, frame_time, origin,
-                              env, water_color)
+                              env, water_color, camera, pixels[part])
         for name in names:
             out[name][part] = shaded[name]
     result = {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}

@@ -32,6 +32,7 @@ import numpy as np
 
 NYQUIST_LO = 0.2   # cycles per pixel where a wave starts leaving the point-sampled band
 NYQUIST_HI = 0.5   # cycles per pixel where it has left it
+ROUND = 1e-3  # relative spread of J^T J's eigenvalues below which a footprint is round
 
 
 def smoothstep(lo, hi, x):
@@ -173,6 +174,34 @@ def footprint_stretch(dpdx, dpdy):
     det = np.abs(a * d - b * c)
     root = np.sqrt(np.maximum(s1 * s1 - 4.0 * det * det, 0.0))
     return (np.sqrt(np.maximum(0.5 * (s1 - root), 0.0)), np.sqrt(0.5 * (s1 + root)))
+
+
+def refine_axis(dpdx, dpdy):
+    """The screen direction (unit (..., 2)) the pixel's footprint stretches most along: the
+    right singular vector of J = [dP/dx dP/dy] for s_max (J^T J's major axis), along which
+    a wave's screen frequency |J^T k| is largest for most wavevectors.  A footprint within
+    ``ROUND`` of round (a camera looking straight down) has no such axis, and rounding
+    would pick one at random: it takes the screen's y axis."""
+    a, b = dpdx[..., 0], dpdy[..., 0]
+    c, d = dpdx[..., 1], dpdy[..., 1]
+    lmax, lmin, e = principal_axes(sym2(a * a + c * c, a * b + c * d, b * b + d * d))
+    round_ = (lmax - lmin <= ROUND * (lmax + lmin))[..., None]
+    return np.where(round_, np.array([0.0, 1.0]), e)
+
+
+def cell_footprint(dpdx, dpdy, axis, cells):
+    """The footprint (dP/dx', dP/dy') of one of ``cells`` cells that cut the pixel along
+    the screen direction ``axis``: J' = J (I - (1 - 1/cells) axis axis^T), the pixel's box
+    squeezed along ``axis``.  The cells, centred at ``cell_offset`` along it, keep the
+    pixel's second moments exactly: I/12 - (1 - 1/n^2)/12 e e^T + (n^2 - 1)/(12 n^2) e e^T."""
+    squeeze = (1.0 - 1.0 / cells) * (axis[..., 0:1] * dpdx + axis[..., 1:2] * dpdy)
+    return dpdx - axis[..., 0:1] * squeeze, dpdy - axis[..., 1:2] * squeeze
+
+
+def cell_offset(cell, cells):
+    """Centre of cell ``cell`` of ``cells`` along the cut axis, in pixels from the pixel's
+    centre: the n equal slabs of [-1/2, 1/2]."""
+    return (cell + 0.5) / cells - 0.5
 
 
 def cut_wavenumber(dpdx, dpdy, hi=NYQUIST_HI):

@@ -306,6 +306,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["static"] * (SWITCHES["static"] and t_a == t_b)
     flags |= FLAGS["early_out"] * settings.early_out
     flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
+    flags |= FLAGS["refine"] * (settings.refine_cells > 1)
     mvp = np.eye(4) if frame.extent is None else vp
     quad = surface_vertices(frame, origin)
     params = np.concatenate([
@@ -316,7 +317,7 @@ def uniforms(frame: Frame):
         [*end, light.size],
         [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
         [*light.radiance, 1.0],
-        [grid_cell(frame), 0.0, 0.0, 0.0],
+        [grid_cell(frame), settings.refine_cells, 0.0, 0.0],
         [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],

@@ -45,6 +45,7 @@ PARAMS_MACROS = """
 #define u_sky u_params.sky
 """
 GENERIC = """
+#define GLINT_GENERIC
 #define u_wave_count int(u_params.size_count.z)
 #define u_flags int(u_params.size_count.w)
 """
@@ -53,7 +54,7 @@ GENERIC = """
 # The shader's feature bits (method_lib.glsl's FLAG_*), set per frame by the renderer.
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
          "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
-         "early_out": 1024, "no_glint": 2048, "sun": 4096}
+         "early_out": 1024, "no_glint": 2048, "sun": 4096, "refine": 8192}
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512

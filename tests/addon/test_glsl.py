@@ -2,12 +2,16 @@
 
 Documented tolerance (measured on llvmpipe, float32 GLSL against float64 numpy):
 antialiased modes agree to 1e-3 in coverage per pixel and 60 dB PSNR (measured
-at most 1.4e-4); the RDF variance to 0.2 % on 99.5 % of pixels, 5 % on all.
+at most 4e-5), but for pixels that straddle the horizon: there the refined
+pixel's cells next to the horizon meet the sea kilometres away by near-tangent
+rays, whose float32 hits differ (measured 1.4e-3 with 4 cells, 3.7e-3 with 8;
+allowed 1e-2); the RDF variance to 0.2 % on 99.5 % of pixels, 5 % on all.
 Point-sampled modes (OFF, TEMPORAL) decide each pixel by one
 hard test, so a float32 rounding can flip a pixel that sits on a glint's edge:
 at least 99.5 % of pixels must match exactly.
 """
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -17,6 +21,7 @@ import pytest
 
 from addon import draw
 from addon.core import Camera, Settings, reference, relative_l2, render
+from addon.core.geometry import pixel_rays
 from addon.core.method import MODES
 from addon.core.scenes import SCENES
 from addon.render import renderer
@@ -38,12 +43,23 @@ def core_frame(scene, mode):
                           cam.projection, *SIZE), cam
 
 
-def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
+def horizon_pixels(cam):
+    """Pixels whose centre sees the sea but a corner the sky."""
+    py, px = np.meshgrid(np.arange(cam.height) + 0.5, np.arange(cam.width) + 0.5,
+                         indexing="ij")
+    corners = [pixel_rays(cam, px + dx, py + dy).valid for dx in (-0.5, 0.5)
+               for dy in (-0.5, 0.5)]
+    return pixel_rays(cam).valid & ~np.logical_and.reduce(corners)
+
+
+def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage", cam=None):
     a, b = gpu_out[what], cpu_out[what]
     if mode in POINT_MODES:
         assert np.mean(np.isclose(a, b, atol=1e-3)) >= 0.995, mode
     else:
-        assert np.abs(a - b).max() <= 1e-3, (mode, np.abs(a - b).max())
+        horizon = np.zeros(a.shape[:2], bool) if cam is None else horizon_pixels(cam)
+        assert np.abs(a - b)[~horizon].max() <= 1e-3, (mode, np.abs(a - b)[~horizon].max())
+        assert np.abs(a - b)[horizon].max(initial=0.0) <= 1e-2, mode
         # PSNR over the quantity's range: coverage is in [0, 1], the glint in
         # [0, radiance] (every scene here has radiance 1)
         assert psnr(a, b, 1.0) >= 60.0, mode
@@ -55,8 +71,8 @@ def test_glsl_matches_numpy(gpu_ready, name, mode):
     frame, cam = core_frame(SCENES[name](), mode)
     gpu_out = renderer.render_offscreen(frame)
     cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
-    assert_twins_agree(gpu_out, cpu_out, mode)
-    assert_twins_agree(gpu_out, cpu_out, mode, "glint")
+    assert_twins_agree(gpu_out, cpu_out, mode, cam=cam)
+    assert_twins_agree(gpu_out, cpu_out, mode, "glint", cam=cam)
     if mode not in POINT_MODES:
         # The RDF is projected in the frame of the arc's foot point, which turns
         # freely when the arc is a point: a float32 rounding can tilt it.
@@ -65,6 +81,17 @@ def test_glsl_matches_numpy(gpu_ready, name, mode):
         assert close.mean() >= 0.995
         assert np.all(np.abs(va - vb) <= 0.05 * np.abs(vb) + 1e-9)
     np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])
+
+
+@pytest.mark.parametrize("cells", [1, 2, 8])
+@pytest.mark.parametrize("name", ["calm", "grazing"])
+def test_glsl_cuts_lit_pixels_as_numpy_does(gpu_ready, name, cells):
+    frame, cam = core_frame(SCENES[name](), "FULL_ELLIPTICAL")
+    frame = dataclasses.replace(frame, settings=Settings("FULL_ELLIPTICAL", refine=cells))
+    gpu_out = renderer.render_offscreen(frame)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL", cam=cam)
+    assert cpu_out["coverage"].sum() > 0.1
 
 
 def test_glsl_stays_accurate_far_from_the_origin_and_late(gpu_ready):
@@ -211,7 +238,11 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
               "wave_normal"},  # CPU set-up; the GLSL accumulates slopes inside shade_points
     "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
                  "normalize", "point_light_radiance", "sun_radiance"},
-    "method": {"sample_times", "render", "validate"},  # the renderer passes their results
+    "method": {"sample_times", "render", "validate",  # the renderer passes their results
+               # the GLSL runs the cells in shade_points' loop, after the whole pixel
+               # in the same loop (a lane pays for a loop's later passes only if it
+               # or a neighbour needs them, for an if's body always)
+               "refine_cells"},
     "rdf": {"smoothstep", "sym2",  # GLSL built-ins: smoothstep, mat2
             "aliasing_suffix"},  # per frame on the CPU; the GLSL reads it with the waves
     # the map is built on the CPU, once per World; the GLSL only looks it up

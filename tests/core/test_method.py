@@ -5,7 +5,7 @@ import pytest
 
 from addon.core import Camera, Light, Settings, Waves, reference, relative_l2, render
 from addon.core.geometry import normalize, pixel_rays, reflect_dir
-from addon.core.method import MODES
+from addon.core.method import MODES, REFINE_CELLS
 from addon.core.scenes import SCENES, sun
 
 SMALL = (48, 27)
@@ -33,15 +33,38 @@ def flat_sea_scene():
     return light, cam
 
 
+def mirror_hits(cam, light, px=None, py=None):
+    rays = pixel_rays(cam, px, py)
+    r = reflect_dir(normalize(rays.direction), np.array([0.0, 0.0, 1.0]))
+    return (np.degrees(np.arccos(np.clip(r @ light.at(0.0), -1, 1))) <= 4.0) & rays.valid
+
+
 def test_flat_sea_is_an_exact_mirror_in_every_mode():
     light, cam = flat_sea_scene()
-    rays = pixel_rays(cam)
-    r = reflect_dir(normalize(rays.direction), np.array([0.0, 0.0, 1.0]))
-    expected = (np.degrees(np.arccos(np.clip(r @ light.at(0.0), -1, 1))) <= 4.0) & rays.valid
+    expected = mirror_hits(cam, light)
     assert expected.sum() > 10
     for mode in MODES:
-        out = render(Waves.empty(), cam, light, 0.0, 0.04, Settings(mode=mode))
+        out = render(Waves.empty(), cam, light, 0.0, 0.04, Settings(mode=mode, refine=1))
         np.testing.assert_array_equal(out["coverage"], expected.astype(float), err_msg=mode)
+
+
+def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light():
+    """A lit pixel's coverage is the fraction of its cells (cut along the footprint's
+    largest singular vector, here from an SVD) whose centre mirrors into the light."""
+    light, cam = flat_sea_scene()
+    lit = mirror_hits(cam, light)
+    rays = pixel_rays(cam)
+    py, px = np.meshgrid(np.arange(cam.height) + 0.5, np.arange(cam.width) + 0.5,
+                         indexing="ij")
+    jac = np.stack([rays.dpdx[..., :2], rays.dpdy[..., :2]], -1)
+    axis = np.linalg.svd(jac)[2][..., 0, :]  # right singular vector of s_max
+    n = REFINE_CELLS
+    cells = [mirror_hits(cam, light, px + o * axis[..., 0], py + o * axis[..., 1])
+             for o in (np.arange(n) + 0.5) / n - 0.5]
+    expected = np.where(lit, np.mean(cells, axis=0), 0.0)
+    out = render(Waves.empty(), cam, light, 0.0, 0.04, Settings("FULL_ELLIPTICAL"))
+    np.testing.assert_allclose(out["coverage"], expected, atol=1e-12)
+    assert ((expected > 0) & (expected < 1)).sum() >= 4  # the rim is really cut
 
 
 def test_zero_shutter_makes_temporal_integration_a_point_sample(scene):

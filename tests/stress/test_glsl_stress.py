@@ -1,9 +1,12 @@
 """The stress grid on the GLSL: finite, bounded, and agreeing with numpy.
 
-Measured on llvmpipe over every 5th case (1,846 draws): no NaN or Inf, every
-coverage in [0, 1]; 98 % of cases within 1e-3 of numpy, all within 1e-2 (the
-worst: a sphere light covering half the sky, moving for 5 s, where float32
-accumulates in the moving-light frame).
+Measured on llvmpipe over every 11th case (840 draws): no NaN or Inf, every
+coverage in [0, 1]; 98.5 % of cases within 1e-3 of numpy, all within 1e-2 (the
+worst, 6e-3: a sphere light covering half the sky, moving for 5 s, where float32
+accumulates in the moving-light frame).  FULL_ELLIPTICAL's cells alone: 97.9 %
+within 1e-3, worst 3e-3; a camera looking straight down has a round footprint,
+cut along the screen's y axis in both twins (rdf.refine_axis), else float32 and
+float64 would pick different axes.
 """
 
 import numpy as np
