@@ -52,6 +52,7 @@ CONFIGS = {
                  timing=(1280, 720), runs=5, scenes=tuple(SCENES), table=(64, 129, 257)),
 }
 GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
+         "glint_uncut": Settings("FULL_ELLIPTICAL", refine=1),
          "point": Settings("OFF"), "spatial_only": Settings("SPATIAL"),
          "temporal_only": Settings("TEMPORAL")}
 
@@ -231,17 +232,19 @@ def skips_entry(base, ref, cfg) -> dict:
 
 def error_sources_entry(shot, ref, methods) -> dict:
     """Where Glint's remaining error comes from, each approximation switched off where it
-    can be: the circular lobe (the paper's FULL against FULL_ELLIPTICAL, from this run's
-    methods), linear motion within a frame (the numpy core's shutter split into 8 arcs
-    against 1, first frame) and, what neither removes, the Gaussian model of few
-    aliasing waves."""
+    can be: the circular lobe (the paper's FULL against FULL_ELLIPTICAL uncut, from this
+    run's methods), the whole pixel's Gaussian of few waves (uncut against cut into
+    cells, ``method.refine_cells``), linear motion within a frame (the numpy core's
+    shutter split into 8 arcs against 1, first frame) and, what none of them removes,
+    the Gaussian model of few aliasing waves within the cells."""
     from addon.core import render
     cam = shot.camera(*ref.shape[::-1])
     one, eight = (render(shot.waves, cam, shot.light, shot.t0, shot.t1,
                          copy(GLINT["glint_full_elliptical"], segments=n))["coverage"]
                   for n in (1, 8))
     return {"circular_lobe": methods["glint_full"]["rel_l2_coverage"],
-            "elliptical_lobe": methods["glint_full_elliptical"]["rel_l2_coverage"],
+            "elliptical_lobe": methods["glint_uncut"]["rel_l2_coverage"],
+            "cells": methods["glint_full_elliptical"]["rel_l2_coverage"],
             "one_arc": relative_l2(one, ref), "eight_arcs": relative_l2(eight, ref),
             "motion_image_change": relative_l2(one, eight)}
 
@@ -446,11 +449,16 @@ def hdr_flip(test, ref):
 
 
 def headline(summary) -> dict:
-    out = {"overhead_vs_point": {}, "equal_error_speedup": {}, "rel_l2": {}, "flicker_ratio": {}}
+    out = {"overhead_vs_point": {}, "equal_error_speedup": {}, "rel_l2": {}, "flicker_ratio": {},
+           "uncut": {"overhead_vs_point": {}, "rel_l2": {}}}
     for scene, entry in summary["scenes"].items():
         m = entry["methods"]
         glint = m["glint_full_elliptical"]
         out["overhead_vs_point"][scene] = glint["ms_per_frame"] / m["point"]["ms_per_frame"]
+        if "glint_uncut" in m:  # the same method without its cells: their price
+            out["uncut"]["overhead_vs_point"][scene] = (m["glint_uncut"]["ms_per_frame"]
+                                                        / m["point"]["ms_per_frame"])
+            out["uncut"]["rel_l2"][scene] = m["glint_uncut"]["rel_l2_coverage"]
         out["rel_l2"][scene] = glint["rel_l2_coverage"]
         out["flicker_ratio"][scene] = glint["flicker_ratio"]
         ss = sorted((v["ms_per_frame"], k) for k, v in m.items() if k.startswith("ss_")
@@ -491,8 +499,9 @@ def plot(summary):
             ax.loglog([m[k]["ms_per_frame"] for k in keys],
                       [m[k]["rel_l2_coverage"] for k in keys], "o-", ms=3,
                       label=f"supersampling N x N x {m_count}")
-        for k, style in (("point", "kx"), ("glint_full", "bs"), ("glint_full_elliptical", "r*"),
-                         ("spatial_only", "g^"), ("temporal_only", "mv")):
+        for k, style in (("point", "kx"), ("glint_full", "bs"), ("glint_uncut", "ro"),
+                         ("glint_full_elliptical", "r*"), ("spatial_only", "g^"),
+                         ("temporal_only", "mv")):
             ax.loglog(m[k]["ms_per_frame"], m[k]["rel_l2_coverage"], style, ms=8, label=k)
         ax.set_title(f"{scene} (reference noise {summary['scenes'][scene]['reference_noise']:.3f})",
                      fontsize=9)
@@ -536,22 +545,32 @@ def report(summary) -> str:
                      f"{m['point']['rel_l2_coverage']:.2f} | "
                      f"{h['overhead_vs_point'][scene]:.2f} | {speed} | "
                      f"{h['flicker_ratio'][scene]:.2f} |")
+    uncut = h.get("uncut", {}).get("overhead_vs_point", {})
+    if uncut:
+        lines += ["", f"Glint is FULL_ELLIPTICAL with lit pixels cut into "
+                  f"{GLINT['glint_full_elliptical'].refine_cells} cells. Uncut, it would "
+                  "cost " + ", ".join(f"{uncut[s]:.2f}" for s in uncut) + " times point "
+                  "sampling (" + ", ".join(uncut) + ") for an error of "
+                  + ", ".join(f"{h['uncut']['rel_l2'][s]:.3f}" for s in uncut) + "."]
     sources = {s: e["error_sources"] for s, e in summary["scenes"].items()
                if "error_sources" in e}
     if sources:
         lines += ["", "Where Glint's error comes from (relative L2 of coverage; the lobe over "
                   "all frames on the GPU, the motion on the first frame in the numpy core):",
-                  "", "| scene | circular lobe | elliptical lobe | 1 arc a frame | 8 arcs | "
-                  "image change from 1 to 8 arcs |", "|---|---|---|---|---|---|"]
+                  "", "| scene | circular lobe | elliptical lobe | + lit pixels cut in "
+                  f"{GLINT['glint_full_elliptical'].refine_cells} cells | 1 arc a frame | "
+                  "8 arcs | image change from 1 to 8 arcs |", "|---|---|---|---|---|---|---|"]
         for scene, e in sources.items():
             lines.append(f"| {scene} | {e['circular_lobe']:.3f} | {e['elliptical_lobe']:.3f} "
-                         f"| {e['one_arc']:.3f} | {e['eight_arcs']:.3f} | "
-                         f"{100 * e['motion_image_change']:.1f} % |")
+                         f"| {e.get('cells', float('nan')):.3f} | {e['one_arc']:.3f} | "
+                         f"{e['eight_arcs']:.3f} | {100 * e['motion_image_change']:.1f} % |")
         lines += ["", "The circular lobe of the paper costs the difference of the first two "
-                  "columns; linear motion within a frame (one great-circle arc per "
-                  "shutter) the difference of the next two; what is left with both "
-                  "removed is the aliasing band's Gaussian, exact only for many waves, "
-                  "against the reference's own noise (first table)."]
+                  "columns; the Gaussian of a few waves near the Nyquist limit over a whole "
+                  "pixel (the aliasing band's model, exact only for many waves) the "
+                  "difference of the next two, as far as cells remove it; linear motion "
+                  "within a frame (one great-circle arc per shutter) the difference of the "
+                  "last two errors; what is left is the Gaussian within the cells, against "
+                  "the reference's own noise (first table)."]
     lines += ["", "Environment pass (an analytic sky; reference: "
               f"{ENV_REFERENCE[0]}x{ENV_REFERENCE[0]}x{ENV_REFERENCE[1]} supersampling):", "",
               "| scene | Glint env rel L2 | point | cheapest supersampling at Glint's error | "

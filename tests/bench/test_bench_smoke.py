@@ -19,7 +19,8 @@ def test_bench_smoke_writes_summary_report_and_plots():
     summary = json.loads((results / "summary.json").read_text())
     headline = summary["headline"]
     assert set(headline) == {"overhead_vs_point", "equal_error_speedup", "rel_l2",
-                             "flicker_ratio"}
+                             "flicker_ratio", "uncut"}
+    assert set(headline["uncut"]["rel_l2"]) == set(summary["scenes"])
     for scene, entry in summary["scenes"].items():
         assert 0 <= entry["reference_noise"] < 1
         glint = entry["methods"]["glint_full_elliptical"]
