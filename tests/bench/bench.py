@@ -490,7 +490,7 @@ def plot(summary):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     scenes = list(summary["scenes"])
-    fig, axes = plt.subplots(1, len(scenes), figsize=(4.2 * len(scenes), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(scenes), figsize=(4.2 * len(scenes), 4.2), squeeze=False)
     for ax, scene in zip(axes[0], scenes, strict=True):
         m = summary["scenes"][scene]["methods"]
         for m_count in sorted({k.split("x")[-1] for k in m if k.startswith("ss_")}, key=int):
@@ -507,8 +507,9 @@ def plot(summary):
                      fontsize=9)
         ax.set_xlabel("ms per frame")
         ax.set_ylabel("relative L2 of coverage")
-    axes[0][0].legend(fontsize=6)
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=7)
+    fig.tight_layout(rect=(0, 0.14, 1, 1))  # the legend below, clear of every point
     fig.savefig(RESULTS / "error_vs_time.png", dpi=90)
     plt.close(fig)
 

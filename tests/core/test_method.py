@@ -144,6 +144,7 @@ VARIANTS = {
     "paper": Settings("FULL"),
     "paper+footprint": Settings("FULL", footprint=True),
     "paper+elliptical": Settings("FULL", elliptical=True),
+    "uncut": Settings("FULL_ELLIPTICAL", refine=1),
     "full_elliptical": Settings("FULL_ELLIPTICAL"),
 }
 
@@ -162,3 +163,4 @@ def test_method_against_converged_reference(name):
     assert ref.noise < 0.06  # measured 0.012, 0.054, 0.034
     assert errors["full_elliptical"] * 5 <= errors["point"]
     assert errors["full_elliptical"] < errors["paper"]
+    assert errors["full_elliptical"] <= 1.02 * errors["uncut"]  # the cells never cost
