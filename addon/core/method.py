@@ -12,7 +12,10 @@ For each pixel (sections 3.1-3.3 of the paper):
 5. with no covariance the light's time fraction is the exact arc integral
    (``arc.arc_fraction``); otherwise it is the table's line integral of the
    blurred disk along the same arc (``table.line_integral``), circular as in
-   the paper or through ``rdf.elliptical_rescale``.
+   the paper or through ``rdf.elliptical_rescale`` (``shade_cell``: steps 1-5);
+6. beyond the paper, in FULL_ELLIPTICAL, a pixel step 5 finds lit is cut into
+   cells along its footprint's long axis, each shaded by steps 1-5 as a pixel
+   of its own, and their mean replaces its coverage (``refine_cells``).
 
 ``coverage`` is the fraction of pixel area x shutter interval whose mirror
 reflection hits the light; ``glint`` is coverage x Fresnel x light radiance.
@@ -297,7 +300,8 @@ def refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table, fr
 
     Beyond the paper.  The aliasing band's Gaussian is exact only for many waves; a few
     waves near the Nyquist limit (a pixel holding part of one period) are where it fails
-    (measured: refinement halves the calm sea's error).  A cell is ``cells`` times
+    (measured at 320x180: the cells take 57 % off the calm sea's error and 58 % off the
+    moving light's, 15-22 % off the open sea's and the grazing sun's).  A cell is n times
     narrower along the axis, so those waves move back into its point-sampled band.  Only
     pixels the whole pixel's lobe lights (``refine_weight`` > 0) are cut."""
     weight = refine_weight(coverage)
@@ -329,7 +333,7 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
     both from the whole pixel's lobe."""
     out = shade_cell(waves, rays, light, t0, t1, settings, table, frame_time, origin)
     reflections, jacobians, slope_cov, fractions, incident = out.pop("lobe")
-    if settings.refine_cells > 1 and not (settings.hidden_light and light.below_horizon):
+    if settings.refine_cells > 1:
         if camera is None or pixels is None:
             raise ValueError("refinement needs the camera and the pixels' positions")
         coverage = refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table,

@@ -9,7 +9,7 @@ import numpy as np
 import OpenEXR
 import pytest
 
-from addon import cli, exr
+from addon import __version__, cli, exr
 from addon.bake import output_path, parse_frames
 from addon.scene import GlintInputError
 from tests.bake.conftest import ROOT, build_blend, run_cli
@@ -30,7 +30,7 @@ def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
         channels, header = exr.read_channels(path)
         assert set(channels) == CHANNELS
         assert channels["R"].shape == (36, 64) and channels["R"].dtype == np.float32
-        assert header["glint.version"] == "0.1.0" and header["glint.frame"] == str(frame)
+        assert header["glint.version"] == __version__ and header["glint.frame"] == str(frame)
         assert header["glint.backend"] == "gpu" and len(header["glint.hash"]) == 64
         assert float(header["glint.t0"]) == pytest.approx((frame - 1) / 24)
         assert float(header["glint.t1"]) == pytest.approx(frame / 24)
