@@ -252,7 +252,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 /* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points), refined
  * where lit with FLAG_REFINE, and with FLAG_ENV the environment's and the water body's
  * radiance from the whole pixel's lobe.  Without FLAG_REFINE a specialised shader runs
- * no loop: a loop's masked stores cost the calm sea's frame 18 ms (56 -> 74 ms). */
+ * no loop: the loop alone, even at one pass, costs the calm sea 19 ms (54 -> 73 ms). */
 vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
 {
   Lobe lobe;
