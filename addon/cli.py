@@ -38,8 +38,21 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
     bake.add_argument("--antialiasing", default=None,
                       choices=("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL"),
                       help="override every ocean's antialiasing mode (for comparisons)")
+    bake.add_argument("--refine-cells", type=cell_count, default=None, metavar="N",
+                      help="override every ocean's cells per lit pixel (Full Elliptical; "
+                           "1 to 16, 1: none)")
     bake.add_argument("--debug", action="store_true", help="show tracebacks")
     return top
+
+
+def cell_count(text: str) -> int:
+    try:
+        cells = int(text)
+    except ValueError:
+        cells = 0
+    if not 1 <= cells <= 16:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number from 1 to 16")
+    return cells
 
 
 def open_blend(path: str):
@@ -83,10 +96,11 @@ def _bake(args, bpy) -> int:
     if scene is None:
         raise GlintInputError(f"{args.blend}: no scene named {args.scene!r}")
     frames = bake.parse_frames(args.frames, scene)
-    if args.antialiasing:
-        for obj in scene.objects:
-            if obj.glint.is_ocean:
-                obj.glint.antialiasing = args.antialiasing
+    for obj in scene.objects:
+        if obj.glint.is_ocean and args.antialiasing:
+            obj.glint.antialiasing = args.antialiasing
+        if obj.glint.is_ocean and args.refine_cells:
+            obj.glint.refine_cells = args.refine_cells
     result = bake.bake(scene, frames, args.out or bake.DEFAULT_PATTERN, args.backend,
                        args.force, args.half, report=lambda line: print(line, flush=True))
     print(f"glint: {len(result.written)} written, {len(result.skipped)} up to date",

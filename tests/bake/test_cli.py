@@ -68,6 +68,9 @@ def test_rerun_skips_force_redoes_and_changes_rewrite(blend, tmp_path):
     assert all(p.stat().st_mtime_ns != stamp[p] for p in stamp)
     changed = run_cli("bake", blend, "--frames", "1", "--out", pattern, "--antialiasing", "OFF")
     assert changed.returncode == 0 and "1 written" in changed.stdout
+    for cells, says in (("2", "1 written"), ("2", "1 up to date"), ("3", "1 written")):
+        cut = run_cli("bake", blend, "--frames", "1", "--out", pattern, "--refine-cells", cells)
+        assert cut.returncode == 0 and says in cut.stdout, (cells, cut.stdout)  # in the hash
 
 
 def test_a_file_glint_did_not_write_is_never_overwritten(blend, tmp_path):
@@ -121,7 +124,7 @@ def broken(tmp_path_factory):
     ("missing", "no such .blend"), ("garbage", "cannot read it as a .blend"),
     ("camera", "no camera"), ("ocean", "no visible Glint ocean"), ("light", "no light"),
     ("waves", "has no waves"), ("frames", "bad frame range"), ("output", "cannot"),
-    ("backend", "invalid choice"),
+    ("backend", "invalid choice"), ("cells", "not a whole number from 1 to 16"),
 ])
 def test_each_error_is_one_clear_line(blend, broken, tmp_path, case, message):
     args = ["bake", blend, "--frames", "1", "--out", tmp_path / "e_####.exr"]
@@ -136,6 +139,8 @@ def test_each_error_is_one_clear_line(blend, broken, tmp_path, case, message):
         args[5] = tmp_path / "afile" / "e_####.exr"
     elif case == "backend":
         args += ["--backend", "cuda"]
+    elif case == "cells":
+        args += ["--refine-cells", "0"]
     out = run_cli(*args)
     assert out.returncode == 2, out.stdout + out.stderr
     errors = [li for li in out.stderr.splitlines() if li.startswith("glint: error")]
