@@ -9,6 +9,7 @@ own command line (Glint, then point sampling for comparison), then writes:
                                     (combined pass: glint, sky reflection, water colour)
     out/demo/glint.png              the same, the glint pass alone
     out/demo/frames.png             contact sheet of the water: each row a frame
+    out/demo/glint_frames.png       the same, the glint pass alone
 
 A rerun skips frames that are up to date.
 """
@@ -87,10 +88,10 @@ def main(argv=None) -> int:
     write_png(out / "compare.png", rows[0])
     write_png(out / "glint.png", glint_rows[0])
     write_png(out / "frames.png", stack(rows))
+    write_png(out / "glint_frames.png", stack(glint_rows))
     print(f"glint demo: EXRs in {out / 'glint'} (point sampling in {out / 'point'}); "
-          f"previews {out / 'compare.png'}, {out / 'glint.png'} and {out / 'frames.png'} "
-          "(left: point sampling, "
-          "right: Glint)")
+          f"previews {out / 'compare.png'}, {out / 'glint.png'}, {out / 'frames.png'} and "
+          f"{out / 'glint_frames.png'} (left: point sampling, right: Glint)")
     return cli.EXIT_OK
 
 

@@ -133,7 +133,7 @@ class GlintOcean(AttachedGroup):
         name="Lit Pixel Cells", default=REFINE_CELLS, min=1, max=16,
         description="Full Elliptical: cut each pixel the light reaches into this many cells "
                     "along its footprint, shaded apart (1: none). More is sharper and truer "
-                    "where few waves alias, and costs only where the glint is")
+                    "where few waves alias, and costs mostly where the glint is")
     water_color: FloatVectorProperty(
         name="Water Color", subtype="COLOR", size=3, min=0.0, max=1.0,
         default=(0.01, 0.035, 0.045),
