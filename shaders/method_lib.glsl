@@ -219,15 +219,18 @@ float refine_weight(float coverage)
  * pays for a loop's later passes only if it or a neighbour needs them (llvmpipe's 8
  * pixels, a GPU's warp), but llvmpipe runs the body of an if, and a loop's first pass,
  * for every lane: the cells after the whole pixel's shading, in a loop of their own,
- * cost a whole pass everywhere (calm sea, 1280x720: 100 ms against 79 ms this way). */
+ * cost a whole pass everywhere (calm sea, 1280x720: 100 ms against 79 ms this way).
+ * A do-while, not a for: a for's test at the top of the loop masks the whole body,
+ * pass 0 too (the loop alone, no pixel cut, cost the calm, open and moving seas
+ * 19 / 24 / 28 ms as a for, 7 / 5 / 3 ms as a do-while, at 1280x720). */
 vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 {
   Lobe cell_lobe;
   vec3 whole = vec3(0.0);
   float n = 1.0, total = 0.0, weight = 0.0;
   vec2 axis = vec2(0.0);
-  int passes = 1;
-  for (int q = 0; q < passes; q++) {
+  int passes = 1, q = 0;
+  do {
     PixelRay cell = pixel_rays(pixel + cell_offset(float(q - 1), n) * axis);
     cell_footprint(cell.dpdx, cell.dpdy, axis, n);
     vec3 shade = shade_cell(cell, cell_lobe);
@@ -244,7 +247,8 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
     else {
       total += shade.x;
     }
-  }
+    q++;
+  } while (q < passes);
   whole.x = weight > 0.0 ? whole.x + weight * (total / n - whole.x) : whole.x;
   return whole;
 }
@@ -252,7 +256,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 /* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points), refined
  * where lit with FLAG_REFINE, and with FLAG_ENV the environment's and the water body's
  * radiance from the whole pixel's lobe.  Without FLAG_REFINE a specialised shader runs
- * no loop: the loop alone, even at one pass, costs the calm sea 19 ms (54 -> 73 ms). */
+ * no loop (a loop alone, even at one pass, costs the calm sea about 7 ms of 64). */
 vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
 {
   Lobe lobe;
