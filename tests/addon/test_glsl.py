@@ -239,9 +239,9 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
                  "normalize", "point_light_radiance", "sun_radiance"},
     "method": {"sample_times", "render", "validate",  # the renderer passes their results
-               # the GLSL runs the cells in shade_points' loop, after the whole pixel
-               # in the same loop (a lane pays for a loop's later passes only if it
-               # or a neighbour needs them, for an if's body always)
+               # the GLSL runs the cells in shade_refined's loop, after the whole
+               # pixel in the same loop (a lane pays for a loop's later passes only if
+               # it or a neighbour needs them, for an if's body always)
                "refine_cells"},
     "rdf": {"smoothstep", "sym2",  # GLSL built-ins: smoothstep, mat2
             "aliasing_suffix"},  # per frame on the CPU; the GLSL reads it with the waves
