@@ -245,7 +245,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
       }
     }
     else {
-      total += shade.x;
+      total += cell.valid ? shade.x : 0.0; /* a cell past the horizon sees no sea */
     }
     q++;
   } while (q < passes);

@@ -2,10 +2,9 @@
 
 Documented tolerance (measured on llvmpipe, float32 GLSL against float64 numpy):
 antialiased modes agree to 1e-3 in coverage per pixel and 60 dB PSNR (measured
-at most 4e-5), but for pixels that straddle the horizon: there the refined
-pixel's cells next to the horizon meet the sea kilometres away by near-tangent
-rays, whose float32 hits differ (measured 1.4e-3 with 4 cells, 3.7e-3 with 8;
-allowed 1e-2); the RDF variance to 0.2 % on 99.5 % of pixels, 5 % on all.
+at most 4e-5, also with the lit pixels' cells, and on pixels that straddle the
+horizon, whose cells past it see no sea in both twins); the RDF variance to
+0.2 % on 99.5 % of pixels, 5 % on all.
 Point-sampled modes (OFF, TEMPORAL) decide each pixel by one
 hard test, so a float32 rounding can flip a pixel that sits on a glint's edge:
 at least 99.5 % of pixels must match exactly.
@@ -52,14 +51,12 @@ def horizon_pixels(cam):
     return pixel_rays(cam).valid & ~np.logical_and.reduce(corners)
 
 
-def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage", cam=None):
+def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
     a, b = gpu_out[what], cpu_out[what]
     if mode in POINT_MODES:
         assert np.mean(np.isclose(a, b, atol=1e-3)) >= 0.995, mode
     else:
-        horizon = np.zeros(a.shape[:2], bool) if cam is None else horizon_pixels(cam)
-        assert np.abs(a - b)[~horizon].max() <= 1e-3, (mode, np.abs(a - b)[~horizon].max())
-        assert np.abs(a - b)[horizon].max(initial=0.0) <= 1e-2, mode
+        assert np.abs(a - b).max() <= 1e-3, (mode, np.abs(a - b).max())
         # PSNR over the quantity's range: coverage is in [0, 1], the glint in
         # [0, radiance] (every scene here has radiance 1)
         assert psnr(a, b, 1.0) >= 60.0, mode
@@ -71,8 +68,8 @@ def test_glsl_matches_numpy(gpu_ready, name, mode):
     frame, cam = core_frame(SCENES[name](), mode)
     gpu_out = renderer.render_offscreen(frame)
     cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
-    assert_twins_agree(gpu_out, cpu_out, mode, cam=cam)
-    assert_twins_agree(gpu_out, cpu_out, mode, "glint", cam=cam)
+    assert_twins_agree(gpu_out, cpu_out, mode)
+    assert_twins_agree(gpu_out, cpu_out, mode, "glint")
     if mode not in POINT_MODES:
         # The RDF is projected in the frame of the arc's foot point, which turns
         # freely when the arc is a point: a float32 rounding can tilt it.
@@ -90,8 +87,12 @@ def test_glsl_cuts_lit_pixels_as_numpy_does(gpu_ready, name, cells):
     frame = dataclasses.replace(frame, settings=Settings("FULL_ELLIPTICAL", refine=cells))
     gpu_out = renderer.render_offscreen(frame)
     cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
-    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL", cam=cam)
+    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
     assert cpu_out["coverage"].sum() > 0.1
+    if name == "grazing":  # cut pixels on the horizon: their cells past it see no sea
+        horizon = horizon_pixels(cam)
+        assert (horizon & (cpu_out["coverage"] > 0)).any()
+        assert np.abs(gpu_out["coverage"] - cpu_out["coverage"])[horizon].max() <= 1e-4
 
 
 def test_glsl_stays_accurate_far_from_the_origin_and_late(gpu_ready):
