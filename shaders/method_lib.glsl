@@ -266,7 +266,6 @@ vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
   vec3 whole = has_flag(FLAG_REFINE) ? shade_refined(ray, pixel, lobe)
                                      : shade_cell(ray, lobe);
 #endif
-  float coverage = whole.x;
   env = vec3(0.0);
   water = vec3(0.0);
   if (has_flag(FLAG_ENV)) {
@@ -283,5 +282,5 @@ vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
     float l_alpha = light_cone(ray.hit, u_times.w, l_dir);
     water = water_radiance(whole.z, l_dir, l_alpha);
   }
-  return vec3(clamp(coverage, 0.0, 1.0), whole.y, whole.z);
+  return vec3(clamp(whole.x, 0.0, 1.0), whole.y, whole.z);
 }

@@ -114,11 +114,18 @@ def hit_footprint(origin, direction, d_origin, d_direction, tau):
     return q - (q[..., 2:3] / np.where(dz != 0, dz, -1.0)) * direction
 
 
+def pixel_centres(camera: Camera):
+    """(px, py), each (height, width): every pixel centre in window coordinates, row 0 at
+    the bottom (gl_FragCoord's convention)."""
+    py, px = np.meshgrid(np.arange(camera.height) + 0.5, np.arange(camera.width) + 0.5,
+                         indexing="ij")
+    return px, py
+
+
 def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
     """Rays through pixel positions (default: every pixel centre), row 0 at the bottom."""
     if px is None:
-        py, px = np.meshgrid(np.arange(camera.height) + 0.5, np.arange(camera.width) + 0.5,
-                             indexing="ij")
+        px, py = pixel_centres(camera)
     inv_vp = camera.inverse_view_projection
     sx, sy = 2.0 / camera.width, 2.0 / camera.height
     nx, ny = np.asarray(px) * sx - 1.0, np.asarray(py) * sy - 1.0

@@ -31,7 +31,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import arc, environment, rdf
-from .geometry import Camera, Light, light_cone, normalize, pixel_rays, reflect_dir
+from .geometry import Camera, Light, light_cone, normalize, pixel_centres, pixel_rays, reflect_dir
 from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table
 from .waves import Waves, fold_phases, surface_normal
 
@@ -336,9 +336,9 @@ def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, t
     if settings.refine_cells > 1:
         if camera is None or pixels is None:
             raise ValueError("refinement needs the camera and the pixels' positions")
-        coverage = refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table,
-                                frame_time, origin, out["coverage"])
-        out["coverage"] = np.where(rays.valid, coverage, 0.0)
+        # only lit pixels change, and a lit pixel is a valid one
+        out["coverage"] = refine_cells(waves, rays, pixels, camera, light, t0, t1, settings,
+                                       table, frame_time, origin, out["coverage"])
     if env is not None:
         segments = len(reflections) - 1
         valid = rays.valid
@@ -380,9 +380,7 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     shape = rays.hit.shape[:2]
     flat = {name: getattr(rays, name).reshape(-1, 3)
             for name in ("origin", "direction", "hit", "dpdx", "dpdy")}
-    py, px = np.meshgrid(np.arange(camera.height) + 0.5, np.arange(camera.width) + 0.5,
-                         indexing="ij")
-    pixels = np.stack([px.reshape(-1), py.reshape(-1)], -1)
+    pixels = np.stack([c.reshape(-1) for c in pixel_centres(camera)], -1)
     valid = rays.valid
     if extent is not None:
         x, y = rays.hit[..., 0], rays.hit[..., 1]

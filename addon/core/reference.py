@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import Camera, Light, light_cone, normalize, pixel_rays, reflect_dir
+from .geometry import Camera, Light, light_cone, normalize, pixel_centres, pixel_rays, reflect_dir
 from .waves import Waves, fold_phases, surface_normal
 
 
@@ -68,8 +68,7 @@ def candidate_pixels(waves: Waves, camera: Camera, light: Light, t0, t1, margin=
     incident = normalize(rays.direction)
     centre_r = reflect_dir(incident, surface_normal(
         _pixel_slopes(waves, rays.hit[..., :2] - origin, 0.0, phase0)))
-    py, px = np.meshgrid(np.arange(camera.height) + 0.5, np.arange(camera.width) + 0.5,
-                         indexing="ij")
+    px, py = pixel_centres(camera)
     ext = np.zeros(px.shape)
     view_turn = np.zeros(px.shape)
     corners_valid = rays.valid.copy()

@@ -20,7 +20,7 @@ import pytest
 
 from addon import draw
 from addon.core import Camera, Settings, reference, relative_l2, render
-from addon.core.geometry import pixel_rays
+from addon.core.geometry import pixel_centres, pixel_rays
 from addon.core.method import MODES
 from addon.core.scenes import SCENES
 from addon.render import renderer
@@ -44,8 +44,7 @@ def core_frame(scene, mode):
 
 def horizon_pixels(cam):
     """Pixels whose centre sees the sea but a corner the sky."""
-    py, px = np.meshgrid(np.arange(cam.height) + 0.5, np.arange(cam.width) + 0.5,
-                         indexing="ij")
+    px, py = pixel_centres(cam)
     corners = [pixel_rays(cam, px + dx, py + dy).valid for dx in (-0.5, 0.5)
                for dy in (-0.5, 0.5)]
     return pixel_rays(cam).valid & ~np.logical_and.reduce(corners)
@@ -238,7 +237,8 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "waves": {"from_lists", "empty", "validate", "fold_phases", "wave_arrays", "wave_slopes",
               "wave_normal"},  # CPU set-up; the GLSL accumulates slopes inside shade_points
     "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
-                 "normalize", "point_light_radiance", "sun_radiance"},
+                 "normalize", "point_light_radiance", "sun_radiance",
+                 "pixel_centres"},  # the GLSL has gl_FragCoord
     "method": {"sample_times", "render", "validate",  # the renderer passes their results
                # the GLSL runs the cells in shade_refined's loop, after the whole
                # pixel in the same loop (a lane pays for a loop's later passes only if

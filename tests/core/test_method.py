@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from addon.core import Camera, Light, Settings, Waves, reference, relative_l2, render
-from addon.core.geometry import normalize, pixel_rays, reflect_dir
+from addon.core.geometry import normalize, pixel_centres, pixel_rays, reflect_dir
 from addon.core.method import MODES, REFINE_CELLS
 from addon.core.scenes import SCENES, sun
 
@@ -54,8 +54,7 @@ def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light():
     light, cam = flat_sea_scene()
     lit = mirror_hits(cam, light)
     rays = pixel_rays(cam)
-    py, px = np.meshgrid(np.arange(cam.height) + 0.5, np.arange(cam.width) + 0.5,
-                         indexing="ij")
+    px, py = pixel_centres(cam)
     jac = np.stack([rays.dpdx[..., :2], rays.dpdy[..., :2]], -1)
     axis = np.linalg.svd(jac)[2][..., 0, :]  # right singular vector of s_max
     n = REFINE_CELLS
