@@ -42,17 +42,20 @@ from addon.render.context import ensure_gpu
 RESULTS = Path(__file__).resolve().parent / "results"
 CONFIGS = {
     "smoke": dict(error=(48, 27), frames=2, ref_spatial=12, ss=(1, 2), timing=(160, 90),
-                  runs=3, scenes=("calm", "glitter")),
+                  runs=3, scenes=("calm", "glitter"), overhead_runs=3, cost_counts=(4, 8)),
     "quick": dict(error=(96, 54), frames=3, ref_spatial=24, ss=(1, 2, 4), timing=(320, 180),
-                  runs=5, scenes=tuple(SCENES), skip_timing=(640, 360)),
+                  runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
+                  cost_counts=(8, 32)),
     # A 2 % reference of the glitter scene at 320x180 would take about an hour a
     # frame here (24^2 x 4 samples: 33 s, 19 % noise); this fits 25 minutes and
     # reports its noise, and the errors are also given with that noise removed.
     "full": dict(error=(320, 180), frames=8, ref_spatial=24, ss=(1, 2, 4, 8),
-                 timing=(1280, 720), runs=5, scenes=tuple(SCENES), table=(64, 129, 257)),
+                 timing=(1280, 720), runs=5, scenes=tuple(SCENES), table=(64, 129, 257),
+                 overhead_runs=15, cost_counts=(8, 16, 32, 64)),
 }
 GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
          "glint_uncut": Settings("FULL_ELLIPTICAL", refine=1),
+         "glint_fine": Settings("FULL_ELLIPTICAL", refine=8),
          "point": Settings("OFF"), "spatial_only": Settings("SPATIAL"),
          "temporal_only": Settings("TEMPORAL")}
 
@@ -176,6 +179,14 @@ def timed_draws(cases, size, runs):
     """(fastest, median) ms of one draw per case, the cases interleaved run by run so that
     drift and other load spread over all of them alike.  This machine is a shared VM
     whose medians wander by tens of percent; the fastest run is the steadier figure."""
+    return {name: (float(np.min(t)), float(np.median(t)))
+            for name, t in timed_runs(cases, size, runs).items()}
+
+
+def timed_runs(cases, size, runs):
+    """Every run's ms of one draw per case (``runs`` of them, after one untimed warm-up),
+    the cases drawn one after another in each run: run i of two cases are neighbours in
+    time, so their ratio is the one the machine's drift disturbs least."""
     fb, _targets = renderer.pass_framebuffer(*size)
     times = {name: [] for name in cases}
     with fb.bind():
@@ -189,8 +200,52 @@ def timed_draws(cases, size, runs):
                     renderer.draw(frame, "data")
                     fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                     times[name].append(time.perf_counter() - start)
-    return {name: (1000.0 * float(np.min(t[1:])), 1000.0 * float(np.median(t[1:])))
-            for name, t in times.items()}
+    return {name: [1000.0 * v for v in t[1:]] for name, t in times.items()}
+
+
+OVERHEAD_METHODS = ("glint_full_elliptical", "glint_uncut", "glint_fine")
+
+
+def spread(values) -> dict:
+    """Median, quartiles and range of a list of figures."""
+    q1, median, q3 = (float(v) for v in np.percentile(values, (25, 50, 75)))
+    return {"median": median, "q1": q1, "q3": q3, "min": float(np.min(values)),
+            "max": float(np.max(values)), "runs": len(values)}
+
+
+def overhead_entry(scene, size, runs) -> dict:
+    """Glint's frame time over point sampling's, run by run: point and each Glint variant
+    drawn back to back ``runs`` times, the ratio taken within each run (``timed_runs``).
+    The median of these paired ratios is the headline's ``overhead_vs_point``; on this
+    VM the ratio of two separately taken medians moved by up to 0.4 between runs of
+    the whole benchmark, the paired ratios' quartiles show how far it can be trusted."""
+    cases = {name: (frame_of(scene, GLINT[name], size), {})
+             for name in ("point", *OVERHEAD_METHODS)}
+    ms = timed_runs(cases, size, runs)
+    point = np.asarray(ms["point"])
+    return {"point_ms": spread(point), **{
+        name: {"ms": spread(ms[name]), "paired_ratio": spread(np.asarray(ms[name]) / point),
+               "ratio_of_fastest": float(np.min(ms[name]) / point.min())}
+        for name in OVERHEAD_METHODS}}
+
+
+def cost_model_entry(size, runs, counts) -> dict:
+    """Frame time against wave count on the open sea (``glitter(count)``): a straight line
+    a + b n per method, fitted to the fastest of ``runs`` interleaved draws.  b (ms per
+    wave) is the wave loop's cost, a what a pixel costs besides it; their ratios to point
+    sampling's bound the overhead from below for few and for many waves."""
+    from addon.core.scenes import glitter
+    names = ("point", "glint_uncut", "glint_full_elliptical")
+    cases = {(name, n): (frame_of(glitter(n), GLINT[name], size), {})
+             for n in counts for name in names}
+    ms = timed_draws(cases, size, runs)
+    out = {"counts": list(counts), "size": list(size), "methods": {}}
+    for name in names:
+        fastest = [ms[(name, n)][0] for n in counts]
+        slope, intercept = np.polyfit(np.asarray(counts, float), fastest, 1)
+        out["methods"][name] = {"ms": fastest, "fixed_ms": float(intercept),
+                                "ms_per_wave": float(slope)}
+    return out
 
 
 def skips_entry(base, ref, cfg) -> dict:
@@ -375,6 +430,7 @@ def run(config_name: str) -> dict:
         for name, ms in methods_ms(shots[0], plain(methods), cfg["timing"],
                                    cfg["runs"]).items():
             entry["methods"][name]["ms_per_frame"] = ms
+        entry["overhead"] = overhead_entry(shots[0], cfg["timing"], cfg["overhead_runs"])
         entry["error_sources"] = error_sources_entry(shots[0], refs[0], entry["methods"])
         entry["readback_ms"] = {"glint_passes": readback_ms(cfg["timing"], 2, cfg["runs"]),
                                 "with_env": readback_ms(cfg["timing"], 4, cfg["runs"])}
@@ -392,6 +448,9 @@ def run(config_name: str) -> dict:
         strips.append((scene_name, [ref_beauty[0], images["point"],
                                     images[f"ss_{cfg['ss'][-1]}x{cfg['ss'][-1]}x{cfg['ss'][-1]}"],
                                     images["glint_full_elliptical"]]))
+    stage = time.perf_counter()
+    summary["cost_model"] = cost_model_entry(cfg["timing"], cfg["runs"], cfg["cost_counts"])
+    print(f"cost model {time.perf_counter() - stage:.0f} s", flush=True)
     summary["memory"] = {"table_bytes": renderer.RESOURCES.table_bytes,
                          "env_map_bytes": renderer.RESOURCES.env_bytes,
                          "framebuffer_bytes_at_timing_size": 2 * 16 * cfg["timing"][0]
@@ -449,16 +508,27 @@ def hdr_flip(test, ref):
 
 
 def headline(summary) -> dict:
+    """The headline figures.  ``overhead_vs_point`` is the median of the paired per-run
+    ratios (``overhead_entry``); ``uncut`` and ``fine`` are the same method without its
+    cells and with twice as many (``refine_cells`` 1 and 8): their price and their gain."""
     out = {"overhead_vs_point": {}, "equal_error_speedup": {}, "rel_l2": {}, "flicker_ratio": {},
-           "uncut": {"overhead_vs_point": {}, "rel_l2": {}}}
+           "uncut": {"overhead_vs_point": {}, "rel_l2": {}},
+           "fine": {"overhead_vs_point": {}, "rel_l2": {}}}
+
+    def overhead(entry, name):
+        paired = entry.get("overhead", {}).get(name)
+        m = entry["methods"]
+        return (paired["paired_ratio"]["median"] if paired
+                else m[name]["ms_per_frame"] / m["point"]["ms_per_frame"])
+
     for scene, entry in summary["scenes"].items():
         m = entry["methods"]
         glint = m["glint_full_elliptical"]
-        out["overhead_vs_point"][scene] = glint["ms_per_frame"] / m["point"]["ms_per_frame"]
-        if "glint_uncut" in m:  # the same method without its cells: their price
-            out["uncut"]["overhead_vs_point"][scene] = (m["glint_uncut"]["ms_per_frame"]
-                                                        / m["point"]["ms_per_frame"])
-            out["uncut"]["rel_l2"][scene] = m["glint_uncut"]["rel_l2_coverage"]
+        out["overhead_vs_point"][scene] = overhead(entry, "glint_full_elliptical")
+        for key, name in (("uncut", "glint_uncut"), ("fine", "glint_fine")):
+            if name in m:
+                out[key]["overhead_vs_point"][scene] = overhead(entry, name)
+                out[key]["rel_l2"][scene] = m[name]["rel_l2_coverage"]
         out["rel_l2"][scene] = glint["rel_l2_coverage"]
         out["flicker_ratio"][scene] = glint["flicker_ratio"]
         ss = sorted((v["ms_per_frame"], k) for k, v in m.items() if k.startswith("ss_")
@@ -500,8 +570,10 @@ def plot(summary):
                       [m[k]["rel_l2_coverage"] for k in keys], "o-", ms=3,
                       label=f"supersampling N x N x {m_count}")
         for k, style in (("point", "kx"), ("glint_full", "bs"), ("glint_uncut", "ro"),
-                         ("glint_full_elliptical", "r*"), ("spatial_only", "g^"),
-                         ("temporal_only", "mv")):
+                         ("glint_full_elliptical", "r*"), ("glint_fine", "kP"),
+                         ("spatial_only", "g^"), ("temporal_only", "mv")):
+            if k not in m:
+                continue
             ax.loglog(m[k]["ms_per_frame"], m[k]["rel_l2_coverage"], style, ms=8, label=k)
         ax.set_title(f"{scene} (reference noise {summary['scenes'][scene]['reference_noise']:.3f})",
                      fontsize=9)
@@ -537,6 +609,9 @@ def report(summary) -> str:
              "|---|---|---|---|---|---|---|"]
     for scene, entry in summary["scenes"].items():
         m = entry["methods"]
+        paired = entry.get("overhead", {}).get("glint_full_elliptical")
+        quartiles = (f" ({paired['paired_ratio']['q1']:.2f}-{paired['paired_ratio']['q3']:.2f})"
+                     if paired else "")
         eq = h["equal_error_speedup"][scene]
         speed = (f"{eq['speedup']:.1f}x vs {eq['supersampling']}" if "speedup" in eq
                  else f">= {eq['speedup_at_least']:.1f}x ({eq['supersampling']})")
@@ -544,15 +619,50 @@ def report(summary) -> str:
                      f"{m['glint_full_elliptical']['rel_l2_coverage']:.3f} "
                      f"({m['glint_full_elliptical']['rel_l2_coverage_noise_corrected']:.3f}) | "
                      f"{m['point']['rel_l2_coverage']:.2f} | "
-                     f"{h['overhead_vs_point'][scene]:.2f} | {speed} | "
+                     f"{h['overhead_vs_point'][scene]:.2f}{quartiles} | {speed} | "
                      f"{h['flicker_ratio'][scene]:.2f} |")
+    runs = sorted({e["overhead"]["point_ms"]["runs"] for e in summary["scenes"].values()
+                   if "overhead" in e})
+    if runs:
+        lines += ["", "Overhead: the median of the per-run ratios of Glint's draw to point "
+                  "sampling's, point and the Glint variants drawn one after another in each "
+                  f"of {'/'.join(map(str, runs))} runs (quartiles in brackets)."]
     uncut = h.get("uncut", {}).get("overhead_vs_point", {})
+    fine = h.get("fine", {}).get("overhead_vs_point", {})
     if uncut:
         lines += ["", f"Glint is FULL_ELLIPTICAL with lit pixels cut into "
                   f"{GLINT['glint_full_elliptical'].refine_cells} cells. Uncut, it would "
                   "cost " + ", ".join(f"{uncut[s]:.2f}" for s in uncut) + " times point "
                   "sampling (" + ", ".join(uncut) + ") for an error of "
                   + ", ".join(f"{h['uncut']['rel_l2'][s]:.3f}" for s in uncut) + "."]
+    if fine:
+        biggest = [summary["scenes"][s]["methods"].get("ss_8x8x8") for s in fine]
+        versus = ("" if None in biggest else " (8x8x8 supersampling: " + ", ".join(
+            f"{b['rel_l2_coverage']:.3f}" for b in biggest) + ")")
+        lines += [f"With {GLINT['glint_fine'].refine_cells} cells (`refine_cells = "
+                  f"{GLINT['glint_fine'].refine_cells}`) it costs "
+                  + ", ".join(f"{fine[s]:.2f}" for s in fine) + " times point sampling "
+                  "for an error of " + ", ".join(f"{h['fine']['rel_l2'][s]:.3f}" for s in fine)
+                  + versus + "."]
+    cost = summary.get("cost_model")
+    if cost:
+        counts = cost["counts"]
+        lines += ["", f"Cost model (open sea, {cost['size'][0]}x{cost['size'][1]}, fastest of "
+                  "interleaved draws, a straight line fitted to the frame time against the "
+                  "wave count): what a pixel costs besides its waves, and what each wave adds.",
+                  "", "| method | " + " | ".join(f"{n} waves (ms)" for n in counts)
+                  + " | fixed (ms) | per wave (ms) |", "|---|" + "---|" * (len(counts) + 2)]
+        for name, e in cost["methods"].items():
+            lines.append(f"| {name} | " + " | ".join(f"{v:.1f}" for v in e["ms"])
+                         + f" | {e['fixed_ms']:.1f} | {e['ms_per_wave']:.2f} |")
+        pm = cost["methods"]["point"]
+        ratios = {name: (e["fixed_ms"] / max(pm["fixed_ms"], 1e-9),
+                         e["ms_per_wave"] / max(pm["ms_per_wave"], 1e-9))
+                  for name, e in cost["methods"].items() if name != "point"}
+        lines += ["", "Against point sampling, fixed cost and cost per wave: " + "; ".join(
+            f"{name} {f:.1f}x and {w:.1f}x" for name, (f, w) in ratios.items())
+            + ". With many waves the overhead tends to the second ratio, with few to the "
+            "first."]
     sources = {s: e["error_sources"] for s, e in summary["scenes"].items()
                if "error_sources" in e}
     if sources:
@@ -645,6 +755,9 @@ def retime() -> dict:
                         cfg["runs"])
         for name, values in entry["methods"].items():
             values["ms_per_frame"] = ms[name]
+        entry["overhead"] = overhead_entry(SCENES[scene_name](), cfg["timing"],
+                                           cfg["overhead_runs"])
+    summary["cost_model"] = cost_model_entry(cfg["timing"], cfg["runs"], cfg["cost_counts"])
     summary["headline"] = headline(summary)
     (RESULTS / "summary.json").write_text(json.dumps(summary, indent=2))
     plot(summary)

@@ -19,13 +19,20 @@ def test_bench_smoke_writes_summary_report_and_plots():
     summary = json.loads((results / "summary.json").read_text())
     headline = summary["headline"]
     assert set(headline) == {"overhead_vs_point", "equal_error_speedup", "rel_l2",
-                             "flicker_ratio", "uncut"}
-    assert set(headline["uncut"]["rel_l2"]) == set(summary["scenes"])
+                             "flicker_ratio", "uncut", "fine"}
+    assert set(headline["uncut"]["rel_l2"]) == set(headline["fine"]["rel_l2"]) == set(
+        summary["scenes"])
     for scene, entry in summary["scenes"].items():
         assert 0 <= entry["reference_noise"] < 1
         glint = entry["methods"]["glint_full_elliptical"]
         assert glint["ms_per_frame"] > 0 and glint["rel_l2_coverage"] > 0
         assert headline["rel_l2"][scene] == glint["rel_l2_coverage"]
+        paired = entry["overhead"]["glint_full_elliptical"]["paired_ratio"]
+        assert paired["min"] <= paired["q1"] <= paired["median"] <= paired["q3"] <= paired["max"]
+        assert headline["overhead_vs_point"][scene] == paired["median"]
+    cost = summary["cost_model"]["methods"]
+    assert set(cost) == {"point", "glint_uncut", "glint_full_elliptical"}
+    assert all(len(e["ms"]) == len(summary["cost_model"]["counts"]) for e in cost.values())
     assert (results / "report.md").read_text().startswith("# Glint benchmark")
     assert (results / "error_vs_time.png").stat().st_size > 1000
 
