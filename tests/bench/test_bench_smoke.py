@@ -1,4 +1,5 @@
-"""The benchmark runs end to end (its smallest configuration) and writes its results."""
+"""The benchmark runs end to end (``make bench-quick``'s configuration) and writes its
+results."""
 
 import json
 import subprocess
@@ -11,11 +12,17 @@ from tests.bake.conftest import ROOT
 pytest.importorskip("bpy")
 
 
-def test_bench_smoke_writes_summary_report_and_plots():
-    out = subprocess.run([sys.executable, "-m", "tests.bench.bench", "--smoke"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=600, check=False)
+def test_bench_quick_writes_summary_report_and_plots(tmp_path):
+    """``make bench-quick``'s run, into a folder of its own: a test never replaces the
+    figures of a full run in tests/bench/results."""
+    default = ROOT / "tests" / "bench" / "results" / "summary.json"
+    before = default.stat().st_mtime_ns if default.is_file() else None
+    out = subprocess.run([sys.executable, "-m", "tests.bench.bench", "--quick", "--out",
+                          str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
+                         timeout=900, check=False)
     assert out.returncode == 0, out.stderr[-3000:]
-    results = ROOT / "tests" / "bench" / "results"
+    assert (default.stat().st_mtime_ns if default.is_file() else None) == before
+    results = tmp_path
     summary = json.loads((results / "summary.json").read_text())
     headline = summary["headline"]
     assert set(headline) == {"overhead_vs_point", "equal_error_speedup", "rel_l2",
@@ -50,3 +57,13 @@ def test_the_prepared_gpu_timing_runs_and_is_reported(tmp_path):
     saved["device"] = "NVIDIA H100 80GB HBM3"
     (tmp_path / "gpu_timing.json").write_text(json.dumps(saved))
     assert bench.gpu_timing_text(tmp_path).startswith("GPU timing on NVIDIA H100")
+
+
+def test_a_rerun_without_results_says_so(tmp_path, capsys):
+    """--retime and --skips rework a summary on disk: without one, a one-line error."""
+    from tests.bench import bench
+    for flag in ("--retime", "--skips"):
+        with pytest.raises(SystemExit) as exit_info:
+            bench.main([flag, "--out", str(tmp_path)])
+        assert exit_info.value.code == 2
+        assert "no summary.json in" in capsys.readouterr().err
