@@ -4,7 +4,7 @@ Importing this package needs no Blender (``addon.core`` is numpy only);
 ``register`` pulls in the Blender glue.
 """
 
-__version__ = "0.2.0"
+__version__ = "0.2.1"
 
 
 def _classes():

@@ -48,6 +48,13 @@ float fresnel_schlick(float cos_theta)
   return WATER_F0 + (1.0 - WATER_F0) * (m2 * m2 * m);
 }
 
+/* method.facet_fresnel: a facet facing away from the viewer reflects as the facet
+ * turned over, at the angle |v . n|. */
+float facet_fresnel(vec3 incident, vec3 normal)
+{
+  return fresnel_schlick(abs(dot(incident, normal)));
+}
+
 float lobe_trace(vec3 c0, vec3 c1, mat2 slope_cov)
 {
   return slope_cov[0][0] * dot(c0, c0) + 2.0 * slope_cov[1][0] * dot(c0, c1)
@@ -203,7 +210,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   float coverage = has_flag(FLAG_NO_GLINT) ? 0.0
                    : segment_coverage(r_a, r_b, ray.hit, incident, slopes_a, slopes_b,
                                       slope_cov, blurred_path, variance);
-  float fres = has_flag(FLAG_FRESNEL) ? fresnel_schlick(-dot(incident, normal_b)) : 1.0;
+  float fres = has_flag(FLAG_FRESNEL) ? facet_fresnel(incident, normal_b) : 1.0;
   lobe = Lobe(incident, slopes_a, slopes_b, slope_cov, r_a, r_b);
   return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
 }

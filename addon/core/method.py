@@ -113,6 +113,18 @@ def fresnel_schlick(cos_theta, f0=WATER_F0):
     return f0 + (1.0 - f0) * (1.0 - c) ** 5
 
 
+def facet_fresnel(incident, normal):
+    """Schlick's Fresnel of a facet of unit ``normal`` seen along unit ``incident``.
+
+    The plane model also shades facets that face away from the viewer (hidden in
+    reality behind the wave's crest, common at grazing views).  Such a facet's mirror
+    reflection is the one of the facet turned over, which faces the viewer at the
+    angle |v . n|: its Fresnel factor is used, as the environment pass does
+    (``environment.reflection_fresnel``), not the 1 that clamping a negative cosine
+    to 0 would give (on the grazing scene a tenth of the glint came from such facets)."""
+    return fresnel_schlick(np.abs(np.sum(incident * normal, -1)))
+
+
 def sample_times(t0, t1, settings: Settings, frame_time=None):
     """(times, shutter fractions) at which the point-sampled band is evaluated."""
     if settings.temporal and t1 > t0:
@@ -277,7 +289,7 @@ def shade_cell(waves: Waves, rays, light: Light, t0, t1, settings: Settings, tab
     segments = len(reflections) - 1
     coverage /= segments
     variance /= segments
-    fres = fresnel_schlick(-np.sum(incident * normal, -1)) if settings.fresnel else np.ones(n_pix)
+    fres = facet_fresnel(incident, normal) if settings.fresnel else np.ones(n_pix)
     valid = rays.valid
     return {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
             "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0),

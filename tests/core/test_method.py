@@ -2,10 +2,13 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from addon.core import Camera, Light, Settings, Waves, reference, relative_l2, render
+from addon.core.environment import reflection_fresnel
 from addon.core.geometry import normalize, pixel_centres, pixel_rays, reflect_dir
-from addon.core.method import MODES, REFINE_CELLS
+from addon.core.method import MODES, REFINE_CELLS, facet_fresnel, fresnel_schlick
 from addon.core.scenes import SCENES, sun
 
 SMALL = (48, 27)
@@ -101,6 +104,20 @@ def test_glint_is_coverage_times_fresnel_times_radiance():
     no_fresnel = render(scene.waves, scene.camera(*SMALL), light, scene.t0, scene.t1,
                         Settings(fresnel=False))
     np.testing.assert_allclose(no_fresnel["glint"][..., 0], 2.0 * no_fresnel["coverage"])
+
+
+@given(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0), st.floats(-0.99, -0.01),
+       st.floats(-3.0, 3.0), st.floats(-3.0, 3.0))
+def test_a_facets_fresnel_is_that_of_the_reflection_it_makes(vx, vy, vz, sx, sy):
+    """Front- or back-facing, a facet's Fresnel factor is the one its reflection's
+    half-angle gives (the angle between -v and r is twice the angle of incidence), the
+    environment pass's convention; front-facing it is Schlick's at -v . n."""
+    v = normalize(np.array([vx, vy, vz]))
+    n = normalize(np.array([-sx, -sy, 1.0]))
+    r = reflect_dir(v, n)
+    assert facet_fresnel(v, n) == pytest.approx(reflection_fresnel(v, r), abs=1e-9)
+    if np.dot(v, n) < 0:
+        assert facet_fresnel(v, n) == pytest.approx(fresnel_schlick(-np.dot(v, n)))
 
 
 def test_camera_below_the_water_sees_no_glint():
