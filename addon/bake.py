@@ -117,7 +117,7 @@ def frame_inputs(scene, frame_number: int):
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
         light = interval_light(ocean, scene, frame_number)
         frames.append(glint_draw.frame_for(ocean, scene, view, projection, width, height,
-                                           light, env=env))
+                                           light, env=env, render=True))
     return frames
 
 

@@ -39,8 +39,8 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
                       choices=("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL"),
                       help="override every ocean's antialiasing mode (for comparisons)")
     bake.add_argument("--refine-cells", type=cell_count, default=None, metavar="N",
-                      help="override every ocean's cells per lit pixel (Full Elliptical; "
-                           "1 to 16, 1: none)")
+                      help="override every ocean's render cells per lit pixel (Full "
+                           "Elliptical; 1 to 16, 1: none)")
     bake.add_argument("--debug", action="store_true", help="show tracebacks")
     return top
 
@@ -100,7 +100,7 @@ def _bake(args, bpy) -> int:
         if obj.glint.is_ocean and args.antialiasing:
             obj.glint.antialiasing = args.antialiasing
         if obj.glint.is_ocean and args.refine_cells:
-            obj.glint.refine_cells = args.refine_cells
+            obj.glint.render_refine_cells = args.refine_cells
     result = bake.bake(scene, frames, args.out or bake.DEFAULT_PATTERN, args.backend,
                        args.force, args.half, report=lambda line: print(line, flush=True))
     print(f"glint: {len(result.written)} written, {len(result.skipped)} up to date",

@@ -43,10 +43,10 @@ def visible_oceans(scene, view_layer=None):
 
 
 def frame_for(obj, scene, view_world, projection, width, height, light=None, env=None,
-              display="GLINT") -> renderer.Frame:
+              display="GLINT", render=False) -> renderer.Frame:
     """The renderer's Frame for an ocean seen through a view (world-space matrices);
     ``light`` defaults to the ocean's light as it is now; ``env`` is the World's map
-    (None: the glint alone)."""
+    (None: the glint alone); ``render``: a bake's settings, not a 3D view's."""
     waves = glint_scene.ocean_waves(obj)
     light = light or glint_scene.ocean_light(obj, scene)
     t0, t1, frame_time = glint_scene.shutter_interval(obj, scene)
@@ -54,7 +54,8 @@ def frame_for(obj, scene, view_world, projection, width, height, light=None, env
     view_local = np.asarray(view_world, np.float64) @ world
     if env is not None:  # the map is in world space, the ocean's frame turned about Z
         env = replace(env, yaw=float(np.arctan2(world[1, 0], world[0, 0])))
-    return renderer.Frame(waves, light, t0, t1, glint_scene.ocean_settings(obj), view_local,
+    return renderer.Frame(waves, light, t0, t1, glint_scene.ocean_settings(obj, render),
+                          view_local,
                           np.asarray(projection, np.float64), int(width), int(height),
                           frame_time, glint_scene.ocean_extent(obj), obj.glint.displacement,
                           env, glint_scene.water_color(obj), display)

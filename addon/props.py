@@ -4,8 +4,8 @@ registered and detaches when unregistered, as Blender's hydra_storm add-on does.
 The scripting API (keep these names): ``obj.glint.is_ocean``, ``obj.glint.waves``
 (``amplitude``, ``wavelength``, ``direction``, ``phase``), ``obj.glint.light``,
 ``obj.glint.shutter``, ``obj.glint.shutter_position``, ``obj.glint.displacement``,
-``obj.glint.gravity``, ``obj.glint.antialiasing``, ``obj.glint.refine_cells``,
-``obj.glint.water_color`` and
+``obj.glint.gravity``, ``obj.glint.antialiasing``, ``obj.glint.refine_cells`` (3D views),
+``obj.glint.render_refine_cells`` (bakes), ``obj.glint.water_color`` and
 ``obj.glint.spectrum``; ``scene.glint.show_viewport``, ``scene.glint.viewport_display``
 and ``scene.glint.environment_resolution``.
 """
@@ -26,6 +26,10 @@ from bpy.props import (
 )
 
 from .core.method import MODES, REFINE_CELLS
+
+# A bake's cells per lit pixel: below 8x8x8 supersampling's error on every benchmark
+# scene, for 4-20 % more frame time than the viewport's 4 (README, Performance).
+RENDER_REFINE_CELLS = 8
 
 ANTIALIASING_ITEMS = [
     ("OFF", "Off", "Point sampling: one ray through the pixel centre at the frame time"),
@@ -130,10 +134,15 @@ class GlintOcean(AttachedGroup):
     antialiasing: EnumProperty(name="Antialiasing", description="How the glint is antialiased",
                                items=ANTIALIASING_ITEMS, default="FULL_ELLIPTICAL")
     refine_cells: IntProperty(
-        name="Lit Pixel Cells", default=REFINE_CELLS, min=1, max=16,
-        description="Full Elliptical: cut each pixel the light reaches into this many cells "
-                    "along its footprint, shaded apart (1: none). More is sharper and truer "
-                    "where few waves alias, and costs mostly where the glint is")
+        name="Viewport Cells", default=REFINE_CELLS, min=1, max=16,
+        description="Full Elliptical, in 3D views: cut each pixel the light reaches into "
+                    "this many cells along its footprint, shaded apart (1: none). More is "
+                    "sharper and truer where few waves alias, and costs mostly where the "
+                    "glint is")
+    render_refine_cells: IntProperty(
+        name="Render Cells", default=RENDER_REFINE_CELLS, min=1, max=16,
+        description="Full Elliptical, in bakes: the cells per lit pixel of the baked frames "
+                    "(1: none)")
     water_color: FloatVectorProperty(
         name="Water Color", subtype="COLOR", size=3, min=0.0, max=1.0,
         default=(0.01, 0.035, 0.045),

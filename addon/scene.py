@@ -116,10 +116,11 @@ def water_color(obj) -> tuple:
     return rho
 
 
-def ocean_settings(obj) -> Settings:
+def ocean_settings(obj, render=False) -> Settings:
+    """The method's settings of an ocean: a bake's (``render``) or a 3D view's cells."""
     mode = obj.glint.antialiasing
-    return Settings(mode=mode, refine=obj.glint.refine_cells if mode == "FULL_ELLIPTICAL"
-                    else None)
+    cells = obj.glint.render_refine_cells if render else obj.glint.refine_cells
+    return Settings(mode=mode, refine=cells if mode == "FULL_ELLIPTICAL" else None)
 
 
 def ocean_extent(obj):

@@ -36,9 +36,10 @@ class GLINT_PT_ocean(ObjectPanel):
         for message in scene.problems(obj, context.scene) + draw.errors_for(obj):
             layout.label(text=message, icon="ERROR")
         layout.prop(props, "antialiasing")
-        row = layout.row()
-        row.active = props.antialiasing == "FULL_ELLIPTICAL"
-        row.prop(props, "refine_cells")
+        col = layout.column(align=True)
+        col.active = props.antialiasing == "FULL_ELLIPTICAL"
+        col.prop(props, "refine_cells", text="Cells Viewport")
+        col.prop(props, "render_refine_cells", text="Render")
         layout.prop(props, "light")
         col = layout.column(align=True)
         col.prop(props, "shutter")

@@ -23,6 +23,21 @@ def test_add_ocean_at_the_cursor(empty_file):
     assert obj.glint.antialiasing == "FULL_ELLIPTICAL" and obj.glint.gravity == pytest.approx(9.81)
 
 
+def test_views_and_bakes_cut_lit_pixels_into_their_own_cells(empty_file):
+    """Viewport and render cells, as Blender's subdivision has viewport and render levels:
+    a 3D view's frame takes ``refine_cells``, a bake's ``render_refine_cells``."""
+    from addon import bake, draw
+    ocean, _, _ = make_ocean_scene(empty_file)
+    assert (ocean.glint.refine_cells, ocean.glint.render_refine_cells) == (4, 8)
+    ocean.glint.refine_cells, ocean.glint.render_refine_cells = 3, 7
+    view, projection, w, h = glint_scene.camera_matrices(empty_file)
+    assert draw.frame_for(ocean, empty_file, view, projection, w, h).settings.refine_cells == 3
+    assert bake.frame_inputs(empty_file, 240)[0].settings.refine_cells == 7
+    ocean.glint.antialiasing = "FULL"  # the paper's mode cuts nothing, in either
+    assert glint_scene.ocean_settings(ocean).refine_cells == 1
+    assert glint_scene.ocean_settings(ocean, render=True).refine_cells == 1
+
+
 def test_generated_waves_are_the_cores(empty_file):
     bpy.ops.glint.add_ocean(size=10.0)
     obj = bpy.context.active_object

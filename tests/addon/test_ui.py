@@ -68,7 +68,8 @@ def context(empty_file):
 def test_ocean_panel_shows_the_scripting_api(context):
     log = draw(ui.GLINT_PT_ocean, context)
     shown = {name for kind, name in log if kind == "prop"}
-    assert {"antialiasing", "refine_cells", "light", "shutter", "shutter_position",
+    assert {"antialiasing", "refine_cells", "render_refine_cells", "light", "shutter",
+            "shutter_position",
             "displacement", "gravity", "amplitude", "wavelength", "direction",
             "phase"} <= shown
     assert ("list", "waves") in log
