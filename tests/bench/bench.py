@@ -232,8 +232,9 @@ def overhead_entry(scene, size, runs) -> dict:
 def cost_model_entry(size, runs, counts) -> dict:
     """Frame time against wave count on the open sea (``glitter(count)``): a straight line
     a + b n per method, fitted to the fastest of ``runs`` interleaved draws.  b (ms per
-    wave) is the wave loop's cost, a what a pixel costs besides it; their ratios to point
-    sampling's bound the overhead from below for few and for many waves."""
+    wave) is the wave loop's cost, a what a pixel costs besides it.  The overhead at any
+    wave count, (a + b n) / (a_point + b_point n), lies between the ratio of the a's (few
+    waves) and that of the b's (many)."""
     from addon.core.scenes import glitter
     names = ("point", "glint_uncut", "glint_full_elliptical")
     cases = {(name, n): (frame_of(glitter(n), GLINT[name], size), {})
@@ -475,9 +476,11 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
     scene = glitter(GPU_TIMING["waves"])
     names = list(GLINT) + supersampling(CONFIGS["full"]["ss"])
     ms = methods_ms(scene, plain(names), tuple(size), runs)
+    paired = overhead_entry(scene, tuple(size), 3 * runs)
     result = {"device": device, "size": list(size), "waves": GPU_TIMING["waves"],
               "runs": runs, "ms_per_frame": ms,
-              "overhead_vs_point": ms["glint_full_elliptical"] / ms["point"]}
+              "overhead_vs_point": paired["glint_full_elliptical"]["paired_ratio"]["median"],
+              "overhead_paired": paired}
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "gpu_timing.json").write_text(json.dumps(result, indent=2))
     return result

@@ -51,6 +51,8 @@ def test_the_prepared_gpu_timing_runs_and_is_reported(tmp_path):
     result = bench.gpu_timing(size=(64, 36), runs=1, out_dir=tmp_path)
     assert result["waves"] == 64 and len(result["ms_per_frame"]) == len(bench.GLINT) + 16
     assert all(ms > 0 for ms in result["ms_per_frame"].values())
+    paired = result["overhead_paired"]["glint_full_elliptical"]["paired_ratio"]
+    assert result["overhead_vs_point"] == paired["median"] and paired["runs"] == 3
     saved = json.loads((tmp_path / "gpu_timing.json").read_text())
     assert saved["ms_per_frame"] == result["ms_per_frame"]
     assert bench.gpu_timing_text(tmp_path) is None  # llvmpipe: not a GPU timing
