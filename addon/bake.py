@@ -85,20 +85,30 @@ def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
     return Path(pattern)
 
 
-def interval_light(ocean, scene, frame_number: int):
-    """The ocean's Light with its state at both ends of the shutter interval."""
-    light_obj = glint_scene.find_light(ocean, scene)
-    t0, t1, _ = glint_scene.shutter_interval(ocean, scene, frame=frame_number)
+def interval_lights(oceans, scene, frame_number: int) -> list:
+    """Each ocean's Light with its state at both ends of its shutter interval.  The scene
+    moves once to each distinct end (oceans that share an interval share the moves: three
+    frame changes a frame however many oceans, each one a depsgraph evaluation), then
+    back to the frame."""
     fps = glint_scene.frame_rate(scene)
-    states = []
-    for t in (t0, t1):
+    light_objs = [glint_scene.find_light(ocean, scene) for ocean in oceans]
+    ends = [glint_scene.shutter_interval(ocean, scene, frame=frame_number)[:2]
+            for ocean in oceans]
+    states = {}
+    for t in sorted({t for pair in ends for t in pair}):
         f = t * fps
         scene.frame_set(math.floor(f), subframe=f - math.floor(f))
-        states.append(glint_scene.light_state(ocean, light_obj))
+        for i, ocean in enumerate(oceans):
+            if t in ends[i]:
+                states[i, t] = glint_scene.light_state(ocean, light_objs[i])
     scene.frame_set(frame_number)
-    moving = not np.allclose(states[0][0], states[1][0], rtol=0.0, atol=1e-9)
-    return glint_scene.ocean_light(ocean, scene, light_obj, states[1] if moving else None,
-                                   start_state=states[0])
+    lights = []
+    for i, ocean in enumerate(oceans):
+        start, end = (states[i, t] for t in ends[i])
+        moving = not np.allclose(start[0], end[0], rtol=0.0, atol=1e-9)
+        lights.append(glint_scene.ocean_light(ocean, scene, light_objs[i],
+                                              end if moving else None, start_state=start))
+    return lights
 
 
 def frame_inputs(scene, frame_number: int):
@@ -110,15 +120,14 @@ def frame_inputs(scene, frame_number: int):
         raise GlintInputError(f"scene '{scene.name}' has no visible Glint ocean; add one with "
                               "Add > Glint > Add Glint Ocean")
     env = glint_world.environment_map(scene)
-    frames = []
     for ocean in oceans:
         if not len(ocean.glint.waves):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
-        light = interval_light(ocean, scene, frame_number)
-        frames.append(glint_draw.frame_for(ocean, scene, view, projection, width, height,
-                                           light, env=env, render=True))
-    return frames
+    return [glint_draw.frame_for(ocean, scene, view, projection, width, height, light,
+                                 env=env, render=True)
+            for ocean, light in zip(oceans, interval_lights(oceans, scene, frame_number),
+                                    strict=True)]
 
 
 def parameter_hash(frames, backend: str, half: bool) -> str:

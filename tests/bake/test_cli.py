@@ -250,3 +250,46 @@ def test_an_animated_light_moves_within_the_shutter(registered):
     assert frame.light.moves
     assert end[1] - start[1] == pytest.approx(60.0 / 47.0, rel=1e-3)
     assert start[1] == pytest.approx(-30.0 + 60.0 * (23 - 1) / 47.0, rel=1e-3)
+
+
+def test_oceans_sharing_a_shutter_share_the_scenes_moves(registered):
+    """Two oceans, the second with half the shutter: the bake moves the scene once to each
+    distinct end of their intervals (each one's start, the shared end) and back, not twice
+    per ocean, and each ocean's light is the animated light at its own ends."""
+    import bpy
+
+    from addon.bake import frame_inputs
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    for x in (0.0, 300.0):
+        bpy.ops.glint.add_ocean(size=200.0)
+        bpy.context.active_object.location.x = x
+    oceans = sorted((o for o in scene.objects if o.glint.is_ocean), key=lambda o: o.location.x)
+    oceans[1].glint.shutter = 0.5
+    lamp = bpy.data.objects.new("Lamp", bpy.data.lights.new("Lamp", "POINT"))
+    scene.collection.objects.link(lamp)
+    for frame, y in ((1, -30.0), (48, 30.0)):
+        lamp.location = (200.0, y, 10.0)
+        lamp.keyframe_insert("location", frame=frame)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    cam.location, cam.rotation_euler = (0.0, 0.0, 8.0), (1.4, 0.0, -1.5708)
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    moves = []
+
+    def moved(scene_, *_):
+        moves.append(round(scene_.frame_current + scene_.frame_subframe, 6))
+    bpy.app.handlers.frame_change_pre.append(moved)
+    try:
+        frames = frame_inputs(scene, 24)
+    finally:
+        bpy.app.handlers.frame_change_pre.remove(moved)
+    assert moves == [24, 23, 23.5, 24, 24]  # the frame, the two starts, the end, back
+    for ocean, frame, start in zip(oceans, frames, (23.0, 23.5), strict=True):
+        expected = []
+        for f in (start, 24.0):
+            scene.frame_set(int(f), subframe=f - int(f))
+            expected.append(np.array(lamp.matrix_world.translation) - np.array(ocean.location))
+        assert frame.light.moves
+        np.testing.assert_allclose(frame.light.position, expected[0], atol=1e-6)
+        np.testing.assert_allclose(frame.light.position_end, expected[1], atol=1e-6)
