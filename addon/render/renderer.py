@@ -323,7 +323,7 @@ def uniforms(frame: Frame):
         [*env_map.irradiance, 0.0],
     ]).astype(np.float32)
     packed = pack_waves(waves, origin, t_ref, t_b - t_a)
-    slots = shader.wave_slots(len(waves), SWITCHES["specialize"])
+    slots = shader.wave_slots(len(waves), flags if SWITCHES["specialize"] else None)
     return params, packed, wave_block(packed, slots) if slots else None, quad
 
 

@@ -60,12 +60,30 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
 WAVE_SLOTS_MAX = 512
 
 
-def wave_slots(wave_count: int, specialized: bool) -> int:
-    """Entries of the waves' uniform block: the count when it is compiled in, the
-    maximum for the generic shader, 0 (the texture) for more waves than fit."""
-    if int(wave_count) > WAVE_SLOTS_MAX:
+# Compiled shaders kept: every flag combination of the default modes fits many times over.
+CACHE_SIZE = 32
+
+
+def culls(flags) -> bool:
+    """Whether a specialised shader's wave loop leaves early per pixel (classify and cull):
+    its count then comes from the uniform block (``specialization``)."""
+    return bool(flags & FLAGS["classify"] and flags & FLAGS["cull"])
+
+
+def wave_slots(wave_count: int, flags=None) -> int:
+    """Entries of the waves' uniform block: the maximum for the generic shader (``flags``
+    None); the count where it is compiled in; for a culled loop, which reads its count at
+    run time, the next power of two from 8, so that a changing count (a slider dragged)
+    reuses one shader an octave instead of compiling one a count (250-380 ms each on
+    llvmpipe); 0 (the texture) for more waves than fit."""
+    n = max(int(wave_count), 1)
+    if n > WAVE_SLOTS_MAX:
         return 0
-    return max(int(wave_count), 1) if specialized else WAVE_SLOTS_MAX
+    if flags is None:
+        return WAVE_SLOTS_MAX
+    if culls(flags):
+        return min(max(8, 1 << (n - 1).bit_length()), WAVE_SLOTS_MAX)
+    return n
 
 
 def waves_typedef(slots: int) -> str:
@@ -98,8 +116,7 @@ def specialization(flags=None, wave_count=None) -> str:
     12 % faster unrolled)."""
     if flags is None:
         return GENERIC
-    culled = flags & FLAGS["classify"] and flags & FLAGS["cull"]
-    count = "int(u_params.size_count.z)" if culled else str(int(wave_count))
+    count = "int(u_params.size_count.z)" if culls(flags) else str(int(wave_count))
     return f"\n#define u_wave_count {count}\n#define u_flags {int(flags)}\n"
 
 
@@ -113,11 +130,17 @@ _CACHE: dict = {}
 
 def get(variant: str = "viewport", flags=None, wave_count=0):
     """The compiled shader of a variant for ``wave_count`` waves, built on first use; with
-    ``flags`` a variant specialised for them and the count, cached per combination."""
-    specialized = flags is not None
-    slots = wave_slots(wave_count, specialized)
-    key = (variant, flags, wave_count if specialized else None, slots)
-    if key not in _CACHE:
+    ``flags`` a variant specialised for them and the count, cached per combination (a
+    culled loop's shader serves every count of its octave, ``wave_slots``); the
+    ``CACHE_SIZE`` most recently used are kept."""
+    slots = wave_slots(wave_count, flags)
+    compiled_count = None if flags is None or culls(flags) else int(wave_count)
+    key = (variant, flags, compiled_count, slots)
+    if key in _CACHE:
+        _CACHE[key] = _CACHE.pop(key)  # the most recently used last
+    else:
+        if len(_CACHE) >= CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))  # the least recently used; Blender frees it
         info = gpu.types.GPUShaderCreateInfo()
         info.typedef_source(PARAMS_TYPEDEF + waves_typedef(slots))
         info.uniform_buf(0, "GlintParams", "u_params")

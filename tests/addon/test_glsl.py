@@ -138,6 +138,31 @@ def test_a_culled_loop_keeps_its_count_in_the_uniform_block():
     assert "#define u_wave_count 32\n" in shader.specialization(f["cull"], 32)  # point
 
 
+def test_a_culled_shader_serves_every_wave_count_of_its_octave(gpu_ready):
+    """A slider dragged over the wave count compiles one culled shader an octave (its
+    uniform block padded to a power of two), not one a count, and a padded block draws
+    the numpy twin's image."""
+    from addon.render import shader
+    f = shader.FLAGS
+    culled = f["classify"] | f["cull"]
+    assert [shader.wave_slots(n, culled) for n in (1, 8, 9, 16, 17, 30, 512, 513)] == [
+        8, 8, 16, 16, 32, 32, 512, 0]
+    assert shader.wave_slots(30, f["classify"]) == 30 and shader.wave_slots(30) == 512
+    scene = SCENES["glitter"]()
+    used = []
+    for count in (29, 30, 31, 32):
+        sea = dataclasses.replace(scene, waves=scene.waves.subset(np.arange(count)))
+        frame, cam = core_frame(sea, "FULL_ELLIPTICAL")
+        flags = int(renderer.uniforms(frame)[0][35])
+        assert shader.culls(flags)
+        used.append(shader.get("data", flags, count))
+        if count == 29:
+            cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                             frame.settings)
+            assert_twins_agree(renderer.render_offscreen(frame), cpu_out, "FULL_ELLIPTICAL")
+    assert all(sh is used[0] for sh in used)  # one shader for 29-32 waves
+
+
 def test_glsl_against_the_brute_force_reference(gpu_ready):
     """The core issue's bound, on the GPU path: 5x better than point sampling."""
     scene = SCENES["glitter"]()
