@@ -95,13 +95,15 @@ def interval_lights(oceans, scene, frame_number: int) -> list:
     ends = [glint_scene.shutter_interval(ocean, scene, frame=frame_number)[:2]
             for ocean in oceans]
     states = {}
-    for t in sorted({t for pair in ends for t in pair}):
-        f = t * fps
-        scene.frame_set(math.floor(f), subframe=f - math.floor(f))
-        for i, ocean in enumerate(oceans):
-            if t in ends[i]:
-                states[i, t] = glint_scene.light_state(ocean, light_objs[i])
-    scene.frame_set(frame_number)
+    try:
+        for t in sorted({t for pair in ends for t in pair}):
+            f = t * fps
+            scene.frame_set(math.floor(f), subframe=f - math.floor(f))
+            for i, ocean in enumerate(oceans):
+                if t in ends[i]:
+                    states[i, t] = glint_scene.light_state(ocean, light_objs[i])
+    finally:  # a bad light's error leaves the scene at its frame, not at a subframe
+        scene.frame_set(frame_number)
     lights = []
     for i, ocean in enumerate(oceans):
         start, end = (states[i, t] for t in ends[i])

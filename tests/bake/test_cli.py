@@ -293,3 +293,7 @@ def test_oceans_sharing_a_shutter_share_the_scenes_moves(registered):
         assert frame.light.moves
         np.testing.assert_allclose(frame.light.position, expected[0], atol=1e-6)
         np.testing.assert_allclose(frame.light.position_end, expected[1], atol=1e-6)
+    lamp.data.shadow_soft_size = float("nan")  # slipped past the property's limits
+    with pytest.raises(GlintInputError, match="radius"):
+        frame_inputs(scene, 24)
+    assert (scene.frame_current, scene.frame_subframe) == (24, 0.0)  # not left mid-shutter
