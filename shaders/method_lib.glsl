@@ -19,6 +19,10 @@
 #define SUPPORT_K_EARLY 5.0
 #define COVARIANCE_EPS 1e-14
 #define WATER_F0 0.020373
+/* The waves' phases are folded at the shutter's end (renderer.uniforms: t_b = 0), so the
+ * loops evaluate them at time 0 and read no omega (8-12 % of a frame on llvmpipe, point
+ * sampling's and Glint's alike; the start comes from the turn, wave_turn). */
+#define SHUTTER_END 0.0
 
 bool has_flag(int flag)
 {
@@ -171,16 +175,20 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   bool cull = classify && has_flag(FLAG_CULL);
   float k_sharp = cull ? sharp_wavenumber(ray.dpdx, ray.dpdy, u_band.x) : -1.0;
   float k_cut = cull ? cut_wavenumber(ray.dpdx, ray.dpdy, u_band.y) : 1e38;
+  /* compared squared with k . k: the loop reads no |k| (one gather a wave fewer on
+   * llvmpipe, 3 % of the open sea's frame) */
+  float k_sharp2 = k_sharp < 0.0 ? -1.0 : k_sharp * k_sharp;
+  float k_cut2 = k_cut * k_cut;
   int i = 0;
   for (; i < u_wave_count; i++) {
     vec2 k;
     float omega, amplitude, phase0;
     vec4 turn;
     wave_fetch(i, k, omega, amplitude, phase0, turn);
-    if (classify && turn.w > k_sharp) {
+    if (classify && dot(k, k) > k_sharp2) {
       break; /* the rest need their weights */
     }
-    point_sampled(k, amplitude, local_phase(k, omega, phase0, local, u_times.y), turn,
+    point_sampled(k, amplitude, local_phase(k, omega, phase0, local, SHUTTER_END), turn,
                   slopes_a, slopes_b, hessian);
   }
   for (; i < u_wave_count; i++) {
@@ -188,12 +196,12 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
     float omega, amplitude, phase0;
     vec4 turn;
     wave_fetch(i, k, omega, amplitude, phase0, turn);
-    if (turn.w >= k_cut) {
+    if (dot(k, k) >= k_cut2) {
       break; /* this wave and all after it: weight 0, the suffix below */
     }
     float weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
     slope_cov += aliasing_covariance(k, amplitude, weight);
-    point_sampled(k, weight * amplitude, local_phase(k, omega, phase0, local, u_times.y),
+    point_sampled(k, weight * amplitude, local_phase(k, omega, phase0, local, SHUTTER_END),
                   turn, slopes_a, slopes_b, hessian);
   }
   if (i < u_wave_count) {

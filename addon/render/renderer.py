@@ -278,7 +278,7 @@ def uniforms(frame: Frame):
     origin = (float(inv_view[0, 3]), float(inv_view[1, 3]))
     times, fractions = sample_times(frame.t0, frame.t1, settings, frame.frame_time)
     t_ref = float(times[-1])
-    t_a, t_b = float(times[0]) - t_ref, 0.0
+    t_a, t_b = float(times[0]) - t_ref, 0.0  # t_b = 0: the GLSL loops' SHUTTER_END
     s_a, s_b = float(fractions[0]), float(fractions[-1])
     view = rebase(frame.view, origin)
     vp = frame.projection @ view
