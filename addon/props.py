@@ -28,7 +28,7 @@ from bpy.props import (
 from .core.method import MODES, REFINE_CELLS
 
 # A bake's cells per lit pixel: below 8x8x8 supersampling's error on every benchmark
-# scene, for 2-20 % more frame time than the viewport's 4 (README, Performance).
+# scene, for 2-23 % more frame time than the viewport's 4 (README, Performance).
 RENDER_REFINE_CELLS = 8
 
 ANTIALIASING_ITEMS = [
