@@ -176,9 +176,9 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   float k_sharp = cull ? sharp_wavenumber(ray.dpdx, ray.dpdy, u_band.x) : -1.0;
   float k_cut = cull ? cut_wavenumber(ray.dpdx, ray.dpdy, u_band.y) : 1e38;
   /* compared squared with k . k: the loop reads no |k| (one gather a wave fewer on
-   * llvmpipe, 3 % of the open sea's frame) */
-  float k_sharp2 = k_sharp < 0.0 ? -1.0 : k_sharp * k_sharp;
-  float k_cut2 = k_cut * k_cut;
+   * llvmpipe, 3 % of the open sea's frame); clamped so that the squares stay finite */
+  float k_sharp2 = k_sharp < 0.0 ? -1.0 : min(k_sharp, 1e19) * min(k_sharp, 1e19);
+  float k_cut2 = min(k_cut, 1e19) * min(k_cut, 1e19);
   int i = 0;
   for (; i < u_wave_count; i++) {
     vec2 k;
