@@ -264,7 +264,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
     }
     q++;
   } while (q < passes);
-  whole.x = weight > 0.0 ? whole.x + weight * (total / n - whole.x) : whole.x;
+  whole.x += weight * (total / n - whole.x); /* uncut: weight 0, total 0, n 1 */
   return whole;
 }
 
