@@ -122,22 +122,29 @@ def pixel_centres(camera: Camera):
     return px, py
 
 
-def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
-    """Rays through pixel positions (default: every pixel centre), row 0 at the bottom."""
-    if px is None:
-        px, py = pixel_centres(camera)
+def ray_frame(camera: Camera, px, py):
+    """(near, d, o_x, o_y, d_x, d_y): the near-plane point and the unnormalised direction
+    of the rays through window positions (px, py), and their change per pixel step in x
+    and y.  Near- and far-plane points are affine in NDC for both projections, so a
+    position (px + u, py + v) has the near point near + u o_x + v o_y and the direction
+    d + u d_x + v d_y exactly."""
     inv_vp = camera.inverse_view_projection
     sx, sy = 2.0 / camera.width, 2.0 / camera.height
     nx, ny = np.asarray(px) * sx - 1.0, np.asarray(py) * sy - 1.0
     near = unproject(inv_vp, nx, ny, -1.0)
     far = unproject(inv_vp, nx, ny, 1.0)
-    d = far - near
-    # Near- and far-plane points are affine in NDC for both projections, so one
-    # pixel step is an exact difference.
     o_x = unproject(inv_vp, nx + sx, ny, -1.0) - near
     o_y = unproject(inv_vp, nx, ny + sy, -1.0) - near
     d_x = unproject(inv_vp, nx + sx, ny, 1.0) - far - o_x
     d_y = unproject(inv_vp, nx, ny + sy, 1.0) - far - o_y
+    return near, far - near, o_x, o_y, d_x, d_y
+
+
+def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
+    """Rays through pixel positions (default: every pixel centre), row 0 at the bottom."""
+    if px is None:
+        px, py = pixel_centres(camera)
+    near, d, o_x, o_y, d_x, d_y = ray_frame(camera, px, py)
     tau, valid = plane_hit(near, d)
     hit = near + tau[..., None] * d
     return PixelRays(near, d, hit, hit_footprint(near, d, o_x, d_x, tau),

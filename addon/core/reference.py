@@ -11,8 +11,16 @@ Sub-pixel glints make spatial samples dominate the variance (the temporal
 integral at a fixed point is smooth), so samples are spent spatially: an
 N x N grid of strata per pixel, each stratum with its own jittered time from M
 time strata (a Latin-hypercube pairing).  Only pixels that a conservative
-coarse pass cannot rule out are sampled.  ``replicas`` independent runs give
-the reference's own noise: the standard error of their mean.
+coarse pass cannot rule out are sampled, and a pilot pass only decides how
+many samples each gets (never what it estimates: see :func:`reference`).
+``replicas`` independent runs give the reference's own noise: the standard
+error of their mean.
+
+Speed.  The waves are summed about each pixel's centre, where the phases fit
+float32 (numpy's float32 cosine runs 20x faster than its float64 one here),
+and the geometry runs component by component: 3-4 million samples a second
+with 8-32 waves on this machine's one core, 2.5x the plain float64 version,
+which a test evaluates on the same samples and which decides the same hits.
 """
 
 from __future__ import annotations
@@ -21,15 +29,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import Camera, Light, light_cone, normalize, pixel_centres, pixel_rays, reflect_dir
-from .waves import Waves, fold_phases, surface_normal
+from .geometry import (
+    Camera,
+    Light,
+    light_cone,
+    normalize,
+    pixel_centres,
+    pixel_rays,
+    plane_hit,
+    ray_frame,
+    reflect_dir,
+)
+from .waves import TWO_PI, Waves, fold_phases, surface_normal
 
 
 @dataclass
 class Reference:
     coverage: np.ndarray   # (H, W) mean over replicas
     stderr: np.ndarray     # (H, W) standard error of that mean
-    sampled: np.ndarray    # (H, W) bool: pixels sampled in full (the pilot found light)
+    sampled: np.ndarray    # (H, W) bool: pixels sampled in full (the pilot saw light)
     samples_per_pixel: int
 
     @property
@@ -95,70 +113,193 @@ def candidate_pixels(waves: Waves, camera: Camera, light: Light, t0, t1, margin=
     return rays.valid & (near | ~corners_valid)
 
 
-def _jittered_samples(camera, ix, iy, spatial, temporal, rng, budget, n_waves):
-    """Chunks of the listed pixels' stratified samples: (chunk slice, rays (P, S), shutter
-    fractions s (P, S)).  Each pixel gets a spatial x spatial grid of jittered strata; each
-    stratum a jittered time from one of ``temporal`` time strata, the strata shuffled
-    across the pixel (a Latin-hypercube pairing)."""
+def _jitter(count, spatial, temporal, rng, budget, n_waves):
+    """Chunks of the listed pixels' stratified samples: (chunk slice, sub-pixel offsets u, v
+    in [0, 1) and shutter fractions s, each (P, S)).  Each pixel gets a spatial x spatial
+    grid of jittered strata; each stratum a jittered time from one of ``temporal`` time
+    strata, the strata shuffled across the pixel (a Latin-hypercube pairing)."""
     n_sub = spatial * spatial
     grid = np.arange(spatial) / spatial
     gx, gy = (g.reshape(-1) for g in np.meshgrid(grid, grid, indexing="xy"))
     per_chunk = max(1, budget // max(1, n_sub * max(n_waves, 1)))
-    for lo in range(0, len(ix), per_chunk):
-        cx, cy = ix[lo:lo + per_chunk], iy[lo:lo + per_chunk]
-        jx = gx + rng.random((len(cx), n_sub)) / spatial
-        jy = gy + rng.random((len(cx), n_sub)) / spatial
-        strata = np.argsort(rng.random((len(cx), n_sub)), axis=1) % temporal
-        s = (strata + rng.random((len(cx), n_sub))) / temporal
-        yield slice(lo, lo + per_chunk), pixel_rays(camera, cx[:, None] + jx, cy[:, None] + jy), s
+    for lo in range(0, count, per_chunk):
+        n = min(per_chunk, count - lo)
+        u = gx + rng.random((n, n_sub)) / spatial
+        v = gy + rng.random((n, n_sub)) / spatial
+        strata = rng.permuted(np.broadcast_to(np.arange(n_sub) % temporal, (n, n_sub)), axis=1)
+        s = (strata + rng.random((n, n_sub))) / temporal
+        yield slice(lo, lo + per_chunk), u, v, s
 
 
-def _sample_pixels(waves, camera, light, t0, t1, ix, iy, spatial, temporal, rng, phase0,
-                   budget):
-    """Mean hit rate of each listed pixel over spatial^2 stratified samples."""
-    origin = camera.position[:2]
-    out = np.zeros(len(ix))
-    for part, rays, s in _jittered_samples(camera, ix, iy, spatial, temporal, rng, budget,
-                                           len(waves)):
-        slopes = _pixel_slopes(waves, rays.hit[..., :2] - origin, (t1 - t0) * s - (t1 - t0),
-                               phase0)
-        r = reflect_dir(normalize(rays.direction), surface_normal(slopes))
-        direction, alpha = light_cone(light, rays.hit, s)
-        hit = (_angle(r, direction) <= alpha) & (r[..., 2] > 0) & rays.valid
-        out[part] = hit.mean(axis=1)
+def _jittered_samples(camera, ix, iy, spatial, temporal, rng, budget, n_waves):
+    """As :func:`_jitter`, with the samples' rays (P, S) in place of their offsets."""
+    for part, u, v, s in _jitter(len(ix), spatial, temporal, rng, budget, n_waves):
+        yield part, pixel_rays(camera, ix[part, None] + u, iy[part, None] + v), s
+
+
+def _light_hits(light, r, hit, s, valid):
+    """Which samples' reflections r reach the light, component by component: r and hit are
+    (x, y, z) tuples of (P, S) arrays (hit on z = 0), s their shutter fractions."""
+    p0 = np.asarray(light.position, np.float64)
+    step = np.zeros(3) if light.position_end is None else np.asarray(light.position_end) - p0
+    if light.kind == "SUN":
+        if light.moves:
+            axis = [p0[i] + step[i] * s for i in range(3)]
+            norm = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
+            axis = [a / norm for a in axis]
+        else:
+            axis = p0 / np.linalg.norm(p0)
+        sin_a = np.sin(min(0.5 * light.size, 0.5 * np.pi))
+    else:
+        delta = [p0[i] + step[i] * s - (hit[i] if i < 2 else 0.0) for i in range(3)]
+        dist = np.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
+        axis = [a / np.maximum(dist, 1e-300) for a in delta]
+        sin_a = light.size / np.maximum(dist, 1e-300)  # sin of the tangent cone's half-angle
+    # angle(r, axis) <= alpha without an arctangent: below a right angle, compare sines
+    # (|r - (r.axis) axis| is the sine, exact to rounding even for a 1e-3 rad cone, where
+    # a cosine would lose half its digits); inside a sphere (sin_a >= 1) every r hits.
+    cos_t = r[0] * axis[0] + r[1] * axis[1] + r[2] * axis[2]
+    sin2_t = sum((r[i] - cos_t * axis[i]) ** 2 for i in range(3))
+    inside = (cos_t > 0) & (sin2_t <= sin_a ** 2) | (sin_a >= 1.0)
+    if light.kind == "SUN" and light.size > np.pi:  # a cone wider than a hemisphere
+        inside = cos_t >= np.cos(0.5 * light.size)
+    return inside & (r[2] > 0) & valid
+
+
+def _mirror(d, sx, sy):
+    """The mirror reflection (x, y, z) of directions d = (x, y, z) (unnormalised) about
+    the normals of slopes (sx, sy): ``reflect_dir(normalize(d), surface_normal(...))``."""
+    inv = 1.0 / np.sqrt(d[0] ** 2 + d[1] ** 2 + d[2] ** 2)
+    i = [c * inv for c in d]
+    scale = 2.0 * (i[2] - i[0] * sx - i[1] * sy) / (1.0 + sx * sx + sy * sy)
+    return i[0] + scale * sx, i[1] + scale * sy, i[2] - scale
+
+
+# Each pixel's phases are taken about its centre's hit.  Where they all stay within
+# this many radians of the centre's (across the footprint and the shutter), float32
+# holds them to 1.5e-5 rad and the offsets are multiplied out in float32; elsewhere in
+# float64 and reduced modulo 2 pi first.  The cosines are float32 (20x faster here).
+LOCAL_PHASE = 256.0
+
+
+@dataclass
+class _Pixels:
+    """Listed pixels and what sampling them needs: their rays' frame (:func:`ray_frame`
+    at the centre, six (P, 3) arrays), the origin of their phases (the centre's hit, or
+    the camera's foot where the centre misses the sea), the phases there (P, N), and
+    whether every phase across the pixel and the shutter stays within ``LOCAL_PHASE``."""
+
+    ix: np.ndarray
+    iy: np.ndarray
+    frame: tuple
+    origin: np.ndarray
+    base: np.ndarray
+    local: np.ndarray
+
+    def take(self, index) -> _Pixels:
+        return _Pixels(self.ix[index], self.iy[index], tuple(a[index] for a in self.frame),
+                       self.origin[index], self.base[index], self.local[index])
+
+
+def _pixels(waves, camera, ix, iy, t0, t1, phase0) -> _Pixels:
+    frame = ray_frame(camera, ix + 0.5, iy + 0.5)
+    tau, valid = plane_hit(frame[0], frame[1])
+    foot = camera.position[:2]
+    origin = np.where(valid[:, None], (frame[0] + tau[:, None] * frame[1])[:, :2], foot)
+    base = np.mod(phase0 + (origin - foot) @ waves.k.T, TWO_PI)
+    ext = np.where(valid, 0.0, np.inf)
+    for du in (0.0, 1.0):
+        for dv in (0.0, 1.0):
+            corner = pixel_rays(camera, ix + du, iy + dv)
+            reach = np.linalg.norm(corner.hit[:, :2] - origin, axis=-1)
+            ext = np.where(corner.valid, np.maximum(ext, reach), np.inf)
+    k_max = waves.wavenumber.max() if len(waves) else 0.0
+    w_max = waves.omega.max() if len(waves) else 0.0
+    local = k_max * ext + w_max * (t1 - t0) <= LOCAL_PHASE
+    order = np.argsort(~local, kind="stable")  # float32 ones first: chunks of one kind
+    return _Pixels(ix, iy, frame, origin, base, local).take(order)
+
+
+def _sample_pixels(waves, light, t0, t1, pixels: _Pixels, spatial, temporal, rng, budget):
+    """Mean hit rate of each pixel over spatial^2 stratified samples.  The per-sample
+    geometry runs component by component on (P, S) arrays, which numpy streams far
+    faster than (P, S, 3) ones."""
+    frame, origin, base, local = pixels.frame, pixels.origin, pixels.base, pixels.local
+    kt = np.concatenate([waves.k, -waves.omega[:, None]], axis=1).T
+    kt32, base32 = kt.astype(np.float32), base.astype(np.float32)
+    kt_cycles, base_cycles = kt / TWO_PI, base / TWO_PI
+    akt = (waves.amplitude[:, None] * waves.k).T.astype(np.float32)
+    out = np.zeros(len(local))
+    for part, u, v, s in _jitter(len(local), spatial, temporal, rng, budget, len(waves)):
+        u, v = u - 0.5, v - 0.5
+        near0, d0, o_x, o_y, d_x, d_y = (a[part] for a in frame)
+        near_z = near0[:, 2:3] + u * o_x[:, 2:3] + v * o_y[:, 2:3]
+        d = [d0[:, i:i + 1] + u * d_x[:, i:i + 1] + v * d_y[:, i:i + 1] for i in range(3)]
+        valid = (d[2] < 0) & (near_z > 0)
+        tau = np.where(valid, -near_z / np.where(valid, d[2], -1.0), 0.0)
+        hit = [near0[:, i:i + 1] + u * o_x[:, i:i + 1] + v * o_y[:, i:i + 1] + tau * d[i]
+               for i in range(2)]
+        offset = np.stack([hit[0] - origin[part, :1], hit[1] - origin[part, 1:],
+                           (t1 - t0) * (s - 1.0)], axis=-1).reshape(-1, 3)
+        # one 2-D product each (a stacked matmul runs far slower than BLAS)
+        if local[part].all():
+            phase = (offset.astype(np.float32) @ kt32).reshape(*s.shape, -1)
+            phase += base32[part, None]
+        else:  # in cycles, reduced to [-1/2, 1/2] in float64
+            cycles = (offset @ kt_cycles).reshape(*s.shape, -1)
+            cycles += base_cycles[part, None]
+            cycles -= np.rint(cycles)
+            phase = cycles.astype(np.float32)
+            phase *= np.float32(TWO_PI)
+        slopes = (akt @ np.cos(phase, out=phase).reshape(s.size, len(waves)).T).astype(
+            np.float64).reshape(2, *s.shape)
+        r = _mirror(d, slopes[0], slopes[1])
+        out[part] = _light_hits(light, r, hit, s, valid).mean(axis=1)
     return out
 
 
 def reference(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
-              spatial=48, temporal=8, replicas=4, pilot=16, seed=0,
-              budget=3_000_000, prune=True) -> Reference:
-    """Stratified reference coverage of a frame.
+              spatial=48, temporal=8, replicas=4, pilot=16, floor=None, seed=0,
+              budget=1_000_000, prune=True) -> Reference:
+    """Stratified reference coverage of a frame, unbiased in every pixel.
 
-    A pilot pass of ``pilot``^2 samples runs on every candidate pixel; pixels
-    where it hits anything get ``replicas`` independent runs of ``spatial``^2
-    samples (``temporal`` time strata), and their mean replaces the pilot's, so
-    the decision never biases the estimate it feeds.  A pixel whose pilot found
-    nothing keeps 0: its coverage is below 3 / pilot^2 with 95 % confidence.
+    A pilot pass of ``pilot``^2 samples on every candidate pixel only decides how
+    many samples the pixel gets next: ``replicas`` independent runs of ``spatial``^2
+    samples (``temporal`` time strata) where the pilot saw light, of ``floor``^2
+    where it saw none.  The estimate uses those runs alone, never the pilot's
+    samples, so whatever the pilot saw it is unbiased; a pilot that misses a faint
+    pixel only spends fewer samples on it.  (Setting such pixels to 0 instead, as
+    this did before, lost a fifth of the open sea's light: a pixel lit 0.5 % of the
+    time escapes 16^2 pilot samples one time in four, and the glitter path is made
+    of such pixels.)  ``floor`` defaults to a quarter of ``spatial``: the dark pixels'
+    share of the light, over their number, against the lit ones' (the optimal split of
+    samples between the two, in proportion to the square roots) asked for a fifth to a
+    third on the benchmark's scenes.  ``floor=0`` keeps that old, biased rule, for
+    comparison.
     ``prune=False`` skips the conservative pass and pilots every pixel.
     """
+    floor = max(1, spatial // 4) if floor is None else floor
     rng = np.random.default_rng(seed)
     keep = (candidate_pixels(waves, camera, light, t0, t1) if prune
             else pixel_rays(camera).valid)
     phase0 = fold_phases(waves, camera.position[:2], t1)
     iy, ix = np.nonzero(keep)
+    pixels = _pixels(waves, camera, ix, iy, t0, t1, phase0)
     coverage = np.zeros((camera.height, camera.width))
     stderr = np.zeros_like(coverage)
-    first = _sample_pixels(waves, camera, light, t0, t1, ix, iy, pilot, temporal, rng, phase0,
-                           budget)
-    lit = first > 0
-    ix, iy = ix[lit], iy[lit]
-    runs = np.stack([_sample_pixels(waves, camera, light, t0, t1, ix, iy, spatial, temporal,
-                                    rng, phase0, budget) for _ in range(replicas)])
-    coverage[iy, ix] = runs.mean(axis=0)
-    if replicas > 1:
-        stderr[iy, ix] = runs.std(axis=0, ddof=1) / np.sqrt(replicas)
+    lit = _sample_pixels(waves, light, t0, t1, pixels, pilot, temporal, rng, budget) > 0
+    for group, strata in ((lit, spatial), (~lit, floor)):
+        if strata < 1 or not group.any():
+            continue
+        part = pixels.take(group)
+        runs = np.stack([_sample_pixels(waves, light, t0, t1, part, strata,
+                                        min(temporal, strata * strata), rng, budget)
+                         for _ in range(replicas)])
+        coverage[part.iy, part.ix] = runs.mean(axis=0)
+        if replicas > 1:
+            stderr[part.iy, part.ix] = runs.std(axis=0, ddof=1) / np.sqrt(replicas)
     refined = np.zeros_like(keep)
-    refined[iy, ix] = True
+    refined[pixels.iy[lit], pixels.ix[lit]] = True
     return Reference(coverage, stderr, refined, spatial * spatial * replicas)
 
 

@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from addon.core import Camera, Waves, reference
-from addon.core.geometry import normalize, pixel_rays, reflect_dir
-from addon.core.reference import candidate_pixels
+from addon.core import Camera, Light, Waves, reference
+from addon.core.geometry import light_cone, normalize, pixel_rays, reflect_dir
+from addon.core.reference import _jitter, _pixels, _sample_pixels, candidate_pixels
 from addon.core.scenes import SCENES, sun
+from addon.core.waves import fold_phases, wave_normal
 
 
 def test_flat_mirror_matches_the_area_fraction_of_the_mirrored_cone():
@@ -68,3 +69,72 @@ def test_light_motion_and_size_are_respected(name):
     ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=8)
     assert ((ref.coverage >= 0) & (ref.coverage <= 1)).all()
     assert ref.coverage.sum() > 0
+
+
+def _float64_hits(scene, light, cam, pixels, spatial, temporal, seed, budget):
+    """The samples that ``_sample_pixels`` draws with this seed, each evaluated the plain
+    way: its own ray, every wave in float64 at world coordinates, the light's cone and
+    the angle to its axis from an arctangent."""
+    rng = np.random.default_rng(seed)
+    out = np.zeros(len(pixels.ix))
+    for part, u, v, s in _jitter(len(pixels.ix), spatial, temporal, rng, budget,
+                                 len(scene.waves)):
+        rays = pixel_rays(cam, pixels.ix[part, None] + u, pixels.iy[part, None] + v)
+        t = scene.t1 + (scene.t1 - scene.t0) * (s - 1.0)
+        normal = wave_normal(scene.waves, rays.hit[..., 0], rays.hit[..., 1], t)
+        r = reflect_dir(normalize(rays.direction), normal)
+        axis, alpha = light_cone(light, rays.hit, s)
+        angle = np.arctan2(np.linalg.norm(np.cross(r, axis), axis=-1), np.sum(r * axis, -1))
+        out[part] = ((angle <= alpha) & (r[..., 2] > 0) & rays.valid).sum(axis=1)
+    return out
+
+
+@pytest.mark.parametrize("name, light", [
+    ("glitter", None), ("moving_light", None), ("grazing", None),
+    ("glitter", Light("SUN", (0.99, 0.0, 0.12), 0.03, position_end=(0.99, 0.05, 0.1)))])
+def test_fast_sampler_matches_a_float64_evaluation_of_the_same_samples(name, light):
+    """The sampler's float32 waves about each pixel's centre, its component-wise geometry
+    and its sine test for the cone decide the same hits as the plain float64 evaluation,
+    on pixels of both its kinds (the phases within ``LOCAL_PHASE`` and beyond, up to the
+    horizon), for a static and a moving sun and a moving sphere."""
+    scene = SCENES[name]()
+    light = light or scene.light
+    cam = scene.camera(96, 54)
+    iy, ix = np.nonzero(candidate_pixels(scene.waves, cam, light, scene.t0, scene.t1))
+    pixels = _pixels(scene.waves, cam, ix, iy, scene.t0, scene.t1,
+                     fold_phases(scene.waves, cam.position[:2], scene.t1))
+    assert pixels.local.any() and (~pixels.local).any()  # both kinds are exercised
+    spatial, seed, budget = 12, 4, 400_000
+    fast = _sample_pixels(scene.waves, light, scene.t0, scene.t1, pixels, spatial, 8,
+                          np.random.default_rng(seed), budget) * spatial ** 2
+    plain = _float64_hits(scene, light, cam, pixels, spatial, 8, seed, budget)
+    assert plain.sum() > 20
+    # a sample may flip only where its angle lies within rounding of the cone's edge
+    assert np.abs(fast - plain).sum() <= 1e-5 * fast.size * spatial ** 2 + 1
+
+
+def test_pilot_misses_cost_samples_not_light():
+    """The open sea's glitter path is made of pixels lit so rarely that the pilot often
+    sees nothing.  The reference stays unbiased: its light agrees with sampling every
+    candidate pixel alike, while the old rule (a pixel the pilot saw dark stays 0,
+    ``floor=0``) loses about a quarter of it (measured: 0.45 +- 0.03 and 0.31 +- 0.01
+    against 0.40 +- 0.01)."""
+    scene = SCENES["glitter"]()
+    cam = scene.camera(64, 36)
+    iy, ix = np.nonzero(candidate_pixels(scene.waves, cam, scene.light, scene.t0, scene.t1))
+    pixels = _pixels(scene.waves, cam, ix, iy, scene.t0, scene.t1,
+                     fold_phases(scene.waves, cam.position[:2], scene.t1))
+    rng = np.random.default_rng(7)
+    runs = np.stack([_sample_pixels(scene.waves, scene.light, scene.t0, scene.t1, pixels, 32,
+                                    8, rng, 1_000_000) for _ in range(4)])
+    alike, alike_err = runs.mean(0).sum(), np.sqrt(np.sum(runs.var(0, ddof=1) / 4))
+
+    def total(ref):
+        return ref.coverage.sum(), np.sqrt(np.sum(ref.stderr ** 2))
+
+    new, new_err = total(reference(scene.waves, cam, scene.light, scene.t0, scene.t1,
+                                   spatial=24, seed=3))
+    old, old_err = total(reference(scene.waves, cam, scene.light, scene.t0, scene.t1,
+                                   spatial=24, seed=3, floor=0))
+    assert abs(new - alike) < 3.0 * np.hypot(new_err, alike_err)
+    assert alike - old > 4.0 * np.hypot(old_err, alike_err)

@@ -81,10 +81,11 @@ def test_the_blend_is_continuous_and_bounded():
 def test_cells_bring_the_few_wave_seas_closer_to_the_reference(name, most):
     """Where a pixel holds part of one period of a few waves, their slope distribution is
     no Gaussian; cut into cells, those waves go back to the point-sampled band (measured
-    at 160x90: calm 0.54 -> 0.30, moving light 0.62 -> 0.31; at 320x180 in the bench)."""
+    at 160x90: calm 0.53 -> 0.29, moving light 0.61 -> 0.29; at 320x180 in the bench)."""
     scene = SCENES[name]()
     cam = scene.camera(160, 90)
-    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=32, temporal=8)
+    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=32, temporal=8,
+                    floor=12)
     errors = {cells: relative_l2(render(scene.waves, cam, scene.light, scene.t0, scene.t1,
                                         Settings("FULL_ELLIPTICAL", refine=cells))["coverage"],
                                  ref.coverage) for cells in (1, 4)}
