@@ -161,7 +161,7 @@ def _light_hits(light, r, hit, s, valid):
     cos_t = r[0] * axis[0] + r[1] * axis[1] + r[2] * axis[2]
     sin2_t = sum((r[i] - cos_t * axis[i]) ** 2 for i in range(3))
     inside = (cos_t > 0) & (sin2_t <= sin_a ** 2) | (sin_a >= 1.0)
-    if light.kind == "SUN" and light.size > np.pi:  # a cone wider than a hemisphere
+    if light.kind == "SUN" and light.size >= np.pi:  # a hemisphere or wider
         inside = cos_t >= np.cos(0.5 * light.size)
     return inside & (r[2] > 0) & valid
 

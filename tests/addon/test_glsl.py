@@ -263,7 +263,8 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
               "wave_normal"},  # CPU set-up; the GLSL accumulates slopes inside shade_points
     "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
                  "normalize", "point_light_radiance", "sun_radiance",
-                 "pixel_centres"},  # the GLSL has gl_FragCoord
+                 "pixel_centres",  # the GLSL has gl_FragCoord
+                 "ray_frame"},  # pixel_rays' first half, which the reference reuses
     "method": {"sample_times", "render", "validate",  # the renderer passes their results
                # the GLSL runs the cells in shade_refined's loop, after the whole
                # pixel in the same loop (a lane pays for a loop's later passes only if

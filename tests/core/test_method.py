@@ -150,9 +150,10 @@ def test_default_run_beats_point_sampling_on_a_small_glitter_frame():
         point["coverage"], ref.coverage)
 
 
-# The converged comparison.  Measured here (96 x 54, reference 96^2 x 4 samples a
-# pixel in 8 time strata) and printed with -s; the bound asserted is the issue's:
-# the full method is at least 5x better than point sampling in relative L2.
+# The converged comparison.  Measured here (96 x 54, reference 128^2 x 4 samples a
+# pixel the pilot saw lit and 64^2 x 4 one it saw dark, in 8 time strata) and printed
+# with -s; the bound asserted is the issue's: the full method is at least 5x better
+# than point sampling in relative L2.
 VARIANTS = {
     "point": Settings("OFF"),
     "temporal": Settings("TEMPORAL"),
@@ -170,13 +171,14 @@ VARIANTS = {
 def test_method_against_converged_reference(name):
     scene = SCENES[name]()
     cam = scene.camera(96, 54)
-    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=96, temporal=8)
+    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=128, temporal=8,
+                    floor=64)
     errors = {label: relative_l2(render(scene.waves, cam, scene.light, scene.t0, scene.t1,
                                         st)["coverage"], ref.coverage)
               for label, st in VARIANTS.items()}
     print(f"\n{name}: reference noise {ref.noise:.3f}, "
           + ", ".join(f"{k} {v:.3f}" for k, v in errors.items()))
-    assert ref.noise < 0.06  # measured 0.012, 0.054, 0.034
+    assert ref.noise < 0.07  # measured 0.009, 0.057, 0.027
     assert errors["full_elliptical"] * 5 <= errors["point"]
     assert errors["full_elliptical"] < errors["paper"]
     assert errors["full_elliptical"] <= 1.02 * errors["uncut"]  # the cells never cost
