@@ -35,24 +35,29 @@ import bpy  # noqa: F401  (the wheel provides gpu once bpy is imported)
 import gpu
 import numpy as np
 
-from addon.core import Settings, reference, relative_l2
+from addon.core import Settings, relative_l2
 from addon.core.scenes import SCENES, sky_map
 from addon.preview import side_by_side, tone_map, write_png
 from addon.render import renderer
 from addon.render.context import ensure_gpu
+from tests.bench import references
 
 RESULTS = Path(__file__).resolve().parent / "results"
 CONFIGS = {
-    "quick": dict(error=(96, 54), frames=3, ref_spatial=24, ss=(1, 2, 4), timing=(320, 180),
+    "quick": dict(error=(96, 54), frames=3, ref={}, ss=(1, 2, 4), timing=(320, 180),
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
-                  cost_counts=(8, 32)),
-    # A 2 % reference of the glitter scene at 320x180 would take about an hour a
-    # frame here (24^2 x 4 samples: 33 s, 19 % noise); this fits 25 minutes and
-    # reports its noise, and the errors are also given with that noise removed.
-    "full": dict(error=(320, 180), frames=8, ref_spatial=24, ss=(1, 2, 4, 8),
-                 timing=(1280, 720), runs=5, scenes=tuple(SCENES), table=(64, 129, 257),
-                 overhead_runs=15, cost_counts=(8, 16, 32, 64)),
+                  cost_counts=(8, 32), workers=1),
+    # The references' (strata a pixel the pilot saw lit, strata one it saw dark) per
+    # scene, split as tests/bench/references.py explains: a noise of about 7, 7, 4
+    # and 2 % in 14 minutes of one core, on two.  A 2 % reference of the open sea
+    # would take 12x as long.  The errors are also given with the noise removed.
+    "full": dict(error=(320, 180), frames=8, ss=(1, 2, 4, 8), timing=(1280, 720), runs=5,
+                 scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
+                 cost_counts=(8, 16, 32, 64), workers=2,
+                 ref={"calm": (64, 12), "glitter": (112, 32), "moving_light": (80, 16),
+                      "grazing": (96, 20)}),
 }
+REF_DEFAULT = (24, None)
 GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
          "glint_uncut": Settings("FULL_ELLIPTICAL", refine=1),
          "glint_fine": Settings("FULL_ELLIPTICAL", refine=8),
@@ -385,25 +390,30 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
                    "no GPU was lent to this task: no GPU timing was possible")}
     started = time.perf_counter()
     strips = []
+    # every reference first, on every core, so that nothing else runs while a time is taken
+    jobs = [references.Job(name, f, cfg["error"], *cfg["ref"].get(name, REF_DEFAULT))
+            for name in cfg["scenes"] for f in range(cfg["frames"])]
+    stage = time.perf_counter()
+    computed = dict(zip([(j.scene, j.frame) for j in jobs],
+                        references.compute(jobs, cfg["workers"]), strict=True))
+    summary["reference_wall_seconds"] = time.perf_counter() - stage
+    print(f"references: {summary['reference_wall_seconds']:.0f} s on {cfg['workers']} "
+          "processes", flush=True)
     for scene_name in cfg["scenes"]:
         base = SCENES[scene_name]()
         shots = [base.at_frame(f) for f in range(cfg["frames"])]
-        refs, noise, stderr = [], [], []
-        stage = time.perf_counter()
-        for shot in shots:
-            cam = shot.camera(*cfg["error"])
-            ref = reference(shot.waves, cam, shot.light, shot.t0, shot.t1,
-                            spatial=cfg["ref_spatial"], temporal=8)
-            refs.append(ref.coverage)
-            noise.append(ref.noise)
-            stderr.append(ref.stderr)
+        frames = [computed[scene_name, f] for f in range(cfg["frames"])]
+        refs, stderr, noise = ([r[i] for r in frames] for i in range(3))
         radiance = float(base.light.radiance[0])
         # Glint's Fresnel factor per pixel, the same for every method at a pixel
         fres = [renderer.render_offscreen(frame_of(shot, Settings("OFF"), cfg["error"]))[
             "fresnel"] for shot in shots]
         ref_beauty = [r * radiance * f for r, f in zip(refs, fres, strict=True)]
+        strata = cfg["ref"].get(scene_name, REF_DEFAULT)
         entry = {"reference_noise": float(np.mean(noise)), "methods": {},
-                 "reference_seconds": time.perf_counter() - stage}
+                 "reference_seconds": float(sum(r[3] for r in frames)),
+                 "reference_strata": {"lit": strata[0],
+                                      "dark": strata[1] or max(1, strata[0] // 4)}}
         print(f"{scene_name}: reference {entry['reference_seconds']:.0f} s, noise "
               f"{entry['reference_noise']:.3f}", flush=True)
         stage = time.perf_counter()
@@ -631,6 +641,16 @@ def report(summary) -> str:
                      f"{m['point']['rel_l2_coverage']:.2f} | "
                      f"{h['overhead_vs_point'][scene]:.2f}{quartiles} | {speed} | "
                      f"{h['flicker_ratio'][scene]:.2f} |")
+    strata = {scene: e["reference_strata"] for scene, e in summary["scenes"].items()
+              if "reference_strata" in e}
+    if strata:
+        lines += ["", "Reference: the core's stratified brute force, unbiased in every pixel "
+                  "(a pilot only allocates the samples); strata a pixel, lit / dark by the "
+                  "pilot, x 4 replicas: " + ", ".join(
+                      f"{scene} {st['lit']}^2 / {st['dark']}^2 "
+                      f"({summary['scenes'][scene]['reference_seconds']:.0f} s)"
+                      for scene, st in strata.items())
+                  + f"; {summary.get('reference_wall_seconds', 0):.0f} s wall in all."]
     runs = sorted({e["overhead"]["point_ms"]["runs"] for e in summary["scenes"].values()
                    if "overhead" in e})
     if runs:
@@ -781,9 +801,8 @@ def skips_only(size=(1280, 720), out_dir=RESULTS) -> dict:
     cfg = dict(CONFIGS[summary["config"]], skip_timing=tuple(size), table=(64, 129, 257))
     ensure_gpu()
     base = SCENES["glitter"]()
-    cam = base.camera(*cfg["error"])
-    ref = reference(base.waves, cam, base.light, base.t0, base.t1, spatial=cfg["ref_spatial"],
-                    temporal=8).coverage
+    job = references.Job("glitter", 0, cfg["error"], *cfg["ref"].get("glitter", REF_DEFAULT))
+    ref = references.frame_reference(job)[0]
     summary["skips"] = skips_entry(base, ref, cfg)
     summary["skips"]["scene"] = "glitter"
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2))

@@ -1,0 +1,90 @@
+"""The benchmark's references: every scene's frames, computed before anything is timed,
+in worker processes (numpy only, no bpy, so a worker never touches the GPU).
+
+The samples go where the reference's noise is.  A pixel the pilot saw lit gets
+``spatial``^2 samples a run, one it saw dark ``floor``^2; the split per scene
+follows the optimal allocation (samples in proportion to the square root of a
+group's light over its pixel count), measured on each scene's first frame at
+320x180: the open sea's lit pixels hold 83 % of its light in 3 % of its 36,800
+candidate pixels, so they are worth 13x the samples of a dark one; the grazing
+sun's and the moving light's about 22x.  The bench's full configuration sizes
+them for a noise of about 7 % (glitter, grazing), 4 % (moving light) and 2 %
+(calm) in about 14 minutes of one core.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from addon.core import reference
+from addon.core.scenes import SCENES
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@dataclass(frozen=True)
+class Job:
+    scene: str
+    frame: int
+    size: tuple
+    spatial: int
+    floor: int | None = None
+
+
+def frame_reference(job: Job):
+    """(coverage, stderr, noise, seconds) of one frame's reference."""
+    start = time.perf_counter()
+    shot = SCENES[job.scene]().at_frame(job.frame)
+    ref = reference(shot.waves, shot.camera(*job.size), shot.light, shot.t0, shot.t1,
+                    spatial=job.spatial, temporal=8, floor=job.floor, seed=job.frame)
+    return ref.coverage, ref.stderr, ref.noise, time.perf_counter() - start
+
+
+def compute(jobs, workers=None):
+    """Every job's :func:`frame_reference`, in order, on ``workers`` processes (default:
+    the machine's cores).  A worker is a fresh ``python -m tests.bench.references``
+    (multiprocessing's spawn would re-import the bench, and with it bpy); it takes every
+    ``workers``-th job, which balances the scenes' frames, and leaves its results in a
+    temporary folder."""
+    workers = min(len(jobs), workers or os.cpu_count() or 1)
+    if workers <= 1:
+        return [frame_reference(job) for job in jobs]
+    with tempfile.TemporaryDirectory() as tmp:
+        procs = []
+        for w in range(workers):
+            mine = [[i, asdict(jobs[i])] for i in range(w, len(jobs), workers)]
+            proc = subprocess.Popen([sys.executable, "-m", "tests.bench.references", tmp],
+                                    cwd=ROOT, stdin=subprocess.PIPE, text=True)
+            proc.stdin.write(json.dumps(mine))
+            proc.stdin.close()
+            procs.append(proc)
+        failed = [proc.args for proc in procs if proc.wait() != 0]
+        if failed:
+            raise RuntimeError(f"a reference worker failed: {failed}")
+        out = []
+        for i in range(len(jobs)):
+            with np.load(Path(tmp) / f"{i}.npz") as f:
+                out.append((f["coverage"], f["stderr"], float(f["noise"]), float(f["seconds"])))
+        return out
+
+
+def main(folder) -> int:
+    for i, spec in json.load(sys.stdin):
+        coverage, stderr, noise, seconds = frame_reference(Job(**dict(spec, size=tuple(
+            spec["size"]))))
+        np.savez(Path(folder) / f"{i}.npz", coverage=coverage, stderr=stderr, noise=noise,
+                 seconds=seconds)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))
