@@ -258,27 +258,43 @@ def _sample_pixels(waves, light, t0, t1, pixels: _Pixels, spatial, temporal, rng
     return out
 
 
+def _dilate(mask, reach):
+    """Pixels within ``reach`` pixels (a square) of a True pixel of the (H, W) mask."""
+    padded = np.pad(mask, reach)
+    out = np.zeros_like(mask)
+    for dy in range(2 * reach + 1):
+        for dx in range(2 * reach + 1):
+            out |= padded[dy:dy + mask.shape[0], dx:dx + mask.shape[1]]
+    return out
+
+
 def reference(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
-              spatial=48, temporal=8, replicas=4, pilot=16, floor=None, seed=0,
-              budget=1_000_000, prune=True) -> Reference:
+              spatial=48, temporal=8, replicas=4, pilot=16, near=None, floor=None,
+              reach=2, seed=0, budget=1_000_000, prune=True) -> Reference:
     """Stratified reference coverage of a frame, unbiased in every pixel.
 
     A pilot pass of ``pilot``^2 samples on every candidate pixel only decides how
     many samples the pixel gets next: ``replicas`` independent runs of ``spatial``^2
-    samples (``temporal`` time strata) where the pilot saw light, of ``floor``^2
-    where it saw none.  The estimate uses those runs alone, never the pilot's
-    samples, so whatever the pilot saw it is unbiased; a pilot that misses a faint
-    pixel only spends fewer samples on it.  (Setting such pixels to 0 instead, as
-    this did before, lost a fifth of the open sea's light: a pixel lit 0.5 % of the
-    time escapes 16^2 pilot samples one time in four, and the glitter path is made
-    of such pixels.)  ``floor`` defaults to a quarter of ``spatial``: the dark pixels'
-    share of the light, over their number, against the lit ones' (the optimal split of
-    samples between the two, in proportion to the square roots) asked for a fifth to a
-    third on the benchmark's scenes.  ``floor=0`` keeps that old, biased rule, for
-    comparison.
-    ``prune=False`` skips the conservative pass and pilots every pixel.
+    samples (``temporal`` time strata) where the pilot saw light, of ``near``^2
+    within ``reach`` pixels of such a pixel, of ``floor``^2 elsewhere.  The estimate
+    uses those runs alone, never the pilot's samples, so whatever the pilot saw it
+    is unbiased; a pilot that misses a faint pixel only spends fewer samples on it.
+    (Setting such pixels to 0 instead, as this did before, lost a fifth of the open
+    sea's light: a pixel lit 0.5 % of the time escapes 16^2 pilot samples one time
+    in four, and the glitter path is made of such pixels.)
+
+    The tiers follow where the light is.  On the benchmark's scenes at 320x180 the
+    pixels the pilot saw dark hold 2-17 % of the light, and 99 % of that lies within
+    2 pixels of one it saw lit: the glitter path's faint fringe (1,855 of the open
+    sea's 35,700 dark candidates).  The optimal split gives each tier samples in
+    proportion to the square root of its light over its pixel count, which there
+    asked for about a half and a twelfth of the lit pixels' strata: the defaults.
+    ``floor=0`` keeps the old, biased rule (no samples for pixels the pilot saw
+    dark), for comparison.  ``prune=False`` skips the conservative pass and pilots
+    every pixel.
     """
-    floor = max(1, spatial // 4) if floor is None else floor
+    near = max(1, spatial // 2) if near is None else near
+    floor = max(1, spatial // 12) if floor is None else floor
     rng = np.random.default_rng(seed)
     keep = (candidate_pixels(waves, camera, light, t0, t1) if prune
             else pixel_rays(camera).valid)
@@ -288,7 +304,11 @@ def reference(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     coverage = np.zeros((camera.height, camera.width))
     stderr = np.zeros_like(coverage)
     lit = _sample_pixels(waves, light, t0, t1, pixels, pilot, temporal, rng, budget) > 0
-    for group, strata in ((lit, spatial), (~lit, floor)):
+    seen = np.zeros_like(keep)
+    seen[pixels.iy[lit], pixels.ix[lit]] = True
+    fringe = _dilate(seen, reach)[pixels.iy, pixels.ix] & ~lit
+    tiers = ((lit, spatial), (fringe, near if floor else 0), (~lit & ~fringe, floor))
+    for group, strata in tiers:
         if strata < 1 or not group.any():
             continue
         part = pixels.take(group)
@@ -298,9 +318,7 @@ def reference(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         coverage[part.iy, part.ix] = runs.mean(axis=0)
         if replicas > 1:
             stderr[part.iy, part.ix] = runs.std(axis=0, ddof=1) / np.sqrt(replicas)
-    refined = np.zeros_like(keep)
-    refined[pixels.iy[lit], pixels.ix[lit]] = True
-    return Reference(coverage, stderr, refined, spatial * spatial * replicas)
+    return Reference(coverage, stderr, seen, spatial * spatial * replicas)
 
 
 def relative_l2(image, ref) -> float:

@@ -47,17 +47,17 @@ CONFIGS = {
     "quick": dict(error=(96, 54), frames=3, ref={}, ss=(1, 2, 4), timing=(320, 180),
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
                   cost_counts=(8, 32), workers=1),
-    # The references' (strata a pixel the pilot saw lit, strata one it saw dark) per
-    # scene, split as tests/bench/references.py explains: a noise of about 7, 7, 4
-    # and 2 % in 14 minutes of one core, on two.  A 2 % reference of the open sea
-    # would take 12x as long.  The errors are also given with the noise removed.
+    # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
+    # scene, split as tests/bench/references.py explains: a noise of about 1, 3.5, 2
+    # and 2 % in 20 minutes of one core, on two.  A 2 % reference of the open sea
+    # would take 3x as long.  The errors are also given with the noise removed.
     "full": dict(error=(320, 180), frames=8, ss=(1, 2, 4, 8), timing=(1280, 720), runs=5,
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
                  cost_counts=(8, 16, 32, 64), workers=2,
-                 ref={"calm": (64, 12), "glitter": (112, 32), "moving_light": (80, 16),
-                      "grazing": (96, 20)}),
+                 ref={"calm": (64, 32, 6), "glitter": (190, 95, 16),
+                      "moving_light": (116, 58, 10), "grazing": (216, 108, 18)}),
 }
-REF_DEFAULT = (24, None)
+REF_DEFAULT = (24, None, None)
 GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
          "glint_uncut": Settings("FULL_ELLIPTICAL", refine=1),
          "glint_fine": Settings("FULL_ELLIPTICAL", refine=8),
@@ -412,8 +412,7 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
         strata = cfg["ref"].get(scene_name, REF_DEFAULT)
         entry = {"reference_noise": float(np.mean(noise)), "methods": {},
                  "reference_seconds": float(sum(r[3] for r in frames)),
-                 "reference_strata": {"lit": strata[0],
-                                      "dark": strata[1] or max(1, strata[0] // 4)}}
+                 "reference_strata": dict(zip(("lit", "near", "far"), strata, strict=True))}
         print(f"{scene_name}: reference {entry['reference_seconds']:.0f} s, noise "
               f"{entry['reference_noise']:.3f}", flush=True)
         stage = time.perf_counter()
@@ -645,9 +644,10 @@ def report(summary) -> str:
               if "reference_strata" in e}
     if strata:
         lines += ["", "Reference: the core's stratified brute force, unbiased in every pixel "
-                  "(a pilot only allocates the samples); strata a pixel, lit / dark by the "
-                  "pilot, x 4 replicas: " + ", ".join(
-                      f"{scene} {st['lit']}^2 / {st['dark']}^2 "
+                  "(a pilot only allocates the samples); strata a pixel the pilot saw lit / "
+                  "near one / far, x 4 replicas: " + ", ".join(
+                      f"{scene} {st['lit']} / {st.get('near') or 'default'} / "
+                      f"{st.get('far') or 'default'} "
                       f"({summary['scenes'][scene]['reference_seconds']:.0f} s)"
                       for scene, st in strata.items())
                   + f"; {summary.get('reference_wall_seconds', 0):.0f} s wall in all."]

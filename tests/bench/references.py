@@ -1,15 +1,15 @@
 """The benchmark's references: every scene's frames, computed before anything is timed,
 in worker processes (numpy only, no bpy, so a worker never touches the GPU).
 
-The samples go where the reference's noise is.  A pixel the pilot saw lit gets
-``spatial``^2 samples a run, one it saw dark ``floor``^2; the split per scene
-follows the optimal allocation (samples in proportion to the square root of a
-group's light over its pixel count), measured on each scene's first frame at
-320x180: the open sea's lit pixels hold 83 % of its light in 3 % of its 36,800
-candidate pixels, so they are worth 13x the samples of a dark one; the grazing
-sun's and the moving light's about 22x.  The bench's full configuration sizes
-them for a noise of about 7 % (glitter, grazing), 4 % (moving light) and 2 %
-(calm) in about 14 minutes of one core.
+The samples go where the reference's noise is: ``spatial``^2 a run in a pixel the
+pilot saw lit, ``near``^2 within 2 pixels of one, ``floor``^2 elsewhere.  Measured on
+each scene's first frame at 320x180 (a 48^2 reference): the open sea's 1,092 lit
+pixels hold 84 % of its light, the 1,855 near them 15 %, the other 33,900 candidates
+0.15 %; the optimal split (samples in proportion to the square root of a tier's light
+over its pixel count) asks for about a third and a 130th of the lit pixels' samples,
+and the moving light and the grazing sun ask for much the same.  The full
+configuration sizes each scene for a noise of about 3.5 % (glitter), 2 % (moving
+light, grazing) and 1 % (calm) in about 20 minutes of one core.
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ class Job:
     frame: int
     size: tuple
     spatial: int
+    near: int | None = None
     floor: int | None = None
 
 
@@ -45,7 +46,8 @@ def frame_reference(job: Job):
     start = time.perf_counter()
     shot = SCENES[job.scene]().at_frame(job.frame)
     ref = reference(shot.waves, shot.camera(*job.size), shot.light, shot.t0, shot.t1,
-                    spatial=job.spatial, temporal=8, floor=job.floor, seed=job.frame)
+                    spatial=job.spatial, temporal=8, near=job.near, floor=job.floor,
+                    seed=job.frame)
     return ref.coverage, ref.stderr, ref.noise, time.perf_counter() - start
 
 

@@ -7,7 +7,7 @@ from tests.bench import references
 
 def test_workers_return_the_jobs_results_in_order():
     jobs = [references.Job("calm", f, (48, 27), 8) for f in range(3)]
-    jobs.append(references.Job("moving_light", 1, (48, 27), 8, floor=3))
+    jobs.append(references.Job("moving_light", 1, (48, 27), 8, near=5, floor=3))
     apart = references.compute(jobs, workers=2)
     here = references.compute(jobs, workers=1)
     assert len(apart) == len(here) == len(jobs)
