@@ -8,8 +8,9 @@ pixels hold 84 % of its light, the 1,855 near them 15 %, the other 33,900 candid
 0.15 %; the optimal split (samples in proportion to the square root of a tier's light
 over its pixel count) asks for about a third and a 130th of the lit pixels' samples,
 and the moving light and the grazing sun ask for much the same.  The full
-configuration sizes each scene for a noise of about 3.5 % (glitter), 2 % (moving
-light, grazing) and 1 % (calm) in about 20 minutes of one core.
+configuration sizes each scene for a noise of about 3 % (glitter), 2 % (moving
+light, grazing) and 1 % (calm): measured 3.2, 1.9, 2.2 and 1.1 % in 26 minutes of
+one core.
 """
 
 from __future__ import annotations
