@@ -44,7 +44,8 @@ from tests.bench import references
 
 RESULTS = Path(__file__).resolve().parent / "results"
 CONFIGS = {
-    "quick": dict(error=(96, 54), frames=3, ref={}, ss=(1, 2, 4), timing=(320, 180),
+    "quick": dict(error=(96, 54), frames=3, ss=(1, 2, 4), timing=(320, 180),
+                  ref=dict.fromkeys(SCENES, (48, 24, 6)),
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
                   cost_counts=(8, 32), workers=1),
     # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
