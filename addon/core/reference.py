@@ -68,6 +68,11 @@ def _pixel_slopes(waves, local, t_local, phase0):
     return (waves.amplitude * np.cos(phase)) @ waves.k
 
 
+def _corners(camera, px, py):
+    """The rays through the four corners of the pixels centred at (px, py)."""
+    return [pixel_rays(camera, px + dx, py + dy) for dx in (-0.5, 0.5) for dy in (-0.5, 0.5)]
+
+
 def candidate_pixels(waves: Waves, camera: Camera, light: Light, t0, t1, margin=1e-4):
     """Pixels whose reflection might reach the light at some sample: a conservative test.
 
@@ -90,12 +95,10 @@ def candidate_pixels(waves: Waves, camera: Camera, light: Light, t0, t1, margin=
     ext = np.zeros(px.shape)
     view_turn = np.zeros(px.shape)
     corners_valid = rays.valid.copy()
-    for dx in (-0.5, 0.5):
-        for dy in (-0.5, 0.5):
-            corner = pixel_rays(camera, px + dx, py + dy)
-            corners_valid &= corner.valid
-            ext = np.maximum(ext, np.linalg.norm(corner.hit - rays.hit, axis=-1))
-            view_turn = np.maximum(view_turn, _angle(incident, normalize(corner.direction)))
+    for corner in _corners(camera, px, py):
+        corners_valid &= corner.valid
+        ext = np.maximum(ext, np.linalg.norm(corner.hit - rays.hit, axis=-1))
+        view_turn = np.maximum(view_turn, _angle(incident, normalize(corner.direction)))
     kn = waves.wavenumber
     change = np.minimum(2.0, kn * ext[..., None] + waves.omega * 0.5 * (t1 - t0))
     tilt = 2.0 * np.sum(waves.amplitude * kn * change, axis=-1)
@@ -208,11 +211,9 @@ def _pixels(waves, camera, ix, iy, t0, t1, phase0) -> _Pixels:
     origin = np.where(valid[:, None], (frame[0] + tau[:, None] * frame[1])[:, :2], foot)
     base = np.mod(phase0 + (origin - foot) @ waves.k.T, TWO_PI)
     ext = np.where(valid, 0.0, np.inf)
-    for du in (0.0, 1.0):
-        for dv in (0.0, 1.0):
-            corner = pixel_rays(camera, ix + du, iy + dv)
-            reach = np.linalg.norm(corner.hit[:, :2] - origin, axis=-1)
-            ext = np.where(corner.valid, np.maximum(ext, reach), np.inf)
+    for corner in _corners(camera, ix + 0.5, iy + 0.5):
+        reach = np.linalg.norm(corner.hit[:, :2] - origin, axis=-1)
+        ext = np.where(corner.valid, np.maximum(ext, reach), np.inf)
     k_max = waves.wavenumber.max() if len(waves) else 0.0
     w_max = waves.omega.max() if len(waves) else 0.0
     local = k_max * ext + w_max * (t1 - t0) <= LOCAL_PHASE
