@@ -4,61 +4,37 @@ Callers pass the view and projection matrices explicitly, in the ocean
 object's local frame: the viewport takes them from ``region_data``, the bake
 and the tests from the scene camera.  Everything else (the sea, the light, the
 shutter interval, the settings) is the same core objects the numpy twin takes.
-
-Precision: the camera's position on the plane is the local origin x0.  Phases
-are folded at x0 and the reference time in float64 on the CPU
-(``core.waves.fold_phases``), and the matrices are rebased on x0, so the GPU's
-float32 only sees local coordinates and times within the shutter interval.
+What a draw needs is computed on the CPU by ``frame.py`` (pure numpy); this
+module binds it through Blender's ``gpu`` module and keeps the GPU resources.
 """
 
 from __future__ import annotations
 
 import atexit
 from contextlib import contextmanager
-from dataclasses import dataclass
 
 import bpy  # noqa: F401  (with the bpy wheel, gpu exists only once bpy is imported)
 import gpu
 import numpy as np
 from gpu_extras.batch import batch_for_shader
 
-from ..core import environment, rdf
-from ..core.method import BLEND_SIGMA, Settings, sample_times
 from ..core.table import load_table
-from ..core.waves import Waves, fold_phases
 from . import shader
-
-FLAGS = shader.FLAGS
-# The renderer's own skips (the method's are in core.method.Settings); each keeps the
-# image, and the benchmark turns them off one at a time to measure them.
-SWITCHES = {
-    "specialize": True,      # flags and wave count compiled in, one shader per combination
-    "static": True,          # both shutter ends at one time: one wave sum, not two
-    "reuse_uniforms": True,  # an unchanged frame: no CPU set-up, no upload, re-bind only
-    "skip_hidden": True,     # glint-only drawing with the light below the horizon: no draw
-    "skip_unseen": True,     # an ocean wholly outside the view: no set-up, no draw
-}
-
-
-@dataclass
-class Frame:
-    """What one draw needs, in the ocean's local frame."""
-
-    waves: Waves
-    light: object          # core.geometry.Light
-    t0: float
-    t1: float
-    settings: Settings
-    view: np.ndarray       # 4x4 world(local) -> camera
-    projection: np.ndarray
-    width: int
-    height: int
-    frame_time: float | None = None
-    extent: tuple | None = None   # (x0, y0, x1, y1) of the ocean quad; None: the whole plane
-    displacement: float = 0.0
-    env: environment.EnvMap | None = None   # the World, prefiltered; None: no env/water
-    water_color: tuple = (0.0, 0.0, 0.0)    # the body's albedo
-    display: str = "GLINT"                  # viewport variant: COMBINED or GLINT
+from .frame import (  # noqa: F401  (the rest re-exported: renderer.Frame and so on)
+    BLACK,
+    FLAGS,
+    GRID,
+    SWITCHES,
+    Frame,
+    frame_key,
+    grid_cell,
+    in_view,
+    jitter_projection,
+    padded_atlas,
+    supersample_frames,
+    surface_vertices,
+    uniforms,
+)
 
 
 def remember(cache: dict, key, make, size=8):
@@ -166,21 +142,6 @@ class Resources:
         self._ubos = {}
 
 
-def padded_atlas(env_map) -> np.ndarray:
-    """The map's atlas as the GPU samples it (``env_lib.glsl``): every level framed by one
-    wrap column on each side, so that the sampler's own bilinear filter wraps in u."""
-    atlas = env_map.atlas
-    out = np.zeros((atlas.shape[0], atlas.shape[1] + 2, 4), np.float32)
-    for level in range(env_map.levels):
-        row, h = env_map.offset(level), env_map.height0 >> level
-        block = atlas[row:row + h, :2 * h]
-        out[row:row + h, 1:2 * h + 1] = block
-        out[row:row + h, 0] = block[:, -1]
-        out[row:row + h, 2 * h + 1] = block[:, 0]
-    return out
-
-
-BLACK = environment.constant((0.0, 0.0, 0.0))
 RESOURCES = Resources()
 
 
@@ -191,153 +152,6 @@ def release():
     RESOURCES.free()
     shader.free()
     _UNIFORMS.clear()
-
-
-def rebase(view, origin):
-    """View matrix acting on coordinates relative to (x0, y0, 0)."""
-    shift = np.eye(4)
-    shift[0, 3], shift[1, 3] = origin
-    return view @ shift
-
-
-def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
-    """(3, N, 4) float32 rows, in the loop's order: (k.x, k.y, a, phase0), the turn
-    (cos d, sin d, omega, |k|) with d = omega ``turn_time`` the phase the wave advances
-    from the shutter's start to its end, and the suffix covariance (xx, xy, yy, 0)."""
-    n = max(len(waves), 1)
-    packed = np.zeros((3, n, 4), np.float32)
-    if len(waves):
-        turn = waves.omega * float(turn_time)  # float64: the GPU only rotates by it
-        packed[0, :, :2] = waves.k
-        packed[0, :, 2] = waves.amplitude
-        packed[0, :, 3] = fold_phases(waves, origin, t_ref)
-        packed[1] = np.stack([np.cos(turn), np.sin(turn), waves.omega, waves.wavenumber], -1)
-        packed[2, :, :3] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
-    return packed
-
-
-def wave_block(packed: np.ndarray, slots: int) -> np.ndarray:
-    """The waves' uniform block (``shader.waves_typedef``): ``slots`` wave rows, then as
-    many turn rows, zero past the last wave."""
-    block = np.zeros((2, slots, 4), np.float32)
-    block[:, :packed.shape[1]] = packed[:2]
-    return block.ravel()
-
-
-GRID = 192  # vertices per side of the displaced surface
-
-
-def in_view(frame: Frame) -> bool:
-    """Whether any of the ocean's box (its extent, raised and lowered by the displaced
-    waves' height) can be inside the view frustum: False when all eight corners lie
-    outside one clip plane."""
-    if frame.extent is None:
-        return True
-    x0, y0, x1, y1 = frame.extent
-    z = frame.displacement * float(np.sum(frame.waves.amplitude)) + 1e-6
-    corners = np.array([(x, y, h, 1.0) for x in (x0, x1) for y in (y0, y1) for h in (-z, z)])
-    clip = corners @ (np.asarray(frame.projection) @ np.asarray(frame.view)).T
-    x, y, zc, w = clip.T
-    return not any(np.all(side < 0.0) for side in (w + x, w - x, w + y, w - y, w + zc, w - zc))
-
-
-def grid_cell(frame: Frame) -> float:
-    """Vertex spacing of the displaced surface (0 when the surface is flat)."""
-    if frame.displacement <= 0 or frame.extent is None:
-        return 0.0
-    x0, y0, x1, y1 = frame.extent
-    return max(x1 - x0, y1 - y0) / (GRID - 1)
-
-
-def surface_vertices(frame: Frame, origin) -> np.ndarray:
-    """Triangle-strip-free vertex list of the drawn surface: a quad, or a grid when displaced."""
-    if frame.extent is None:
-        return np.array([(-1, -1), (1, -1), (-1, 1), (1, 1)], np.float32)
-    x0, y0, x1, y1 = frame.extent
-    if grid_cell(frame) == 0.0:
-        quad = np.array([(x0, y0), (x1, y0), (x0, y1), (x1, y1)], np.float64)
-    else:  # two triangles per cell
-        xs, ys = np.linspace(x0, x1, GRID), np.linspace(y0, y1, GRID)
-        gx, gy = np.meshgrid(xs, ys)
-        a = np.stack([gx[:-1, :-1], gy[:-1, :-1]], -1)
-        b = np.stack([gx[:-1, 1:], gy[:-1, 1:]], -1)
-        c = np.stack([gx[1:, :-1], gy[1:, :-1]], -1)
-        d = np.stack([gx[1:, 1:], gy[1:, 1:]], -1)
-        quad = np.stack([a, b, d, a, d, c], axis=2).reshape(-1, 2)
-    return (quad - np.asarray(origin)).astype(np.float32)
-
-
-def uniforms(frame: Frame):
-    """The uniform block (float32, std140 order of ``shader.PARAMS_FIELDS``), the packed
-    waves, their uniform block (None past ``shader.WAVE_SLOTS_MAX``) and the quad's
-    vertices for a frame.  Pure numpy: testable alone."""
-    settings = frame.settings
-    if int(settings.segments) != 1:
-        raise ValueError("the GPU renderer integrates one shutter segment (segments=1)")
-    inv_view = np.linalg.inv(frame.view)
-    origin = (float(inv_view[0, 3]), float(inv_view[1, 3]))
-    times, fractions = sample_times(frame.t0, frame.t1, settings, frame.frame_time)
-    t_ref = float(times[-1])
-    t_a, t_b = float(times[0]) - t_ref, 0.0  # t_b = 0: the GLSL loops' SHUTTER_END
-    s_a, s_b = float(fractions[0]), float(fractions[-1])
-    view = rebase(frame.view, origin)
-    vp = frame.projection @ view
-    light = frame.light
-    start = np.asarray(light.at(0.0), np.float64)
-    end = np.asarray(light.at(1.0), np.float64)
-    if light.kind == "POINT":
-        start[:2] -= origin
-        end[:2] -= origin
-    flags = 0
-    flags |= FLAGS["classify"] * settings.classify
-    flags |= FLAGS["temporal"] * settings.temporal
-    flags |= FLAGS["elliptical"] * settings.use_elliptical
-    flags |= FLAGS["footprint"] * settings.use_footprint
-    flags |= FLAGS["fresnel"] * settings.fresnel
-    flags |= FLAGS["light_moves"] * light.moves
-    flags |= FLAGS["sun"] * (light.kind == "SUN")
-    flags |= FLAGS["env"] * (frame.env is not None)
-    flags |= FLAGS["combined"] * (frame.env is not None and frame.display == "COMBINED")
-    env_map = frame.env if frame.env is not None else BLACK
-    waves = frame.waves
-    if settings.cull:  # the loop's order, as the numpy twin's
-        waves = waves.subset(np.argsort(waves.wavenumber, kind="stable"))
-    flags |= FLAGS["cull"] * settings.cull
-    flags |= FLAGS["static"] * (SWITCHES["static"] and t_a == t_b)
-    flags |= FLAGS["early_out"] * settings.early_out
-    flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
-    flags |= FLAGS["refine"] * (settings.refine_cells > 1)
-    mvp = np.eye(4) if frame.extent is None else vp
-    quad = surface_vertices(frame, origin)
-    params = np.concatenate([
-        np.linalg.inv(vp).T.ravel(), mvp.T.ravel(),  # column-major, as GLSL reads a mat4
-        [frame.width, frame.height, len(waves), flags],
-        [t_a, t_b, s_a, s_b],
-        [*start, 1.0 if light.kind == "SUN" else 0.0],
-        [*end, light.size],
-        [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
-        [*light.radiance, 1.0],
-        [grid_cell(frame), settings.refine_cells, 0.0, 0.0],
-        [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
-        [*frame.water_color, 0.0],
-        [*env_map.irradiance, 0.0],
-    ]).astype(np.float32)
-    packed = pack_waves(waves, origin, t_ref, t_b - t_a)
-    slots = shader.wave_slots(len(waves), flags if SWITCHES["specialize"] else None)
-    return params, packed, wave_block(packed, slots) if slots else None, quad
-
-
-def frame_key(frame: Frame) -> tuple:
-    """Everything ``uniforms`` reads, as a dictionary key."""
-    w, env = frame.waves, frame.env
-    return (w.amplitude.tobytes(), w.wavelength.tobytes(), w.direction.tobytes(),
-            w.phase.tobytes(), w.gravity, repr(frame.light), frame.t0, frame.t1,
-            frame.settings, np.asarray(frame.view).tobytes(),
-            np.asarray(frame.projection).tobytes(), frame.width, frame.height,
-            frame.frame_time, frame.extent, frame.displacement, frame.water_color,
-            frame.display, SWITCHES["static"], SWITCHES["specialize"],
-            None if env is None else (env.levels, env.sigma0, env.yaw,
-                                      tuple(env.irradiance)))
 
 
 _UNIFORMS: dict = {}  # frame_key -> uniforms(), the few most recent
@@ -425,26 +239,3 @@ def render_accumulated(frames, resources=RESOURCES) -> dict:
             passes["combined"] = passes["glint"] + passes["env"] + passes["water"]
     return passes
 
-
-def jitter_projection(projection, dx, dy, width, height):
-    """The projection with the image shifted by (dx, dy) pixels."""
-    shift = np.eye(4)
-    shift[0, 3], shift[1, 3] = 2.0 * dx / width, 2.0 * dy / height
-    return shift @ projection
-
-
-def supersample_frames(frame: Frame, spatial: int, temporal: int) -> list:
-    """Point-sampled passes on a regular spatial x spatial grid of sub-pixel offsets, each
-    at ``temporal`` frame times spread over the shutter interval (stratum midpoints)."""
-    from dataclasses import replace
-    point = replace(frame.settings, mode="OFF", elliptical=None, footprint=None)
-    frames = []
-    for b in range(temporal):
-        time = frame.t0 + (frame.t1 - frame.t0) * (b + 0.5) / temporal
-        for j in range(spatial):
-            for i in range(spatial):
-                dx, dy = (i + 0.5) / spatial - 0.5, (j + 0.5) / spatial - 0.5
-                frames.append(replace(frame, settings=point, frame_time=time,
-                                      projection=jitter_projection(frame.projection, -dx, -dy,
-                                                                   frame.width, frame.height)))
-    return frames

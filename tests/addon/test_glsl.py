@@ -24,7 +24,7 @@ from addon.core.geometry import pixel_centres, pixel_rays
 from addon.core.method import MODES
 from addon.core.scenes import SCENES
 from addon.render import renderer
-from addon.render.shader import shader_dir
+from addon.render.source import shader_dir
 from tests.addon.conftest import make_ocean_scene
 
 SIZE = (96, 54)
@@ -112,11 +112,11 @@ def test_glsl_stays_accurate_far_from_the_origin_and_late(gpu_ready):
 def test_waves_past_the_uniform_block_come_from_the_texture(gpu_ready, monkeypatch, specialize):
     """More waves than the uniform block holds take the texture path (WAVES_IN_TEXTURE):
     the same image, here forced by shrinking the block to 4 waves."""
-    from addon.render import shader
+    from addon.render import source
     frame, cam = core_frame(SCENES["glitter"](), "FULL_ELLIPTICAL")
     with renderer.switched(specialize=specialize):
         block = renderer.render_offscreen(frame)
-        monkeypatch.setattr(shader, "WAVE_SLOTS_MAX", 4)
+        monkeypatch.setattr(source, "WAVE_SLOTS_MAX", 4)
         renderer._UNIFORMS.clear()  # their block was sized for the old maximum
         assert renderer.uniforms(frame)[2] is None
         texture = renderer.render_offscreen(frame)
@@ -130,31 +130,31 @@ def test_waves_past_the_uniform_block_come_from_the_texture(gpu_ready, monkeypat
 def test_a_culled_loop_keeps_its_count_in_the_uniform_block():
     """Unrolled, a loop's early exits are only lane masks (README, performance): a culled
     loop reads its count at run time; one that never leaves early has it compiled in."""
-    from addon.render import shader
-    f = shader.FLAGS
+    from addon.render import source
+    f = source.FLAGS
     dynamic = "#define u_wave_count int(u_params.size_count.z)"
-    assert dynamic in shader.specialization(f["classify"] | f["cull"], 32)
-    assert "#define u_wave_count 32\n" in shader.specialization(f["classify"], 32)
-    assert "#define u_wave_count 32\n" in shader.specialization(f["cull"], 32)  # point
+    assert dynamic in source.specialization(f["classify"] | f["cull"], 32)
+    assert "#define u_wave_count 32\n" in source.specialization(f["classify"], 32)
+    assert "#define u_wave_count 32\n" in source.specialization(f["cull"], 32)  # point
 
 
 def test_a_culled_shader_serves_every_wave_count_of_its_octave(gpu_ready):
     """A slider dragged over the wave count compiles one culled shader an octave (its
     uniform block padded to a power of two), not one a count, and a padded block draws
     the numpy twin's image."""
-    from addon.render import shader
-    f = shader.FLAGS
+    from addon.render import shader, source
+    f = source.FLAGS
     culled = f["classify"] | f["cull"]
-    assert [shader.wave_slots(n, culled) for n in (1, 8, 9, 16, 17, 30, 512, 513)] == [
+    assert [source.wave_slots(n, culled) for n in (1, 8, 9, 16, 17, 30, 512, 513)] == [
         8, 8, 16, 16, 32, 32, 512, 0]
-    assert shader.wave_slots(30, f["classify"]) == 30 and shader.wave_slots(30) == 512
+    assert source.wave_slots(30, f["classify"]) == 30 and source.wave_slots(30) == 512
     scene = SCENES["glitter"]()
     used = []
     for count in (29, 30, 31, 32):
         sea = dataclasses.replace(scene, waves=scene.waves.subset(np.arange(count)))
         frame, cam = core_frame(sea, "FULL_ELLIPTICAL")
         flags = int(renderer.uniforms(frame)[0][35])
-        assert shader.culls(flags)
+        assert source.culls(flags)
         used.append(shader.get("data", flags, count))
         if count == 29:
             cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,

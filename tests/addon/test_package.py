@@ -22,8 +22,8 @@ def test_zip_installs_enables_and_finds_its_shaders(tmp_path):
         assert "bl_ext.user_default.glint" in bpy.context.preferences.addons.keys()
         bpy.ops.glint.add_ocean(size=12.0)
         assert bpy.context.active_object.glint.is_ocean
-        from bl_ext.user_default.glint.render import shader
-        print("SHADERS", shader.shader_dir())
+        from bl_ext.user_default.glint.render import source
+        print("SHADERS", source.shader_dir())
     """)
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,

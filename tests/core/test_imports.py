@@ -1,4 +1,6 @@
-"""addon/core is numpy only: no Blender module may be imported anywhere below it."""
+"""addon/core is numpy only: no Blender module may be imported anywhere below it.  So are
+the renderer's CPU side (render/frame.py) and GLSL assembly (render/source.py), which the
+benchmark's standalone GPU timing runs on machines without Blender."""
 
 import ast
 import subprocess
@@ -31,6 +33,7 @@ def test_core_imports_with_blender_modules_blocked():
         "import sys\n"
         f"for name in {sorted(FORBIDDEN)!r}: sys.modules[name] = None\n"
         "import addon.core, addon.core.method, addon.core.reference, addon.core.table\n"
+        "import addon.render.frame, addon.render.source\n"
         "print('ok')\n"
     )
     out = subprocess.run([sys.executable, "-c", code], cwd=CORE.parents[1],

@@ -1,0 +1,113 @@
+"""The GLSL twin's source, assembled from ``shaders/``: no bpy or gpu.
+
+The stages are the ``*_lib.glsl`` files in dependency order, then
+``glint_vert.glsl`` or ``glint_frag.glsl``, after the parameters' macros and the
+specialisation constants.  ``shader.py`` hands them to Blender's
+GPUShaderCreateInfo; the benchmark's standalone GPU timing declares the same
+interface itself (``tests/bench/gl_timing.py``).
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl",
+        "method_lib.glsl")
+# The per-draw parameters travel in one std140 uniform block (288 bytes, past
+# the 128 bytes of push constants every backend guarantees).  The macros keep
+# the GLSL's names for them.
+PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
+                 ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
+                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"))
+PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
+    f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
+PARAMS_MACROS = """
+#define u_inv_vp u_params.inv_vp
+#define u_mvp u_params.mvp
+#define u_size u_params.size_count.xy
+#define u_times u_params.times
+#define u_light_a u_params.light_a
+#define u_light_b u_params.light_b
+#define u_band u_params.band
+#define u_radiance u_params.radiance
+#define u_grid u_params.grid
+#define u_env_info u_params.env_info
+#define u_water u_params.water
+#define u_sky u_params.sky
+"""
+GENERIC = """
+#define GLINT_GENERIC
+#define u_wave_count int(u_params.size_count.z)
+#define u_flags int(u_params.size_count.w)
+"""
+
+
+# The shader's feature bits (method_lib.glsl's FLAG_*), set per frame by the renderer.
+FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
+         "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
+         "early_out": 1024, "no_glint": 2048, "sun": 4096, "refine": 8192}
+
+# Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
+WAVE_SLOTS_MAX = 512
+
+
+def culls(flags) -> bool:
+    """Whether a specialised shader's wave loop leaves early per pixel (classify and cull):
+    its count then comes from the uniform block (``specialization``)."""
+    return bool(flags & FLAGS["classify"] and flags & FLAGS["cull"])
+
+
+def wave_slots(wave_count: int, flags=None) -> int:
+    """Entries of the waves' uniform block: the maximum for the generic shader (``flags``
+    None); the count where it is compiled in; for a culled loop, which reads its count at
+    run time, the next power of two from 8, so that a changing count (a slider dragged)
+    reuses one shader an octave instead of compiling one a count (250-380 ms each on
+    llvmpipe); 0 (the texture) for more waves than fit."""
+    n = max(int(wave_count), 1)
+    if n > WAVE_SLOTS_MAX:
+        return 0
+    if flags is None:
+        return WAVE_SLOTS_MAX
+    if culls(flags):
+        return min(max(8, 1 << (n - 1).bit_length()), WAVE_SLOTS_MAX)
+    return n
+
+
+def waves_typedef(slots: int) -> str:
+    return (f"struct GlintWaves {{\n  vec4 wave[{slots}];\n  vec4 turn[{slots}];\n}};\n"
+            if slots else "")
+
+
+def shader_dir() -> Path:
+    """``shaders/`` beside the package when installed, or at the repository's top."""
+    here = Path(__file__).resolve().parent.parent
+    for candidate in (here / "shaders", here.parent / "shaders"):
+        if (candidate / "glint_frag.glsl").is_file():
+            return candidate
+    raise FileNotFoundError("Glint's shaders/ folder is missing from the installation")
+
+
+@cache
+def source(name: str) -> str:
+    return (shader_dir() / name).read_text()
+
+
+def specialization(flags=None, wave_count=None) -> str:
+    """The feature flags and the wave count as compile-time constants (the compiler drops
+    the branches and sizes the loop), or read from the uniform block (None).
+
+    A culled loop keeps its count in the uniform block: with a known trip count the
+    compiler unrolls it, and an unrolled loop's early exits are only masks, so every
+    pixel pays for every wave (llvmpipe, 1280x720, grazing scene: 110 ms a frame
+    unrolled against 75 ms as a loop; point sampling, which never leaves early, runs
+    12 % faster unrolled)."""
+    if flags is None:
+        return GENERIC
+    count = "int(u_params.size_count.z)" if culls(flags) else str(int(wave_count))
+    return f"\n#define u_wave_count {count}\n#define u_flags {int(flags)}\n"
+
+
+def stage_source(main: str, flags=None, wave_count=None) -> str:
+    return (PARAMS_MACROS + specialization(flags, wave_count)
+            + "\n".join(source(lib) for lib in LIBS) + "\n" + source(main))
