@@ -18,9 +18,12 @@ error of their mean.
 
 Speed.  The waves are summed about each pixel's centre, where the phases fit
 float32 (numpy's float32 cosine runs 20x faster than its float64 one here),
-and the geometry runs component by component: 3-4 million samples a second
-with 8-32 waves on this machine's one core, 2.5x the plain float64 version,
-which a test evaluates on the same samples and which decides the same hits.
+and so is the geometry of every pixel whose rays all meet the sea (its hits
+as offsets from the centre's, in float32), component by component: 5-8 million
+samples a second with 12-32 waves on this machine's one core (the lit pixels of
+the benchmark's scenes at 320x180), 1.3-1.6x the float64 geometry before and
+over 3x the plain float64 version, which a test evaluates on the same samples
+and which decides the same hits.
 """
 
 from __future__ import annotations
@@ -118,19 +121,22 @@ def candidate_pixels(waves: Waves, camera: Camera, light: Light, t0, t1, margin=
 
 def _jitter(count, spatial, temporal, rng, budget, n_waves):
     """Chunks of the listed pixels' stratified samples: (chunk slice, sub-pixel offsets u, v
-    in [0, 1) and shutter fractions s, each (P, S)).  Each pixel gets a spatial x spatial
-    grid of jittered strata; each stratum a jittered time from one of ``temporal`` time
-    strata, the strata shuffled across the pixel (a Latin-hypercube pairing)."""
+    in [0, 1) and shutter fractions s, each (P, S) float32).  Each pixel gets a spatial x
+    spatial grid of jittered strata; each stratum a jittered time from one of
+    ``temporal`` time strata, the strata shuffled across the pixel (a Latin-hypercube
+    pairing).  float32 places a sample to 6e-8 of a pixel and of the shutter."""
+    f32 = np.float32
     n_sub = spatial * spatial
-    grid = np.arange(spatial) / spatial
+    grid = (np.arange(spatial) / spatial).astype(f32)
     gx, gy = (g.reshape(-1) for g in np.meshgrid(grid, grid, indexing="xy"))
+    times = (np.arange(n_sub) % temporal).astype(f32)
     per_chunk = max(1, budget // max(1, n_sub * max(n_waves, 1)))
     for lo in range(0, count, per_chunk):
         n = min(per_chunk, count - lo)
-        u = gx + rng.random((n, n_sub)) / spatial
-        v = gy + rng.random((n, n_sub)) / spatial
-        strata = rng.permuted(np.broadcast_to(np.arange(n_sub) % temporal, (n, n_sub)), axis=1)
-        s = (strata + rng.random((n, n_sub))) / temporal
+        u = gx + rng.random((n, n_sub), dtype=f32) / f32(spatial)
+        v = gy + rng.random((n, n_sub), dtype=f32) / f32(spatial)
+        strata = rng.permuted(np.broadcast_to(times, (n, n_sub)), axis=1)
+        s = (strata + rng.random((n, n_sub), dtype=f32)) / f32(temporal)
         yield slice(lo, lo + per_chunk), u, v, s
 
 
@@ -151,7 +157,7 @@ def _light_hits(light, r, hit, s, valid):
             norm = np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
             axis = [a / norm for a in axis]
         else:
-            axis = p0 / np.linalg.norm(p0)
+            axis = [float(a) for a in p0 / np.linalg.norm(p0)]  # float32 r stays float32
         sin_a = np.sin(min(0.5 * light.size, 0.5 * np.pi))
     else:
         delta = [p0[i] + step[i] * s - (hit[i] if i < 2 else 0.0) for i in range(3)]
@@ -221,6 +227,42 @@ def _pixels(waves, camera, ix, iy, t0, t1, phase0) -> _Pixels:
     return _Pixels(ix, iy, frame, origin, base, local).take(order)
 
 
+def _centre_offsets(near0, d0, o_x, o_y, d_x, d_y, u, v):
+    """Samples (u, v: offsets from the centre, in pixels) of pixels whose every ray meets
+    the sea: their directions (x, y, z), validity, and hits' offsets (x, y) from the centre
+    ray's hit, in float32.  Taken about the centre (the plane parameter as tau0 plus a
+    difference formed without cancelling two large numbers), float32 holds the offsets to
+    rounding of their own size, the pixel's; the hits themselves, hundreds of metres out,
+    would lose the millimetres that the short waves' phases need."""
+    f32 = np.float32
+
+    def col(a, i):
+        return a[:, i:i + 1].astype(f32)
+
+    d = [col(d0, i) + u * col(d_x, i) + v * col(d_y, i) for i in range(3)]
+    near_z = col(near0, 2) + u * col(o_x, 2) + v * col(o_y, 2)
+    valid = (d[2] < 0) & (near_z > 0)
+    # tau - tau0 = (u A + v B) / (d_z d0_z) for tau = -near_z / d_z
+    a = (near0[:, 2:3] * d_x[:, 2:3] - o_x[:, 2:3] * d0[:, 2:3]).astype(f32)
+    b = (near0[:, 2:3] * d_y[:, 2:3] - o_y[:, 2:3] * d0[:, 2:3]).astype(f32)
+    dtau = (u * a + v * b) / (np.where(valid, d[2], f32(-1.0)) * col(d0, 2))
+    tau = (-near0[:, 2:3] / d0[:, 2:3]).astype(f32) + dtau
+    off = [u * col(o_x, i) + v * col(o_y, i) + dtau * col(d0, i)
+           + tau * (u * col(d_x, i) + v * col(d_y, i)) for i in range(2)]
+    return d, valid, off
+
+
+def _absolute_hits(near0, d0, o_x, o_y, d_x, d_y, u, v):
+    """The samples' directions, validity and hits (x, y) on the plane, in float64."""
+    near_z = near0[:, 2:3] + u * o_x[:, 2:3] + v * o_y[:, 2:3]
+    d = [d0[:, i:i + 1] + u * d_x[:, i:i + 1] + v * d_y[:, i:i + 1] for i in range(3)]
+    valid = (d[2] < 0) & (near_z > 0)
+    tau = np.where(valid, -near_z / np.where(valid, d[2], -1.0), 0.0)
+    hit = [near0[:, i:i + 1] + u * o_x[:, i:i + 1] + v * o_y[:, i:i + 1] + tau * d[i]
+           for i in range(2)]
+    return d, valid, hit
+
+
 def _sample_pixels(waves, light, t0, t1, pixels: _Pixels, spatial, temporal, rng, budget):
     """Mean hit rate of each pixel over spatial^2 stratified samples.  The per-sample
     geometry runs component by component on (P, S) arrays, which numpy streams far
@@ -233,27 +275,27 @@ def _sample_pixels(waves, light, t0, t1, pixels: _Pixels, spatial, temporal, rng
     out = np.zeros(len(local))
     for part, u, v, s in _jitter(len(local), spatial, temporal, rng, budget, len(waves)):
         u, v = u - 0.5, v - 0.5
-        near0, d0, o_x, o_y, d_x, d_y = (a[part] for a in frame)
-        near_z = near0[:, 2:3] + u * o_x[:, 2:3] + v * o_y[:, 2:3]
-        d = [d0[:, i:i + 1] + u * d_x[:, i:i + 1] + v * d_y[:, i:i + 1] for i in range(3)]
-        valid = (d[2] < 0) & (near_z > 0)
-        tau = np.where(valid, -near_z / np.where(valid, d[2], -1.0), 0.0)
-        hit = [near0[:, i:i + 1] + u * o_x[:, i:i + 1] + v * o_y[:, i:i + 1] + tau * d[i]
-               for i in range(2)]
-        offset = np.stack([hit[0] - origin[part, :1], hit[1] - origin[part, 1:],
-                           (t1 - t0) * (s - 1.0)], axis=-1).reshape(-1, 3)
+        chunk = [a[part] for a in frame]
         # one 2-D product each (a stacked matmul runs far slower than BLAS)
         if local[part].all():
-            phase = (offset.astype(np.float32) @ kt32).reshape(*s.shape, -1)
+            d, valid, off = _centre_offsets(*chunk, u, v)
+            offset = np.stack([off[0], off[1], ((t1 - t0) * (s - 1.0)).astype(np.float32)],
+                              axis=-1).reshape(-1, 3)
+            phase = (offset @ kt32).reshape(*s.shape, -1)
             phase += base32[part, None]
-        else:  # in cycles, reduced to [-1/2, 1/2] in float64
+            hit = None if light.kind == "SUN" else [origin[part, i:i + 1] + off[i]
+                                                    for i in range(2)]
+        else:  # in float64 about the origin, the cycles reduced to [-1/2, 1/2]
+            d, valid, hit = _absolute_hits(*chunk, u, v)
+            offset = np.stack([hit[0] - origin[part, :1], hit[1] - origin[part, 1:],
+                               (t1 - t0) * (s - 1.0)], axis=-1).reshape(-1, 3)
             cycles = (offset @ kt_cycles).reshape(*s.shape, -1)
             cycles += base_cycles[part, None]
             cycles -= np.rint(cycles)
             phase = cycles.astype(np.float32)
             phase *= np.float32(TWO_PI)
-        slopes = (akt @ np.cos(phase, out=phase).reshape(s.size, len(waves)).T).astype(
-            np.float64).reshape(2, *s.shape)
+        slopes = (akt @ np.cos(phase, out=phase).reshape(s.size, len(waves)).T).reshape(
+            2, *s.shape)
         r = _mirror(d, slopes[0], slopes[1])
         out[part] = _light_hits(light, r, hit, s, valid).mean(axis=1)
     return out
