@@ -62,8 +62,8 @@ CONFIGS = {
     "full": dict(error=(320, 180), frames=8, ss=(1, 2, 4, 8), timing=(1280, 720), runs=5,
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
                  cost_counts=(8, 16, 32, 64), workers=2,
-                 ref={"calm": (64, 32, 6), "glitter": (190, 95, 16),
-                      "moving_light": (116, 58, 10), "grazing": (216, 108, 18)}),
+                 ref={"calm": (64, 32, 6), "glitter": (240, 120, 20),
+                      "moving_light": (116, 58, 10), "grazing": (250, 125, 21)}),
 }
 REF_DEFAULT = (24, None, None)
 def methods_ms(scene, cases, size, runs) -> dict:
