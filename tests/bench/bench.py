@@ -56,13 +56,14 @@ CONFIGS = {
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
                   cost_counts=(8, 32), workers=1),
     # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
-    # scene, split as tests/bench/references.py explains: measured noise 1.1, 3.2, 1.9
-    # and 2.2 % in 26 minutes of one core (13 on two).  A 2 % reference of the open sea
-    # would take 2.6x its 12 minutes.  The errors are also given with the noise removed.
+    # scene, split as tests/bench/references.py explains: measured noise 1.1, 2.8, 1.9
+    # and 2.0 % in 25 minutes of one core (13 on two).  A 2 % reference of the open sea
+    # would take 2x its 14 minutes (at 240 strata, 2.6 %, the benchmark took 25.1
+    # minutes).  The errors are also given with the noise removed.
     "full": dict(error=(320, 180), frames=8, ss=(1, 2, 4, 8), timing=(1280, 720), runs=5,
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
                  cost_counts=(8, 16, 32, 64), workers=2,
-                 ref={"calm": (64, 32, 6), "glitter": (240, 120, 20),
+                 ref={"calm": (64, 32, 6), "glitter": (220, 110, 18),
                       "moving_light": (116, 58, 10), "grazing": (250, 125, 21)}),
 }
 REF_DEFAULT = (24, None, None)

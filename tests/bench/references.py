@@ -9,7 +9,7 @@ pixels hold 84 % of its light, the 1,855 near them 15 %, the other 33,900 candid
 over its pixel count) asks for about a third and a 130th of the lit pixels' samples,
 and the moving light and the grazing sun ask for much the same.  The full
 configuration sizes each scene for a noise of about 3 % (glitter), 2 % (moving
-light, grazing) and 1 % (calm): measured 3.2, 1.9, 2.2 and 1.1 % in 26 minutes of
+light, grazing) and 1 % (calm): measured 2.8, 1.9, 2.0 and 1.1 % in 25 minutes of
 one core.
 """
 
