@@ -80,7 +80,6 @@ class GLRenderer:
         self.programs: dict = {}
         self.tables: dict = {}
         self.env = self._texture_2d(padded_atlas(BLACK), linear=True)
-        self.quad = None
 
     @property
     def device(self) -> str:
