@@ -234,10 +234,10 @@ CHECK_CASES = (("glitter", "glint_full_elliptical"), ("glitter", "point"),
                ("moving_light", "glint_full"), ("grazing", "ss_2x2x2"))
 
 
-def check(path, size=(96, 54)) -> None:
-    """The passes of ``CHECK_CASES`` at ``size``, for the tests to compare with the
-    add-on's renderer."""
-    gl = GLRenderer(*size)
+def check(path, gl: GLRenderer) -> None:
+    """The passes of ``CHECK_CASES`` at the renderer's size, for the tests to compare with
+    the add-on's renderer."""
+    size = gl.size
     out = {}
     for scene, name in CHECK_CASES:
         passes = gl.render(method_frames(SCENES[scene](), name, size))
@@ -259,13 +259,21 @@ def main(argv=None) -> int:
         print("gl_timing: moderngl is missing (pip install moderngl, or carry its wheels: "
               "README, benchmark)", file=sys.stderr)
         return 2
-    if args.check:
-        check(args.check)
-        return 0
     if min(args.size) < 1 or args.runs < 1:
         print("gl_timing: --size and --runs must be positive", file=sys.stderr)
         return 2
-    result = gpu_timing(args.size, args.runs, args.out)
+    size = (96, 54) if args.check else tuple(args.size)
+    try:
+        gl = GLRenderer(*size)
+    except Exception as error:  # moderngl raises plain Exceptions for a missing context
+        print(f"gl_timing: no OpenGL 4.3 context through EGL here ({error}); on a lent "
+              "GPU machine run tests/bench/gpu_device.sh, which installs the GL loader",
+              file=sys.stderr)
+        return 2
+    if args.check:
+        check(args.check, gl)
+        return 0
+    result = gpu_timing(args.size, args.runs, args.out, gl)
     ms = result["ms_per_frame"]
     print(f"{result['device']}: Glint {ms['glint_full_elliptical']:.3f} ms, point "
           f"{ms['point']:.3f} ms, overhead {result['overhead_vs_point']:.2f}, "

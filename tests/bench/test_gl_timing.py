@@ -79,3 +79,17 @@ def test_a_time_query_that_misses_the_work_falls_back_to_the_wall_clock():
     assert pick_clock(gpu) == "gpu"
     software = {"point": {"gpu": [0.3, 0.3], "wall": [180.0, 181.0]}, "glint": gpu["glint"]}
     assert pick_clock(software) == "wall"
+
+
+def test_no_gl_context_gets_a_message(monkeypatch, capsys):
+    """A machine without a usable EGL driver: one line saying so, no traceback."""
+    import moderngl
+
+    from tests.bench import gl_timing
+
+    def refuse(**_kwargs):
+        raise Exception("libEGL.so: cannot open shared object file")  # as moderngl does
+    monkeypatch.setattr(moderngl, "create_context", refuse)
+    assert gl_timing.main(["--runs", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "no OpenGL 4.3 context through EGL" in err and "libEGL" in err
