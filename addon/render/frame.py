@@ -35,6 +35,7 @@ SWITCHES = {
     "skip_unseen": True,     # an ocean wholly outside the view: no set-up, no draw
 }
 
+
 @dataclass
 class Frame:
     """What one draw needs, in the ocean's local frame."""
