@@ -72,6 +72,7 @@ def padded_atlas(env_map) -> np.ndarray:
 
 BLACK = environment.constant((0.0, 0.0, 0.0))
 
+
 def rebase(view, origin):
     """View matrix acting on coordinates relative to (x0, y0, 0)."""
     shift = np.eye(4)
