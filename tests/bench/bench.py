@@ -47,6 +47,7 @@ from tests.bench.methods import (
     frame_of,
     method_frames,
     supersampling,
+    write_text,
 )
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -67,6 +68,8 @@ CONFIGS = {
                       "moving_light": (116, 58, 10), "grazing": (250, 125, 21)}),
 }
 REF_DEFAULT = (24, None, None)
+
+
 def methods_ms(scene, cases, size, runs) -> dict:
     """Milliseconds of the GPU work of one frame of each case, label -> (method, env map or
     None): the method's pass count times the median of ``runs`` draws of one pass (the
@@ -513,13 +516,6 @@ def headline(summary) -> dict:
                 "speedup_at_least": m[biggest]["ms_per_frame"] / glint["ms_per_frame"],
                 "supersampling": f"none up to {biggest} reaches Glint's error"}
     return out
-
-
-def write_text(path: Path, text: str) -> None:
-    """Write a result file whole or not at all (a temporary file renamed over it)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def write_outputs(summary, strips, out_dir=RESULTS):

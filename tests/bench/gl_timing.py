@@ -39,20 +39,26 @@ from addon.core.scenes import SCENES, glitter
 from addon.core.table import load_table
 from addon.render import source
 from addon.render.frame import BLACK, padded_atlas, uniforms
-from tests.bench.methods import GLINT, OVERHEAD_METHODS, method_frames, supersampling
+from tests.bench.methods import (
+    GLINT,
+    OVERHEAD_METHODS,
+    method_frames,
+    supersampling,
+    write_text,
+)
 
 RESULTS = Path(__file__).resolve().parent / "results"
 GPU_TIMING = {"size": (1920, 1080), "waves": 64, "runs": 5, "ss": (1, 2, 4, 8)}
 OUTPUTS = ("out_glint", "out_data", "out_env", "out_water")
 
 
-def interface(stage: str, variant: str, slots: int) -> str:
-    """What ``shader.get``'s GPUShaderCreateInfo declares, in GLSL 4.3."""
+def interface(stage: str, slots: int) -> str:
+    """What ``shader.get``'s GPUShaderCreateInfo declares for the data variant (the bake's
+    four passes, which the benchmark times), in GLSL 4.3."""
     out = ["#version 430 core"]
     if not slots:
         out.append("#define WAVES_IN_TEXTURE")
-    if variant == "data":
-        out.append("#define GLINT_DATA")
+    out.append("#define GLINT_DATA")
     out.append(source.PARAMS_TYPEDEF + source.waves_typedef(slots))
     out.append("layout(std140, binding = 0) uniform GlintParamsBlock { GlintParams u_params; };")
     if slots:
@@ -61,8 +67,7 @@ def interface(stage: str, variant: str, slots: int) -> str:
     if stage == "vert":
         out.append("in vec2 pos;")
     else:
-        count = len(OUTPUTS) if variant == "data" else 1
-        out += [f"layout(location = {i}) out vec4 {OUTPUTS[i]};" for i in range(count)]
+        out += [f"layout(location = {i}) out vec4 {name};" for i, name in enumerate(OUTPUTS)]
     return "\n".join(out) + "\n"
 
 
@@ -109,9 +114,9 @@ class GLRenderer:
         key = (flags, compiled_count, slots)
         if key not in self.programs:
             prog = self.ctx.program(
-                vertex_shader=interface("vert", "data", slots)
+                vertex_shader=interface("vert", slots)
                 + source.stage_source("glint_vert.glsl", flags, wave_count),
-                fragment_shader=interface("frag", "data", slots)
+                fragment_shader=interface("frag", slots)
                 + source.stage_source("glint_frag.glsl", flags, wave_count))
             for unit, name in enumerate(("u_waves", "u_table", "u_env")):
                 if name in prog:
@@ -208,12 +213,13 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
     scene = glitter(GPU_TIMING["waves"])
     names = list(GLINT) + supersampling(GPU_TIMING["ss"])
     frames = {name: method_frames(scene, name, size) for name in names}
-    times = timed_runs(gl, {name: gl.prepare(f[0]) for name, f in frames.items()}, runs)
+    draws = {name: gl.prepare(f[0]) for name, f in frames.items()}
+    times = timed_runs(gl, draws, runs)
     clock = pick_clock(times)
     ms = {name: len(frames[name]) * float(np.median(times[name][clock])) for name in names}
     wall = {name: len(frames[name]) * float(np.median(times[name]["wall"])) for name in names}
-    paired = timed_runs(gl, {name: gl.prepare(frames[name][0])
-                             for name in ("point", *OVERHEAD_METHODS)}, 3 * runs)
+    paired = timed_runs(gl, {name: draws[name] for name in ("point", *OVERHEAD_METHODS)},
+                        3 * runs)
     point = np.asarray(paired["point"][clock])
     ratios = {name: float(np.median(np.asarray(paired[name][clock]) / point))
               for name in OVERHEAD_METHODS}
@@ -224,9 +230,7 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
                                   for name in OVERHEAD_METHODS}}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    tmp = out_dir / "gpu_timing.json.tmp"
-    tmp.write_text(json.dumps(result, indent=2))
-    tmp.replace(out_dir / "gpu_timing.json")  # never a half-written file
+    write_text(out_dir / "gpu_timing.json", json.dumps(result, indent=2))
     return result
 
 

@@ -1,7 +1,10 @@
-"""The benchmark's methods and the draws each takes: no bpy, so that the standalone GPU
-timing (``gl_timing.py``) shares them with the benchmark (``bench.py``)."""
+"""The benchmark's methods, the draws each takes, and how results are written: no bpy,
+so that the standalone GPU timing (``gl_timing.py``) shares them with the benchmark
+(``bench.py``)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 from addon.core import Settings
 from addon.render.frame import Frame, supersample_frames
@@ -31,3 +34,10 @@ def method_frames(scene, name, size, env=None):
         return [frame_of(scene, GLINT[name], size, env)]
     n, m = (int(v) for v in name[3:].split("x")[::2])  # ss_NxNxM
     return supersample_frames(frame_of(scene, Settings("OFF"), size, env), n, m)
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write a result file whole or not at all (a temporary file renamed over it)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
