@@ -227,6 +227,17 @@ def _pixels(waves, camera, ix, iy, t0, t1, phase0) -> _Pixels:
     return _Pixels(ix, iy, frame, origin, base, local).take(order)
 
 
+def _sample_rays(near0, d0, o_x, o_y, d_x, d_y, u, v, dtype):
+    """The samples' view directions (x, y, z), near points' heights and validity (the ray
+    meets the sea), from the pixels' ray frames and the offsets u, v, in ``dtype``."""
+    def col(a, i):
+        return a[:, i:i + 1].astype(dtype, copy=False)
+
+    d = [col(d0, i) + u * col(d_x, i) + v * col(d_y, i) for i in range(3)]
+    near_z = col(near0, 2) + u * col(o_x, 2) + v * col(o_y, 2)
+    return d, near_z, (d[2] < 0) & (near_z > 0)
+
+
 def _centre_offsets(near0, d0, o_x, o_y, d_x, d_y, u, v):
     """Samples (u, v: offsets from the centre, in pixels) of pixels whose every ray meets
     the sea: their directions (x, y, z), validity, and hits' offsets (x, y) from the centre
@@ -239,9 +250,7 @@ def _centre_offsets(near0, d0, o_x, o_y, d_x, d_y, u, v):
     def col(a, i):
         return a[:, i:i + 1].astype(f32)
 
-    d = [col(d0, i) + u * col(d_x, i) + v * col(d_y, i) for i in range(3)]
-    near_z = col(near0, 2) + u * col(o_x, 2) + v * col(o_y, 2)
-    valid = (d[2] < 0) & (near_z > 0)
+    d, _near_z, valid = _sample_rays(near0, d0, o_x, o_y, d_x, d_y, u, v, f32)
     # tau - tau0 = (u A + v B) / (d_z d0_z) for tau = -near_z / d_z
     a = (near0[:, 2:3] * d_x[:, 2:3] - o_x[:, 2:3] * d0[:, 2:3]).astype(f32)
     b = (near0[:, 2:3] * d_y[:, 2:3] - o_y[:, 2:3] * d0[:, 2:3]).astype(f32)
@@ -254,9 +263,7 @@ def _centre_offsets(near0, d0, o_x, o_y, d_x, d_y, u, v):
 
 def _absolute_hits(near0, d0, o_x, o_y, d_x, d_y, u, v):
     """The samples' directions, validity and hits (x, y) on the plane, in float64."""
-    near_z = near0[:, 2:3] + u * o_x[:, 2:3] + v * o_y[:, 2:3]
-    d = [d0[:, i:i + 1] + u * d_x[:, i:i + 1] + v * d_y[:, i:i + 1] for i in range(3)]
-    valid = (d[2] < 0) & (near_z > 0)
+    d, near_z, valid = _sample_rays(near0, d0, o_x, o_y, d_x, d_y, u, v, np.float64)
     tau = np.where(valid, -near_z / np.where(valid, d[2], -1.0), 0.0)
     hit = [near0[:, i:i + 1] + u * o_x[:, i:i + 1] + v * o_y[:, i:i + 1] + tau * d[i]
            for i in range(2)]
