@@ -10,7 +10,7 @@ not the light.
 Sub-pixel glints make spatial samples dominate the variance (the temporal
 integral at a fixed point is smooth), so samples are spent spatially: an
 N x N grid of strata per pixel, each stratum with its own jittered time from M
-time strata (a Latin-hypercube pairing).  Only pixels that a conservative
+time strata, every run of M strata taking each time stratum once.  Only pixels that a conservative
 coarse pass cannot rule out are sampled, and a pilot pass only decides how
 many samples each gets (never what it estimates: see :func:`reference`).
 ``replicas`` independent runs give the reference's own noise: the standard
@@ -29,6 +29,8 @@ and which decides the same hits.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
+from itertools import permutations
 
 import numpy as np
 
@@ -119,24 +121,54 @@ def candidate_pixels(waves: Waves, camera: Camera, light: Light, t0, t1, margin=
     return rays.valid & (near | ~corners_valid)
 
 
+@lru_cache(maxsize=8)
+def _permutation_table(m):
+    """Every permutation of range(m), (m!, m) float32: drawing a row index is 8x faster
+    than numpy's ``permuted`` for the short blocks the samplers use."""
+    return np.array(list(permutations(range(m))), dtype=np.float32)
+
+
+def _block_permutations(rng, count, length, m):
+    """(count, length) float32: each row's consecutive blocks of ``m`` entries an
+    independent uniform permutation of 0..m-1 (the last block cut short)."""
+    blocks = -(-length // m)
+    if m <= 8:
+        table = _permutation_table(m)
+        out = table[rng.integers(0, len(table), (count, blocks))]
+    else:
+        out = np.argsort(rng.random((count, blocks, m), dtype=np.float32), axis=-1)
+    return out.reshape(count, -1)[:, :length].astype(np.float32, copy=False)
+
+
 def _jitter(count, spatial, temporal, rng, budget, n_waves):
     """Chunks of the listed pixels' stratified samples: (chunk slice, sub-pixel offsets u, v
     in [0, 1) and shutter fractions s, each (P, S) float32).  Each pixel gets a spatial x
-    spatial grid of jittered strata; each stratum a jittered time from one of
-    ``temporal`` time strata, the strata shuffled across the pixel (a Latin-hypercube
-    pairing).  float32 places a sample to 6e-8 of a pixel and of the shutter."""
+    spatial grid of jittered strata, and each stratum a jittered time in one of
+    ``temporal`` time strata: every run of ``temporal`` strata (row-major, so mostly
+    neighbours along a row) takes the time strata in a random order of its own.
+
+    Every sample is uniform in its stratum, so the mean is unbiased.  The runs give
+    every patch of neighbours the whole shutter, which a shuffle across the pixel
+    (the Latin-hypercube pairing this replaced) did not: on the lit pixels of the
+    benchmark's scenes at 48^2 strata, the variance fell 5x on the calm sea, 2.2x
+    under the moving light, 1.2x on the grazing sun and 1.04x on the open sea, whose
+    sub-stratum glints leave it at plain Monte Carlo's rate.  A fixed pattern (time
+    stratum (x + 3y) mod 8, one random shift a pixel) did as well on the smooth scenes
+    but cost the open sea 1.1x, and finer ones ((x + 7y) mod 32) 1.8x: a periodic
+    pattern beats with the waves'.
+    float32 places a sample to 6e-8 of a pixel and of the shutter."""
     f32 = np.float32
     n_sub = spatial * spatial
     grid = (np.arange(spatial) / spatial).astype(f32)
     gx, gy = (g.reshape(-1) for g in np.meshgrid(grid, grid, indexing="xy"))
-    times = (np.arange(n_sub) % temporal).astype(f32)
     per_chunk = max(1, budget // max(1, n_sub * max(n_waves, 1)))
     for lo in range(0, count, per_chunk):
         n = min(per_chunk, count - lo)
         u = gx + rng.random((n, n_sub), dtype=f32) / f32(spatial)
         v = gy + rng.random((n, n_sub), dtype=f32) / f32(spatial)
-        strata = rng.permuted(np.broadcast_to(times, (n, n_sub)), axis=1)
-        s = (strata + rng.random((n, n_sub), dtype=f32)) / f32(temporal)
+        s = _block_permutations(rng, n, n_sub, temporal)
+        s += rng.random((n, n_sub), dtype=f32)
+        s /= f32(temporal)
         yield slice(lo, lo + per_chunk), u, v, s
 
 
@@ -275,33 +307,34 @@ def _sample_pixels(waves, light, t0, t1, pixels: _Pixels, spatial, temporal, rng
     geometry runs component by component on (P, S) arrays, which numpy streams far
     faster than (P, S, 3) ones."""
     frame, origin, base, local = pixels.frame, pixels.origin, pixels.base, pixels.local
-    kt = np.concatenate([waves.k, -waves.omega[:, None]], axis=1).T
-    kt32, base32 = kt.astype(np.float32), base.astype(np.float32)
-    kt_cycles, base_cycles = kt / TWO_PI, base / TWO_PI
+    # (N, 3) wave rows times (3, samples) offset columns: numpy's BLAS runs this
+    # orientation 5x faster than (samples, 3) @ (3, N), and the cosines and the slope
+    # sums then stream over contiguous rows.
+    kt = np.concatenate([waves.k, -waves.omega[:, None]], axis=1)
+    kt32, base32 = kt.astype(np.float32), base.T.astype(np.float32)[:, :, None]
+    kt_cycles, base_cycles = kt / TWO_PI, (base / TWO_PI).T[:, :, None]
     akt = (waves.amplitude[:, None] * waves.k).T.astype(np.float32)
     out = np.zeros(len(local))
     for part, u, v, s in _jitter(len(local), spatial, temporal, rng, budget, len(waves)):
         u, v = u - 0.5, v - 0.5
         chunk = [a[part] for a in frame]
-        # one 2-D product each (a stacked matmul runs far slower than BLAS)
         if local[part].all():
             d, valid, off = _centre_offsets(*chunk, u, v)
-            offset = np.stack([off[0], off[1], ((t1 - t0) * (s - 1.0)).astype(np.float32)],
-                              axis=-1).reshape(-1, 3)
-            phase = (offset @ kt32).reshape(*s.shape, -1)
-            phase += base32[part, None]
+            offset = np.stack([off[0], off[1], ((t1 - t0) * (s - 1.0)).astype(np.float32)])
+            phase = (kt32 @ offset.reshape(3, -1)).reshape(-1, *s.shape)
+            phase += base32[:, part]
             hit = None if light.kind == "SUN" else [origin[part, i:i + 1] + off[i]
                                                     for i in range(2)]
         else:  # in float64 about the origin, the cycles reduced to [-1/2, 1/2]
             d, valid, hit = _absolute_hits(*chunk, u, v)
             offset = np.stack([hit[0] - origin[part, :1], hit[1] - origin[part, 1:],
-                               (t1 - t0) * (s - 1.0)], axis=-1).reshape(-1, 3)
-            cycles = (offset @ kt_cycles).reshape(*s.shape, -1)
-            cycles += base_cycles[part, None]
+                               (t1 - t0) * (s - 1.0)])
+            cycles = (kt_cycles @ offset.reshape(3, -1)).reshape(-1, *s.shape)
+            cycles += base_cycles[:, part]
             cycles -= np.rint(cycles)
             phase = cycles.astype(np.float32)
             phase *= np.float32(TWO_PI)
-        slopes = (akt @ np.cos(phase, out=phase).reshape(s.size, len(waves)).T).reshape(
+        slopes = (akt @ np.cos(phase, out=phase).reshape(len(waves), s.size)).reshape(
             2, *s.shape)
         r = _mirror(d, slopes[0], slopes[1])
         out[part] = _light_hits(light, r, hit, s, valid).mean(axis=1)

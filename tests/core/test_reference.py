@@ -28,6 +28,44 @@ def test_flat_mirror_matches_the_area_fraction_of_the_mirrored_cone():
     assert abs(ref.coverage.sum() - exact.sum()) < 0.01 * exact.sum() + 0.05
 
 
+def test_moving_sun_on_a_flat_mirror_matches_the_time_averaged_area_fraction():
+    """The time strata are unbiased: a 10-degree sun sweeping 12 degrees across the
+    shutter lights each pixel for the shutter's mean of the mirrored cone's area."""
+    start, end = sun(12.0, 90.0, diameter_deg=10.0), sun(12.0, 78.0, diameter_deg=10.0)
+    light = Light("SUN", start.position, start.size, position_end=end.position)
+    cam = Camera.looking_at((0, 0, 4), (0, 30, 0), np.radians(50), 48, 27)
+    ref = reference(Waves.empty(), cam, light, 0.0, 0.04, spatial=32, temporal=8, replicas=2)
+    n, times = 48, (np.arange(32) + 0.5) / 32
+    off = (np.arange(n) + 0.5) / n
+    ox, oy = np.meshgrid(off, off)
+    py, px = np.meshgrid(np.arange(cam.height), np.arange(cam.width), indexing="ij")
+    rays = pixel_rays(cam, px[..., None, None] + ox, py[..., None, None] + oy)
+    r = reflect_dir(normalize(rays.direction), np.array([0.0, 0.0, 1.0]))
+    exact = np.mean([((np.arccos(np.clip(r @ light.at(f), -1, 1)) <= np.radians(5.0))
+                      & rays.valid).mean(axis=(-1, -2)) for f in times], axis=0)
+    assert exact.sum() > 10 and ((exact > 0.05) & (exact < 0.95)).sum() > 20
+    np.testing.assert_allclose(ref.coverage, exact, atol=0.03)
+    assert abs(ref.coverage.sum() - exact.sum()) < 0.01 * exact.sum() + 0.05
+
+
+@pytest.mark.parametrize("spatial, temporal", [(12, 8), (10, 8), (6, 16), (3, 4)])
+def test_every_run_of_strata_takes_each_time_stratum_once(spatial, temporal):
+    rng = np.random.default_rng(0)
+    (_, u, v, s), = _jitter(5, spatial, temporal, rng, 10 ** 9, 1)
+    cells = np.arange(spatial * spatial)
+    assert u.shape == v.shape == s.shape == (5, spatial ** 2)
+    np.testing.assert_array_equal(np.floor(u * spatial), np.broadcast_to(cells % spatial, u.shape))
+    np.testing.assert_array_equal(np.floor(v * spatial), np.broadcast_to(cells // spatial, v.shape))
+    strata = np.floor(s * temporal).astype(int)
+    assert ((s >= 0) & (s < 1)).all()
+    for lo in range(0, spatial * spatial, temporal):
+        run = strata[:, lo:lo + temporal]
+        assert (np.sort(run, axis=1) == np.arange(temporal)[:run.shape[1]]).all() or (
+            run.shape[1] < temporal and (np.diff(np.sort(run, axis=1), axis=1) > 0).all())
+    # and the runs' orders differ: independent draws, not one pattern repeated
+    assert len({tuple(r) for r in strata[:, :temporal]}) > 1
+
+
 def test_candidate_pass_is_conservative():
     scene = SCENES["glitter"]()
     cam = scene.camera(48, 27)
