@@ -156,26 +156,38 @@ def _jitter(count, spatial, temporal, rng, budget, n_waves):
     stratum (x + 3y) mod 8, one random shift a pixel) did as well on the smooth scenes
     but cost the open sea 1.1x, and finer ones ((x + 7y) mod 32) 1.8x: a periodic
     pattern beats with the waves'.
-    float32 places a sample to 6e-8 of a pixel and of the shutter."""
+    float32 places a sample to 6e-8 of a pixel and of the shutter.
+
+    Chunks hold about ``budget`` sample-waves: several whole pixels, or equal pieces of
+    one pixel's strata (whole runs each), so that a chunk's (N, S) phases stay in the
+    cache: on the open sea's lit pixels, one BLAS thread, 262,144 sample-waves sampled
+    8.9 / 8.3 / 7.5 M samples/s at 220 / 110 / 18 strata, against 8.2 / 7.6 / 6.5 for
+    1,000,000 and 3.3 for whole pixels of 220^2.  (rows, cols) name the chunk's pixels
+    and strata; a pixel's estimate is its chunks' sum over spatial^2."""
     f32 = np.float32
     n_sub = spatial * spatial
     grid = (np.arange(spatial) / spatial).astype(f32)
     gx, gy = (g.reshape(-1) for g in np.meshgrid(grid, grid, indexing="xy"))
     per_chunk = max(1, budget // max(1, n_sub * max(n_waves, 1)))
+    pieces = 1 if per_chunk > 1 else -(-n_sub * max(n_waves, 1) // budget)
+    piece = -(-n_sub // pieces // temporal) * temporal  # equal pieces, whole runs
     for lo in range(0, count, per_chunk):
         n = min(per_chunk, count - lo)
-        u = gx + rng.random((n, n_sub), dtype=f32) / f32(spatial)
-        v = gy + rng.random((n, n_sub), dtype=f32) / f32(spatial)
-        s = _block_permutations(rng, n, n_sub, temporal)
-        s += rng.random((n, n_sub), dtype=f32)
-        s /= f32(temporal)
-        yield slice(lo, lo + per_chunk), u, v, s
+        for c0 in range(0, n_sub, piece):
+            cols = slice(c0, min(c0 + piece, n_sub))
+            m = cols.stop - c0
+            u = gx[cols] + rng.random((n, m), dtype=f32) / f32(spatial)
+            v = gy[cols] + rng.random((n, m), dtype=f32) / f32(spatial)
+            s = _block_permutations(rng, n, m, temporal)
+            s += rng.random((n, m), dtype=f32)
+            s /= f32(temporal)
+            yield slice(lo, lo + n), cols, u, v, s
 
 
 def _jittered_samples(camera, ix, iy, spatial, temporal, rng, budget, n_waves):
     """As :func:`_jitter`, with the samples' rays (P, S) in place of their offsets."""
-    for part, u, v, s in _jitter(len(ix), spatial, temporal, rng, budget, n_waves):
-        yield part, pixel_rays(camera, ix[part, None] + u, iy[part, None] + v), s
+    for rows, cols, u, v, s in _jitter(len(ix), spatial, temporal, rng, budget, n_waves):
+        yield rows, cols, pixel_rays(camera, ix[rows, None] + u, iy[rows, None] + v), s
 
 
 def _light_hits(light, r, hit, s, valid):
@@ -307,15 +319,16 @@ def _sample_pixels(waves, light, t0, t1, pixels: _Pixels, spatial, temporal, rng
     geometry runs component by component on (P, S) arrays, which numpy streams far
     faster than (P, S, 3) ones."""
     frame, origin, base, local = pixels.frame, pixels.origin, pixels.base, pixels.local
-    # (N, 3) wave rows times (3, samples) offset columns: numpy's BLAS runs this
-    # orientation 5x faster than (samples, 3) @ (3, N), and the cosines and the slope
-    # sums then stream over contiguous rows.
+    # (N, 3) wave rows times (3, samples) offset columns, and the slope sums over
+    # contiguous rows: 1.16x faster than the (samples, 3) @ (3, N) orientation on one
+    # BLAS thread, 2.6x on two.
     kt = np.concatenate([waves.k, -waves.omega[:, None]], axis=1)
     kt32, base32 = kt.astype(np.float32), base.T.astype(np.float32)[:, :, None]
     kt_cycles, base_cycles = kt / TWO_PI, (base / TWO_PI).T[:, :, None]
     akt = (waves.amplitude[:, None] * waves.k).T.astype(np.float32)
     out = np.zeros(len(local))
-    for part, u, v, s in _jitter(len(local), spatial, temporal, rng, budget, len(waves)):
+    for part, _cols, u, v, s in _jitter(len(local), spatial, temporal, rng, budget,
+                                        len(waves)):
         u, v = u - 0.5, v - 0.5
         chunk = [a[part] for a in frame]
         if local[part].all():
@@ -337,8 +350,8 @@ def _sample_pixels(waves, light, t0, t1, pixels: _Pixels, spatial, temporal, rng
         slopes = (akt @ np.cos(phase, out=phase).reshape(len(waves), s.size)).reshape(
             2, *s.shape)
         r = _mirror(d, slopes[0], slopes[1])
-        out[part] = _light_hits(light, r, hit, s, valid).mean(axis=1)
-    return out
+        out[part] += _light_hits(light, r, hit, s, valid).sum(axis=1)
+    return out / (spatial * spatial)
 
 
 def _dilate(mask, reach):
@@ -353,7 +366,7 @@ def _dilate(mask, reach):
 
 def reference(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
               spatial=48, temporal=8, replicas=4, pilot=16, near=None, floor=None,
-              reach=2, seed=0, budget=1_000_000, prune=True) -> Reference:
+              reach=2, seed=0, budget=262_144, prune=True) -> Reference:
     """Stratified reference coverage of a frame, unbiased in every pixel.
 
     A pilot pass of ``pilot``^2 samples on every candidate pixel only decides how
@@ -428,8 +441,8 @@ def environment_reference(waves: Waves, camera: Camera, t0: float, t1: float, en
                                                   np.arange(camera.width), indexing="ij"))
     out = np.zeros((len(ix), 3))
     # as many time strata as spatial ones: every sample its own time stratum
-    for part, rays, s in _jittered_samples(camera, ix, iy, spatial, spatial * spatial, rng,
-                                           budget, len(waves)):
+    for part, _cols, rays, s in _jittered_samples(camera, ix, iy, spatial, spatial * spatial,
+                                                  rng, budget, len(waves)):
         normal = surface_normal(_pixel_slopes(waves, rays.hit[..., :2] - origin,
                                               (t1 - t0) * (s - 1.0), phase0))
         incident = normalize(rays.direction)
@@ -437,5 +450,5 @@ def environment_reference(waves: Waves, camera: Camera, t0: float, t1: float, en
         weight = reflection_fresnel(incident, r)[..., None] if fresnel else 1.0
         r = np.concatenate([r[..., :2], np.abs(r[..., 2:])], -1)
         radiance = weight * env_sample(env, r, 0.0)
-        out[part] = np.where(rays.valid[..., None], radiance, 0.0).mean(axis=1)
-    return out.reshape(camera.height, camera.width, 3)
+        out[part] += np.where(rays.valid[..., None], radiance, 0.0).sum(axis=1)
+    return (out / (spatial * spatial)).reshape(camera.height, camera.width, 3)

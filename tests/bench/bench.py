@@ -57,14 +57,14 @@ CONFIGS = {
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
                   cost_counts=(8, 32), workers=1),
     # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
-    # scene, split as tests/bench/references.py explains: measured noise 1.1, 2.8, 1.9
-    # and 2.0 % in 25 minutes of one core (13 on two).  A 2 % reference of the open sea
-    # would take 2x its 14 minutes (at 240 strata, 2.6 %, the benchmark took 25.1
-    # minutes).  The errors are also given with the noise removed.
+    # scene, split as tests/bench/references.py explains.  On frame 0 the open sea's
+    # 312 strata gave 1.8 % noise in 115 s of one core (220 gave 2.6 % in 54 s), the
+    # others 1.5 % (grazing), 1.3 % (moving light) and 0.4 % (calm) in 35, 17 and 1 s.
+    # The errors are also given with the noise removed.
     "full": dict(error=(320, 180), frames=8, ss=(1, 2, 4, 8), timing=(1280, 720), runs=5,
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
                  cost_counts=(8, 16, 32, 64), workers=2,
-                 ref={"calm": (64, 32, 6), "glitter": (220, 110, 18),
+                 ref={"calm": (64, 32, 6), "glitter": (312, 156, 26),
                       "moving_light": (116, 58, 10), "grazing": (250, 125, 21)}),
 }
 REF_DEFAULT = (24, None, None)

@@ -61,12 +61,15 @@ def compute(jobs, workers=None):
     workers = min(len(jobs), workers or os.cpu_count() or 1)
     if workers <= 1:
         return [frame_reference(job) for job in jobs]
+    # one BLAS thread a worker: the workers already fill the cores, and two threads each
+    # on two cores ran the open sea's sampler about 13 % slower in total
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     with tempfile.TemporaryDirectory() as tmp:
         procs = []
         for w in range(workers):
             mine = [[i, asdict(jobs[i])] for i in range(w, len(jobs), workers)]
             proc = subprocess.Popen([sys.executable, "-m", "tests.bench.references", tmp],
-                                    cwd=ROOT, stdin=subprocess.PIPE, text=True)
+                                    cwd=ROOT, stdin=subprocess.PIPE, text=True, env=env)
             proc.stdin.write(json.dumps(mine))
             proc.stdin.close()
             procs.append(proc)

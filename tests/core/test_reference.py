@@ -51,7 +51,7 @@ def test_moving_sun_on_a_flat_mirror_matches_the_time_averaged_area_fraction():
 @pytest.mark.parametrize("spatial, temporal", [(12, 8), (10, 8), (6, 16), (3, 4)])
 def test_every_run_of_strata_takes_each_time_stratum_once(spatial, temporal):
     rng = np.random.default_rng(0)
-    (_, u, v, s), = _jitter(5, spatial, temporal, rng, 10 ** 9, 1)
+    (_, _, u, v, s), = _jitter(5, spatial, temporal, rng, 10 ** 9, 1)
     cells = np.arange(spatial * spatial)
     assert u.shape == v.shape == s.shape == (5, spatial ** 2)
     np.testing.assert_array_equal(np.floor(u * spatial), np.broadcast_to(cells % spatial, u.shape))
@@ -115,34 +115,40 @@ def _float64_hits(scene, light, cam, pixels, spatial, temporal, seed, budget):
     the angle to its axis from an arctangent."""
     rng = np.random.default_rng(seed)
     out = np.zeros(len(pixels.ix))
-    for part, u, v, s in _jitter(len(pixels.ix), spatial, temporal, rng, budget,
-                                 len(scene.waves)):
+    for part, _cols, u, v, s in _jitter(len(pixels.ix), spatial, temporal, rng, budget,
+                                        len(scene.waves)):
         rays = pixel_rays(cam, pixels.ix[part, None] + u, pixels.iy[part, None] + v)
         t = scene.t1 + (scene.t1 - scene.t0) * (s - 1.0)
         normal = wave_normal(scene.waves, rays.hit[..., 0], rays.hit[..., 1], t)
         r = reflect_dir(normalize(rays.direction), normal)
         axis, alpha = light_cone(light, rays.hit, s)
         angle = np.arctan2(np.linalg.norm(np.cross(r, axis), axis=-1), np.sum(r * axis, -1))
-        out[part] = ((angle <= alpha) & (r[..., 2] > 0) & rays.valid).sum(axis=1)
+        out[part] += ((angle <= alpha) & (r[..., 2] > 0) & rays.valid).sum(axis=1)
     return out
 
 
-@pytest.mark.parametrize("name, light", [
-    ("glitter", None), ("moving_light", None), ("grazing", None),
-    ("glitter", Light("SUN", (0.99, 0.0, 0.12), 0.03, position_end=(0.99, 0.05, 0.1)))])
-def test_fast_sampler_matches_a_float64_evaluation_of_the_same_samples(name, light):
+@pytest.mark.parametrize("name, light, spatial, budget", [
+    ("glitter", None, 12, 400_000), ("moving_light", None, 12, 400_000),
+    ("grazing", None, 12, 400_000), ("grazing", None, 40, 16_000),
+    ("glitter", Light("SUN", (0.99, 0.0, 0.12), 0.03, position_end=(0.99, 0.05, 0.1)),
+     12, 400_000)])
+def test_fast_sampler_matches_a_float64_evaluation_of_the_same_samples(name, light, spatial,
+                                                                       budget):
     """The sampler's float32 waves about each pixel's centre, its component-wise geometry
     and its sine test for the cone decide the same hits as the plain float64 evaluation,
     on pixels of both its kinds (the phases within ``LOCAL_PHASE`` and beyond, up to the
-    horizon), for a static and a moving sun and a moving sphere."""
+    horizon), for a static and a moving sun and a moving sphere; and with a budget that
+    splits each pixel's 1,600 strata into four chunks, the last one short."""
     scene = SCENES[name]()
     light = light or scene.light
     cam = scene.camera(96, 54)
     iy, ix = np.nonzero(candidate_pixels(scene.waves, cam, light, scene.t0, scene.t1))
     pixels = _pixels(scene.waves, cam, ix, iy, scene.t0, scene.t1,
                      fold_phases(scene.waves, cam.position[:2], scene.t1))
+    if spatial > 12:
+        pixels = pixels.take(np.arange(0, len(pixels.ix), 6))
     assert pixels.local.any() and (~pixels.local).any()  # both kinds are exercised
-    spatial, seed, budget = 12, 4, 400_000
+    seed = 4
     fast = _sample_pixels(scene.waves, light, scene.t0, scene.t1, pixels, spatial, 8,
                           np.random.default_rng(seed), budget) * spatial ** 2
     plain = _float64_hits(scene, light, cam, pixels, spatial, 8, seed, budget)
@@ -155,8 +161,8 @@ def test_pilot_misses_cost_samples_not_light():
     """The open sea's glitter path is made of pixels lit so rarely that the pilot often
     sees nothing.  The reference stays unbiased: its light agrees with sampling every
     candidate pixel alike, while the old rule (a pixel the pilot saw dark stays 0,
-    ``floor=0``) loses about a quarter of it (measured: 0.45 +- 0.03 and 0.31 +- 0.01
-    against 0.40 +- 0.01)."""
+    ``floor=0``) loses about a quarter of it (measured: 0.39 +- 0.01 and 0.29 +- 0.01
+    against 0.41 +- 0.01)."""
     scene = SCENES["glitter"]()
     cam = scene.camera(64, 36)
     iy, ix = np.nonzero(candidate_pixels(scene.waves, cam, scene.light, scene.t0, scene.t1))
@@ -170,8 +176,11 @@ def test_pilot_misses_cost_samples_not_light():
     def total(ref):
         return ref.coverage.sum(), np.sqrt(np.sum(ref.stderr ** 2))
 
-    new, new_err = total(reference(scene.waves, cam, scene.light, scene.t0, scene.t1,
-                                   spatial=24, seed=3))
+    # three seeds pooled: one run's error estimate, from 4 replicas of a rare event,
+    # runs about a fifth below the spread between seeds (measured over 10 seeds)
+    news = np.array([total(reference(scene.waves, cam, scene.light, scene.t0, scene.t1,
+                                     spatial=24, seed=seed)) for seed in (3, 4, 5)])
+    new, new_err = news[:, 0].mean(), np.sqrt(np.sum(news[:, 1] ** 2)) / 3
     old, old_err = total(reference(scene.waves, cam, scene.light, scene.t0, scene.t1,
                                    spatial=24, seed=3, floor=0))
     assert abs(new - alike) < 3.0 * np.hypot(new_err, alike_err)
