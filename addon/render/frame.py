@@ -147,6 +147,16 @@ def surface_vertices(frame: Frame, origin) -> np.ndarray:
     return (quad - np.asarray(origin)).astype(np.float32)
 
 
+# Where the uniform block holds the wave count and the flags: z and w of size_count, the
+# vec4 after the two mat4s (source.PARAMS_FIELDS).
+WAVE_COUNT_SLOT, FLAGS_SLOT = 34, 35
+
+
+def block_counts(params) -> tuple[int, int]:
+    """(wave count, flags) of a uniform block made by :func:`uniforms`."""
+    return int(params[WAVE_COUNT_SLOT]), int(params[FLAGS_SLOT])
+
+
 def uniforms(frame: Frame):
     """The uniform block (float32, std140 order of ``source.PARAMS_FIELDS``), the packed
     waves, their uniform block (None past ``source.WAVE_SLOTS_MAX``) and the quad's

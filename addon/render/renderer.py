@@ -26,6 +26,7 @@ from .frame import (  # noqa: F401  (the rest re-exported: renderer.Frame and so
     GRID,
     SWITCHES,
     Frame,
+    block_counts,
     frame_key,
     grid_cell,
     in_view,
@@ -171,7 +172,7 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     if SWITCHES["skip_unseen"] and not in_view(frame):
         return
     params, packed, block, quad = cached_uniforms(frame)
-    wave_count, flags = int(params[34]), int(params[35])
+    wave_count, flags = block_counts(params)
     if (variant == "viewport" and frame.env is None and flags & FLAGS["no_glint"]
             and SWITCHES["skip_hidden"]):
         return  # the glint alone, and there is none

@@ -138,6 +138,25 @@ def test_a_culled_loop_keeps_its_count_in_the_uniform_block():
     assert "#define u_wave_count 32\n" in source.specialization(f["cull"], 32)  # point
 
 
+def test_block_counts_reads_the_slots_that_the_shader_reads():
+    """The wave count and flags come back from the std140 slots the GLSL macros read
+    (size_count.z and .w), counted from the block's declared fields."""
+    from addon.render import frame as frame_module
+    from addon.render import source
+    floats = {"mat4": 16, "vec4": 4}
+    names = [name for _, name in source.PARAMS_FIELDS]
+    offset = sum(floats[kind] for kind, _ in source.PARAMS_FIELDS[:names.index("size_count")])
+    assert "#define u_wave_count int(u_params.size_count.z)" in source.GENERIC
+    assert "#define u_flags int(u_params.size_count.w)" in source.GENERIC
+    assert (frame_module.WAVE_COUNT_SLOT, frame_module.FLAGS_SLOT) == (offset + 2, offset + 3)
+    scene = SCENES["glitter"]()
+    frame, _ = core_frame(scene, "FULL_ELLIPTICAL")
+    count, flags = frame_module.block_counts(frame_module.uniforms(frame)[0])
+    assert count == len(scene.waves)
+    assert flags & source.FLAGS["sun"] and flags & source.FLAGS["classify"]
+    assert not flags & source.FLAGS["light_moves"]
+
+
 def test_a_culled_shader_serves_every_wave_count_of_its_octave(gpu_ready):
     """A slider dragged over the wave count compiles one culled shader an octave (its
     uniform block padded to a power of two), not one a count, and a padded block draws
@@ -153,7 +172,7 @@ def test_a_culled_shader_serves_every_wave_count_of_its_octave(gpu_ready):
     for count in (29, 30, 31, 32):
         sea = dataclasses.replace(scene, waves=scene.waves.subset(np.arange(count)))
         frame, cam = core_frame(sea, "FULL_ELLIPTICAL")
-        flags = int(renderer.uniforms(frame)[0][35])
+        flags = renderer.block_counts(renderer.uniforms(frame)[0])[1]
         assert source.culls(flags)
         used.append(shader.get("data", flags, count))
         if count == 29:

@@ -50,7 +50,7 @@ def test_a_hidden_light_is_not_drawn_in_glint_only_views(gpu_ready, switches):
     import gpu
     scene = replace(SCENES["glitter"](), light=sun(-3.0, diameter_deg=1.2))
     f = frame(scene, Settings("FULL_ELLIPTICAL"))
-    assert renderer.uniforms(f)[0][35] >= renderer.FLAGS["no_glint"]
+    assert renderer.block_counts(renderer.uniforms(f)[0])[1] & renderer.FLAGS["no_glint"]
     offscreen = gpu.types.GPUOffScreen(*SIZE, format="RGBA32F")
     try:
         with offscreen.bind():

@@ -38,7 +38,7 @@ import numpy as np
 from addon.core.scenes import SCENES, glitter
 from addon.core.table import load_table
 from addon.render import source
-from addon.render.frame import BLACK, padded_atlas, uniforms
+from addon.render.frame import BLACK, block_counts, padded_atlas, uniforms
 from tests.bench.methods import (
     GLINT,
     OVERHEAD_METHODS,
@@ -128,7 +128,7 @@ class GLRenderer:
         """Everything one frame's draw binds, built once (as the renderer's caches keep it
         for an unchanged frame): a callable that issues the draw."""
         params, packed, block, quad = uniforms(frame)
-        wave_count, flags = int(params[34]), int(params[35])
+        wave_count, flags = block_counts(params)
         prog = self._program(flags, wave_count, 0 if block is None else block.size // 8)
         ubo = self.ctx.buffer(params.tobytes())
         wave_ubo = None if block is None else self.ctx.buffer(block.tobytes())
