@@ -57,10 +57,11 @@ CONFIGS = {
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
                   cost_counts=(8, 32), workers=1),
     # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
-    # scene, split as tests/bench/references.py explains.  On frame 0 the open sea's
-    # 312 strata gave 1.8 % noise in 115 s of one core (220 gave 2.6 % in 54 s), the
-    # others 1.5 % (grazing), 1.3 % (moving light) and 0.4 % (calm) in 35, 17 and 1 s.
-    # The errors are also given with the noise removed.
+    # scene, split as tests/bench/references.py explains: measured noise 0.5, 1.8, 1.3
+    # and 1.6 % (calm, open sea, moving light, grazing) in 7, 950, 181 and 279 s of one
+    # core, 12 minutes on two.  The open sea's noise falls at the plain Monte-Carlo
+    # rate (its glints are smaller than a stratum): at 220 strata it read 2.6 % on
+    # frame 0.  The errors are also given with the noise removed.
     "full": dict(error=(320, 180), frames=8, ss=(1, 2, 4, 8), timing=(1280, 720), runs=5,
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
                  cost_counts=(8, 16, 32, 64), workers=2,

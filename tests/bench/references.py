@@ -8,9 +8,9 @@ pixels hold 84 % of its light, the 1,855 near them 15 %, the other 33,900 candid
 0.15 %; the optimal split (samples in proportion to the square root of a tier's light
 over its pixel count) asks for about a third and a 130th of the lit pixels' samples,
 and the moving light and the grazing sun ask for much the same.  The full
-configuration sizes each scene for a noise of about 3 % (glitter), 2 % (moving
-light, grazing) and 1 % (calm): measured 2.8, 1.9, 2.0 and 1.1 % in 25 minutes of
-one core.
+configuration sizes each scene for a noise under 2 %: measured 1.8 % (glitter),
+1.3 % (moving light), 1.6 % (grazing) and 0.5 % (calm), in 24 minutes of one core
+(12 on two).  A worker runs one BLAS thread: the workers fill the cores already.
 """
 
 from __future__ import annotations
