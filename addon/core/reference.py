@@ -10,9 +10,10 @@ not the light.
 Sub-pixel glints make spatial samples dominate the variance (the temporal
 integral at a fixed point is smooth), so samples are spent spatially: an
 N x N grid of strata per pixel, each stratum with its own jittered time from M
-time strata, every run of M strata taking each time stratum once.  Only pixels that a conservative
-coarse pass cannot rule out are sampled, and a pilot pass only decides how
-many samples each gets (never what it estimates: see :func:`reference`).
+time strata, every run of M strata taking each time stratum once.  Only pixels
+that a conservative coarse pass cannot rule out are sampled, and a pilot pass
+only decides how many samples each gets (never what it estimates: see
+:func:`reference`).
 ``replicas`` independent runs give the reference's own noise: the standard
 error of their mean.
 
@@ -141,7 +142,7 @@ def _block_permutations(rng, count, length, m):
 
 
 def _jitter(count, spatial, temporal, rng, budget, n_waves):
-    """Chunks of the listed pixels' stratified samples: (chunk slice, sub-pixel offsets u, v
+    """Chunks of the listed pixels' stratified samples: (rows, cols, sub-pixel offsets u, v
     in [0, 1) and shutter fractions s, each (P, S) float32).  Each pixel gets a spatial x
     spatial grid of jittered strata, and each stratum a jittered time in one of
     ``temporal`` time strata: every run of ``temporal`` strata (row-major, so mostly

@@ -50,6 +50,8 @@ def test_moving_sun_on_a_flat_mirror_matches_the_time_averaged_area_fraction():
 
 @pytest.mark.parametrize("spatial, temporal", [(12, 8), (10, 8), (6, 16), (3, 4)])
 def test_every_run_of_strata_takes_each_time_stratum_once(spatial, temporal):
+    """Each sample lies in its own spatial stratum, and each run of ``temporal`` strata
+    (the last one cut short) holds distinct time strata, all of them if it is whole."""
     rng = np.random.default_rng(0)
     (_, _, u, v, s), = _jitter(5, spatial, temporal, rng, 10 ** 9, 1)
     cells = np.arange(spatial * spatial)
@@ -59,9 +61,11 @@ def test_every_run_of_strata_takes_each_time_stratum_once(spatial, temporal):
     strata = np.floor(s * temporal).astype(int)
     assert ((s >= 0) & (s < 1)).all()
     for lo in range(0, spatial * spatial, temporal):
-        run = strata[:, lo:lo + temporal]
-        assert (np.sort(run, axis=1) == np.arange(temporal)[:run.shape[1]]).all() or (
-            run.shape[1] < temporal and (np.diff(np.sort(run, axis=1), axis=1) > 0).all())
+        run = np.sort(strata[:, lo:lo + temporal], axis=1)
+        if run.shape[1] == temporal:
+            assert (run == np.arange(temporal)).all()
+        else:
+            assert (np.diff(run, axis=1) > 0).all()
     # and the runs' orders differ: independent draws, not one pattern repeated
     assert len({tuple(r) for r in strata[:, :temporal]}) > 1
 
@@ -138,7 +142,7 @@ def test_fast_sampler_matches_a_float64_evaluation_of_the_same_samples(name, lig
     and its sine test for the cone decide the same hits as the plain float64 evaluation,
     on pixels of both its kinds (the phases within ``LOCAL_PHASE`` and beyond, up to the
     horizon), for a static and a moving sun and a moving sphere; and with a budget that
-    splits each pixel's 1,600 strata into four chunks, the last one short."""
+    splits each pixel's 1,600 strata into three chunks (536, 536, 528)."""
     scene = SCENES[name]()
     light = light or scene.light
     cam = scene.camera(96, 54)
