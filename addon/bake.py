@@ -6,8 +6,10 @@ farm can split a range into chunks): its interval, light positions and camera
 come from that frame alone.
 
 Data safety: files appear only when complete (``exr.write``); a frame whose
-file already holds the same parameter hash is skipped; a file that Glint did
-not write is never overwritten, ``--force`` or not.
+file already holds the same parameter hash (its inputs, and a digest of the
+add-on's own Python and GLSL, so that changed code never leaves a stale frame)
+is skipped; a file that Glint did not write is never overwritten, ``--force``
+or not.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import os
 import re
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import bpy
@@ -31,6 +34,7 @@ from . import world as glint_world
 from .core.geometry import Camera, pixel_rays
 from .core.method import render as numpy_render
 from .core.table import TABLE_VERSION
+from .render.source import shader_dir
 from .scene import GlintInputError
 
 DEFAULT_PATTERN = "//glint/glint_####.exr"
@@ -132,8 +136,26 @@ def frame_inputs(scene, frame_number: int):
                                     strict=True)]
 
 
+def files_digest(paths) -> str:
+    """sha256 of the files' names and contents, in the order given."""
+    digest = hashlib.sha256()
+    for path in paths:
+        digest.update(Path(path).name.encode() + b"\0")
+        digest.update(Path(path).read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+@lru_cache(maxsize=1)
+def code_digest() -> str:
+    """A digest of the code that draws a frame: the add-on's Python and its shaders.  The
+    version number alone would keep a frame baked by older code "up to date" after an
+    update that did not bump it (or after editing a development checkout)."""
+    package = Path(__file__).resolve().parent
+    return files_digest(sorted(package.rglob("*.py")) + sorted(shader_dir().glob("*.glsl")))
+
+
 def parameter_hash(frames, backend: str, half: bool) -> str:
-    """A hash of every input that affects the image."""
+    """A hash of every input that affects the image, and of the code (``code_digest``)."""
     def plain(value):
         if isinstance(value, np.ndarray):  # a World map is megabytes: its digest stands in
             return (value.tolist() if value.size <= 4096
@@ -145,8 +167,8 @@ def parameter_hash(frames, backend: str, half: bool) -> str:
         if isinstance(value, (np.floating, np.integer)):
             return value.item()
         return value
-    payload = {"version": __version__, "table": TABLE_VERSION, "backend": backend,
-               "half": half, "frames": [plain(f) for f in frames]}
+    payload = {"version": __version__, "code": code_digest(), "table": TABLE_VERSION,
+               "backend": backend, "half": half, "frames": [plain(f) for f in frames]}
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 

@@ -73,6 +73,26 @@ def test_rerun_skips_force_redoes_and_changes_rewrite(blend, tmp_path):
         assert cut.returncode == 0 and says in cut.stdout, (cells, cut.stdout)  # in the hash
 
 
+def test_the_hash_covers_the_code_so_an_update_never_leaves_a_stale_frame(tmp_path,
+                                                                         monkeypatch):
+    """A frame baked by other code is not up to date, even at the same version: the
+    parameter hash holds a digest of the add-on's Python and GLSL."""
+    import shutil
+
+    from addon import bake
+    shaders = tmp_path / "shaders"
+    shutil.copytree(bake.shader_dir(), shaders)
+    monkeypatch.setattr(bake, "shader_dir", lambda: shaders)
+    before = bake.code_digest.__wrapped__()
+    assert before == bake.code_digest()  # the cached one reads the same files
+    lib = shaders / "method_lib.glsl"
+    lib.write_text(lib.read_text().replace("#define FAINT 1e-5", "#define FAINT 2e-5"))
+    assert bake.code_digest.__wrapped__() != before
+    base = bake.parameter_hash([], "gpu", False)
+    monkeypatch.setattr(bake, "code_digest", lambda: "other code")
+    assert bake.parameter_hash([], "gpu", False) != base
+
+
 def test_a_file_glint_did_not_write_is_never_overwritten(blend, tmp_path):
     victim = tmp_path / "v_0001.exr"
     victim.write_bytes(b"precious")
