@@ -56,6 +56,7 @@ class Frame:
     water_color: tuple = (0.0, 0.0, 0.0)    # the body's albedo
     display: str = "GLINT"                  # viewport variant: COMBINED or GLINT
 
+
 def padded_atlas(env_map) -> np.ndarray:
     """The map's atlas as the GPU samples it (``env_lib.glsl``): every level framed by one
     wrap column on each side, so that the sampler's own bilinear filter wraps in u."""
@@ -228,6 +229,7 @@ def frame_key(frame: Frame) -> tuple:
             frame.display, SWITCHES["static"], SWITCHES["specialize"],
             None if env is None else (env.levels, env.sigma0, env.yaw,
                                       tuple(env.irradiance)))
+
 
 def jitter_projection(projection, dx, dy, width, height):
     """The projection with the image shifted by (dx, dy) pixels."""

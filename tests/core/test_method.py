@@ -178,7 +178,7 @@ def test_method_against_converged_reference(name):
               for label, st in VARIANTS.items()}
     print(f"\n{name}: reference noise {ref.noise:.3f}, "
           + ", ".join(f"{k} {v:.3f}" for k, v in errors.items()))
-    assert ref.noise < 0.07  # measured 0.009, 0.055, 0.028
+    assert ref.noise < 0.07  # measured 0.005, 0.056, 0.017
     assert errors["full_elliptical"] * 5 <= errors["point"]
     assert errors["full_elliptical"] < errors["paper"]
     assert errors["full_elliptical"] <= 1.02 * errors["uncut"]  # the cells never cost
