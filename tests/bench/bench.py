@@ -40,7 +40,7 @@ from addon.core.scenes import SCENES, sky_map
 from addon.preview import side_by_side, tone_map, write_png
 from addon.render import renderer
 from addon.render.context import ensure_gpu
-from tests.bench import references
+from tests.bench import ir_profile, references
 from tests.bench.methods import (
     GLINT,
     OVERHEAD_METHODS,
@@ -370,6 +370,7 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
     methods = list(GLINT) + supersampling(cfg["ss"])
     summary = {"config": config_name, "device": device, "error_size": cfg["error"],
                "timing_size": cfg["timing"], "frames": cfg["frames"], "scenes": {},
+               "instruction_profile": instruction_profile(out_dir),
                "gpu_device_timing": gpu_timing_text(out_dir) or (
                    "no GPU was lent to this task: no GPU timing was possible (the prepared "
                    "script: python -m tests.bench.gl_timing)")}
@@ -471,6 +472,12 @@ def gpu_timing_text(out_dir=RESULTS) -> str | None:
             f"waves, open sea): Glint {ms['glint_full_elliptical']:.2f} ms, point "
             f"{ms['point']:.2f} ms (overhead {t['overhead_vs_point']:.2f}), 4x4x4 "
             f"{ms['ss_4x4x4']:.1f} ms, 8x8x8 {ms['ss_8x8x8']:.1f} ms")
+
+
+def instruction_profile(out_dir=RESULTS) -> dict | None:
+    """``ir_profile.json`` beside the results (``make bench-profile``), or None."""
+    path = Path(out_dir) / "ir_profile.json"
+    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def hdr_flip(test, ref):
@@ -649,6 +656,14 @@ def report(summary) -> str:
             f"{name} {f:.1f}x and {w:.1f}x" for name, (f, w) in ratios.items())
             + ". With many waves the overhead tends to the second ratio, with few to the "
             "first."]
+    profile = summary.get("instruction_profile")
+    if profile:
+        lines += ["", "Where Glint's extra work goes, counted (`make bench-profile`, "
+                  "tests/bench/ir_profile.py): the fragment shader's executed instructions "
+                  f"in one {profile['size'][0]}x{profile['size'][1]} draw under callgrind "
+                  "on llvmpipe, the same in every run; each piece's share of Glint's "
+                  "instructions over point sampling's, from the method without it:", "",
+                  *ir_profile.table(profile)]
     sources = {s: e["error_sources"] for s, e in summary["scenes"].items()
                if "error_sources" in e}
     if sources:
