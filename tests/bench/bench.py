@@ -661,7 +661,7 @@ def report(summary) -> str:
         lines += ["", "Where Glint's extra work goes, counted (`make bench-profile`, "
                   "tests/bench/ir_profile.py): the fragment shader's executed instructions "
                   f"in one {profile['size'][0]}x{profile['size'][1]} draw under callgrind "
-                  "on llvmpipe, the same in every run; each piece's share of Glint's "
+                  "on llvmpipe, repeating to a millionth; each piece's share of Glint's "
                   "instructions over point sampling's, from the method without it:", "",
                   *ir_profile.table(profile)]
     sources = {s: e["error_sources"] for s, e in summary["scenes"].items()

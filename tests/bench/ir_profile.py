@@ -4,13 +4,15 @@ fragment shader executes in one draw, under valgrind's callgrind on llvmpipe.
     python -m tests.bench.ir_profile [--scenes calm,glitter] [--size W H] [--out DIR]
 
 Timing probes on this 2-core VM scatter by 0.1 or more in the ratio to point sampling, from
-run to run, which hides any one piece of the method.  An instruction count is the same in
-every run.  A count is not a time (a division or a texel fetch costs more than an add), but
-a piece's share of the count says what taking it out could save.
+run to run, which hides any one piece of the method.  An instruction count repeats to a
+millionth (calm, point sampling: 354,854,230 to 354,854,801 in three runs).  A count is not
+a time (a division or a texel fetch costs more than an add), but a piece's share of the
+count says what taking it out could save.
 
 Each stage below is drawn once at ``--size`` (default the benchmark's 1280x720), in a fresh
-process under callgrind.  The count is the sum over the JIT-compiled code, which is the
-fragment shader; the set-up, the compiler and Python are left out.  The stages are:
+process under callgrind.  The count is the sum over the JIT-compiled code, nearly all of it
+the fragment shader (the vertex shader runs for four vertices); the set-up, the compiler
+and Python are left out.  The stages are:
 
 - the methods point sampling, the circular paper method (``glint_full``, no cells),
   ``glint_uncut`` (elliptical lobe and footprint) and Glint (its cells too);
