@@ -61,8 +61,7 @@ void lobe_taps(mat2 cov, out float n, out float sigma, out float spacing, out ve
 
 float reflection_fresnel(vec3 incident, vec3 reflected)
 {
-  float cos_2i = -dot(incident, reflected);
-  return fresnel_schlick(sqrt(clamp(0.5 * (1.0 + cos_2i), 0.0, 1.0)));
+  return fresnel_schlick(min(0.5 * length(reflected - incident), 1.0)); /* no cancellation */
 }
 
 vec3 env_lobe(vec3 mean, vec3 e1, vec3 e2, mat2 cov, vec3 incident, bool fresnel)

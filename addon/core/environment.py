@@ -226,11 +226,14 @@ def lobe_taps(env: EnvMap, cov):
 
 
 def reflection_fresnel(incident, reflected):
-    """Schlick's Fresnel of the facet that mirrors ``incident`` into ``reflected``: the
-    angle between -v and r is twice the angle of incidence."""
+    """Schlick's Fresnel of the facet that mirrors unit ``incident`` into unit
+    ``reflected``: r - v = -2 (v . n) n, so the cosine of incidence is |r - v| / 2.
+    (Half the angle between -v and r, sqrt((1 - v . r) / 2), is the same number but
+    cancels at grazing incidence, where r nears v: 4e-8 off in the factor at v . n = 0,
+    found by hypothesis in tests/core/test_method.py.)"""
     from .method import fresnel_schlick  # method imports this module: import late
-    cos_2i = -np.sum(incident * reflected, axis=-1)
-    return fresnel_schlick(np.sqrt(np.clip(0.5 * (1.0 + cos_2i), 0.0, 1.0)))
+    half = 0.5 * np.linalg.norm(np.asarray(reflected) - np.asarray(incident), axis=-1)
+    return fresnel_schlick(np.minimum(half, 1.0))
 
 
 def env_lobe(env: EnvMap, mean, e1, e2, cov, incident=None):

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from addon.core import Camera, Light, Settings, Waves, reference, relative_l2, render
@@ -108,6 +108,7 @@ def test_glint_is_coverage_times_fresnel_times_radiance():
 
 @given(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0), st.floats(-0.99, -0.01),
        st.floats(-3.0, 3.0), st.floats(-3.0, 3.0))
+@example(1.0, 0.5, -0.6875, -0.6875, 0.0)  # v . n = 0: the half-angle form cancelled here
 def test_a_facets_fresnel_is_that_of_the_reflection_it_makes(vx, vy, vz, sx, sy):
     """Front- or back-facing, a facet's Fresnel factor is the one its reflection's
     half-angle gives (the angle between -v and r is twice the angle of incidence), the
