@@ -6,7 +6,7 @@
  *
  * Per wave, in the loop's order (increasing wavenumber when waves are culled),
  * renderer.pack_waves gives two rows:
- *   wave: (k.x, k.y, amplitude, phase0)     turn: (cos d, sin d, omega, |k|)
+ *   wave: (k.x, k.y, amplitude, phase0)     turn: (tan(d / 2), 0, omega, |k|)
  * from the uniform block u_wavebuf (or, past shader.WAVE_SLOTS_MAX waves, rows 0
  * and 1 of the texture u_waves, WAVES_IN_TEXTURE).  d = omega (t_b - t_a) is the
  * phase a wave advances over the shutter: the start's cosine is the end's turned
@@ -99,10 +99,12 @@ mat2 wave_suffix(int i)
   return mat2(s.x, s.y, s.y, s.z);
 }
 
-/* cos(phase + d) from cos and sin of phase and the wave's turn (cos d, sin d). */
+/* cos(phase + d) from cos and sin of phase and the wave's turn t = tan(d / 2):
+ * cos d = (1 - t^2) / (1 + t^2), sin d = 2 t / (1 + t^2) (one float read, not two). */
 float wave_turn(float cos_phase, float sin_phase, vec4 turn)
 {
-  return cos_phase * turn.x - sin_phase * turn.y;
+  float t = turn.x, t2 = t * t;
+  return (cos_phase * (1.0 - t2) - 2.0 * t * sin_phase) / (1.0 + t2);
 }
 
 float local_phase(vec2 k, float omega, float phase0, vec2 xy, float t)

@@ -83,16 +83,24 @@ def rebase(view, origin):
 
 def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
     """(3, N, 4) float32 rows, in the loop's order: (k.x, k.y, a, phase0), the turn
-    (cos d, sin d, omega, |k|) with d = omega ``turn_time`` the phase the wave advances
-    from the shutter's start to its end, and the suffix covariance (xx, xy, yy, 0)."""
+    (tan(d / 2), 0, omega, |k|) with d = omega ``turn_time`` the phase the wave advances
+    from the shutter's start to its end, and the suffix covariance (xx, xy, yy, 0).
+
+    The turn is one number, not (cos d, sin d): the GLSL rotates by it rationally
+    (``wave_turn``), and a culled wave loop reads each float of a wave lane by lane on
+    llvmpipe (``tests/bench/ir_profile.py``: the turn's two reads were 134 M of the open
+    sea's 1,138 M instructions in the circular method).  d is reduced to [-pi, pi] in
+    float64 first, and the half-angle tangent held below 1e18, whose square float32
+    still holds (at d = pi it gives cos d = -1 and sin d = 2e-18)."""
     n = max(len(waves), 1)
     packed = np.zeros((3, n, 4), np.float32)
     if len(waves):
-        turn = waves.omega * float(turn_time)  # float64: the GPU only rotates by it
+        turn = np.remainder(waves.omega * float(turn_time) + np.pi, 2.0 * np.pi) - np.pi
+        half = np.clip(np.tan(0.5 * turn), -1e18, 1e18)
         packed[0, :, :2] = waves.k
         packed[0, :, 2] = waves.amplitude
         packed[0, :, 3] = fold_phases(waves, origin, t_ref)
-        packed[1] = np.stack([np.cos(turn), np.sin(turn), waves.omega, waves.wavenumber], -1)
+        packed[1] = np.stack([half, np.zeros_like(half), waves.omega, waves.wavenumber], -1)
         packed[2, :, :3] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
     return packed
 

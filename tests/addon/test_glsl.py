@@ -157,6 +157,28 @@ def test_block_counts_reads_the_slots_that_the_shader_reads():
     assert not flags & source.FLAGS["light_moves"]
 
 
+def test_the_packed_turn_gives_the_shutters_start():
+    """The turn row's one number, t = tan(d / 2), rotates a wave's phase by d as
+    waves_lib.glsl's wave_turn does it in float32: cos(phase + d) to 1e-6 for phase
+    advances of several turns, d = pi (where t is held finite) and d = 0 included."""
+    from addon.core.waves import Waves
+    from addon.render.frame import pack_waves
+    waves = Waves.from_lists(np.full(9, 0.1), np.linspace(0.05, 80.0, 9), np.zeros(9))
+    shutter = np.concatenate([[0.0, np.pi, 3.0 * np.pi, -np.pi], np.linspace(0.1, 40.0, 5)])
+    for d in shutter:
+        turn_time = d / waves.omega[0]
+        t = pack_waves(waves, (0.0, 0.0), 0.0, turn_time)[1, :, 0]
+        assert np.all(np.isfinite(t)) and np.all(np.abs(t) <= 1e18)
+        advance = waves.omega * turn_time
+        for phase in np.linspace(-3.0, 3.0, 7, dtype=np.float32):
+            c, s = np.cos(phase), np.sin(phase)
+            t2 = t * t
+            turned = (c * (1.0 - t2) - 2.0 * t * s) / (1.0 + t2)  # wave_turn, float32
+            assert turned.dtype == np.float32
+            np.testing.assert_allclose(turned, np.cos(phase + advance), atol=1e-6,
+                                       err_msg=f"d = {d}")
+
+
 def test_a_culled_shader_serves_every_wave_count_of_its_octave(gpu_ready):
     """A slider dragged over the wave count compiles one culled shader an octave (its
     uniform block padded to a power of two), not one a count, and a padded block draws
