@@ -228,8 +228,8 @@ def lobe_taps(env: EnvMap, cov):
 def reflection_fresnel(incident, reflected):
     """Schlick's Fresnel of the facet that mirrors unit ``incident`` into unit
     ``reflected``: r - v = -2 (v . n) n, so the cosine of incidence is |r - v| / 2.
-    (Half the angle between -v and r, sqrt((1 - v . r) / 2), is the same number but
-    cancels at grazing incidence, where r nears v: 4e-8 off in the factor at v . n = 0,
+    (The cosine of half the angle between -v and r, sqrt((1 - v . r) / 2), is the same
+    number but cancels at grazing incidence, where r nears v: 4e-8 off in the factor at v . n = 0,
     found by hypothesis in tests/core/test_method.py.)"""
     from .method import fresnel_schlick  # method imports this module: import late
     half = 0.5 * np.linalg.norm(np.asarray(reflected) - np.asarray(incident), axis=-1)

@@ -90,8 +90,8 @@ def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
     (``wave_turn``), and a culled wave loop reads each float of a wave lane by lane on
     llvmpipe (``tests/bench/ir_profile.py``: the turn's two reads were 134 M of the open
     sea's 1,138 M instructions in the circular method).  d is reduced to [-pi, pi] in
-    float64 first, and the half-angle tangent held below 1e18, whose square float32
-    still holds (at d = pi it gives cos d = -1 and sin d = 2e-18)."""
+    float64 first, and the half-angle tangent held within 1e18, whose square float32
+    still holds (at |t| = 1e18, near d = pi, it gives cos d = -1 and sin d = 2e-18)."""
     n = max(len(waves), 1)
     packed = np.zeros((3, n, 4), np.float32)
     if len(waves):
