@@ -44,13 +44,13 @@ from tests.bench import ir_profile, references
 from tests.bench.methods import (
     GLINT,
     OVERHEAD_METHODS,
+    RESULTS,
     frame_of,
     method_frames,
     supersampling,
     write_text,
 )
 
-RESULTS = Path(__file__).resolve().parent / "results"
 CONFIGS = {
     "quick": dict(error=(96, 54), frames=3, ss=(1, 2, 4), timing=(320, 180),
                   ref=dict.fromkeys(SCENES, (48, 24, 6)),

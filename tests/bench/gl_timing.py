@@ -42,12 +42,12 @@ from addon.render.frame import BLACK, block_counts, padded_atlas, uniforms
 from tests.bench.methods import (
     GLINT,
     OVERHEAD_METHODS,
+    RESULTS,
     method_frames,
     supersampling,
     write_text,
 )
 
-RESULTS = Path(__file__).resolve().parent / "results"
 GPU_TIMING = {"size": (1920, 1080), "waves": 64, "runs": 5, "ss": (1, 2, 4, 8)}
 OUTPUTS = ("out_glint", "out_data", "out_env", "out_water")
 

@@ -41,10 +41,9 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 
-from tests.bench.methods import write_text
+from tests.bench.methods import RESULTS, write_text
+from tests.bench.references import ROOT
 
-RESULTS = Path(__file__).resolve().parent / "results"
-ROOT = Path(__file__).resolve().parents[2]
 SCENE_NAMES = ("calm", "glitter", "moving_light", "grazing")
 M = "method_lib.glsl"
 

@@ -9,6 +9,7 @@ from pathlib import Path
 from addon.core import Settings
 from addon.render.frame import Frame, supersample_frames
 
+RESULTS = Path(__file__).resolve().parent / "results"  # the benchmark's default output folder
 GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
          "glint_uncut": Settings("FULL_ELLIPTICAL", refine=1),
          "glint_fine": Settings("FULL_ELLIPTICAL", refine=8),
