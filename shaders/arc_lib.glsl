@@ -57,18 +57,20 @@ float interval_overlap(float len, float centre, float half_width)
   return total;
 }
 
+/* No early return for a zero arc: a select at the end, so that the arc's light frame,
+ * computed first on every path, is the one arc_coordinates uses after it (the compiler
+ * merges the two; llvmpipe runs both sides of a branch anyway). */
 float arc_fraction(vec3 r0, vec3 axis, float theta, vec3 light, float alpha)
 {
-  if (!(theta > ZERO_ARC)) {
-    return dot(r0, light) >= cos(alpha) ? 1.0 : 0.0;
-  }
   float phi_l, d;
   arc_light_frame(r0, axis, light, phi_l, d);
   float beta = cone_half_width(d, alpha);
   float turns = floor(theta / (2.0 * M_PI));
   float rest = theta - turns * 2.0 * M_PI;
   float covered = turns * min(2.0 * beta, 2.0 * M_PI) + interval_overlap(rest, phi_l, beta);
-  return min(covered / theta, 1.0); /* rounding of a light covering the arc: 1 + 1 ulp */
+  float point = dot(r0, light) >= cos(alpha) ? 1.0 : 0.0;
+  /* min: rounding of a light covering the arc gives 1 + 1 ulp */
+  return theta > ZERO_ARC ? min(covered / max(theta, ZERO_ARC), 1.0) : point;
 }
 
 vec3 arc_foot(vec3 r0, vec3 axis, vec3 light)

@@ -246,7 +246,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
   vec2 axis = vec2(0.0);
   int passes = 1, q = 0;
   do {
-    PixelRay cell = pixel_rays(pixel + cell_offset(float(q - 1), n) * axis);
+    PixelRay cell = pixel_ray(pixel + cell_offset(float(q - 1), n) * axis, ray.dpdx, ray.dpdy);
     cell_footprint(cell.dpdx, cell.dpdy, axis, n);
     vec3 shade = shade_cell(cell, cell_lobe);
     if (q == 0) {

@@ -56,6 +56,20 @@ vec3 hit_footprint(vec3 origin, vec3 direction, vec3 d_origin, vec3 d_direction,
   return q - (q.z / dz) * direction;
 }
 
+/* geometry.pixel_ray: the ray and its hit alone, no footprint (a cell's, which takes its
+ * pixel's: 2 unprojections, not 6). */
+PixelRay pixel_ray(vec2 pixel, vec3 dpdx, vec3 dpdy)
+{
+  vec2 ndc = pixel * (2.0 / u_size) - 1.0;
+  PixelRay ray;
+  ray.origin = unproject(ndc, -1.0);
+  ray.direction = unproject(ndc, 1.0) - ray.origin;
+  ray.hit = ray.origin + plane_hit(ray.origin, ray.direction, ray.valid) * ray.direction;
+  ray.dpdx = dpdx;
+  ray.dpdy = dpdy;
+  return ray;
+}
+
 PixelRay pixel_rays(vec2 pixel)
 {
   vec2 step_ndc = 2.0 / u_size;

@@ -151,6 +151,18 @@ def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
                      hit_footprint(near, d, o_y, d_y, tau), valid)
 
 
+def pixel_ray(camera: Camera, px, py, dpdx, dpdy) -> PixelRays:
+    """Rays through window positions (px, py) that take the footprint ``dpdx``, ``dpdy``
+    given (a pixel's, for its cells: ``method.refine_cells``) instead of their own."""
+    inv_vp = camera.inverse_view_projection
+    nx = np.asarray(px) * (2.0 / camera.width) - 1.0
+    ny = np.asarray(py) * (2.0 / camera.height) - 1.0
+    near = unproject(inv_vp, nx, ny, -1.0)
+    d = unproject(inv_vp, nx, ny, 1.0) - near
+    tau, valid = plane_hit(near, d)
+    return PixelRays(near, d, near + tau[..., None] * d, dpdx, dpdy, valid)
+
+
 def reflect_dir(incident, normal):
     """Mirror reflection of a unit incident direction about a unit normal (GLSL reflect)."""
     return incident - 2.0 * np.sum(incident * normal, axis=-1, keepdims=True) * normal

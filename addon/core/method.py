@@ -31,7 +31,16 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import arc, environment, rdf
-from .geometry import Camera, Light, light_cone, normalize, pixel_centres, pixel_rays, reflect_dir
+from .geometry import (
+    Camera,
+    Light,
+    light_cone,
+    normalize,
+    pixel_centres,
+    pixel_ray,
+    pixel_rays,
+    reflect_dir,
+)
 from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table
 from .waves import Waves, fold_phases, surface_normal
 
@@ -308,7 +317,12 @@ def refine_weight(coverage):
 def refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table, frame_time,
                  origin, coverage):
     """The pixels' coverage with the lit ones cut into ``settings.refine_cells`` cells along
-    the footprint's long axis (``rdf.refine_axis``), each shaded as a pixel of its own.
+    the footprint's long axis (``rdf.refine_axis``), each shaded as a pixel of its own
+    through its centre, with the pixel's footprint squeezed (``rdf.cell_footprint``).  A
+    cell's own footprint differs from it only by the perspective across a pixel: taking
+    the pixel's moved the error against the converged references by under 1.1 % (calm
+    0.1757 -> 0.1738, the other scenes within 0.2 %, 320x180, frames 0 and 4), and the
+    GLSL twin unprojects 2 points a cell, not 6 (2.7 % of the calm sea's instructions).
 
     Beyond the paper.  The aliasing band's Gaussian is exact only for many waves; a few
     waves near the Nyquist limit (a pixel holding part of one period) are where it fails
@@ -324,10 +338,11 @@ def refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table, fr
     axis = rdf.refine_axis(rays.dpdx[lit], rays.dpdy[lit])
     cell_settings = replace(settings, refine=1)
     total = np.zeros(len(lit))
+    footprint = rdf.cell_footprint(rays.dpdx[lit], rays.dpdy[lit], axis, n)
     for cell in range(n):
         shift = rdf.cell_offset(cell, n) * axis
-        sub = pixel_rays(camera, pixels[lit, 0] + shift[:, 0], pixels[lit, 1] + shift[:, 1])
-        sub.dpdx, sub.dpdy = rdf.cell_footprint(sub.dpdx, sub.dpdy, axis, n)
+        sub = pixel_ray(camera, pixels[lit, 0] + shift[:, 0], pixels[lit, 1] + shift[:, 1],
+                        *footprint)
         total += shade_cell(waves, sub, light, t0, t1, cell_settings, table, frame_time,
                             origin)["coverage"]
     out = coverage.copy()

@@ -111,3 +111,21 @@ def test_the_cell_count_is_validated():
     with pytest.raises(ValueError, match="between 1 and 16"):
         Settings("FULL_ELLIPTICAL", refine=0).validate()
     assert Settings("FULL").refine_cells == 1 and Settings("OFF", refine=4).refine_cells == 1
+
+
+def test_a_cells_ray_is_the_ray_through_its_centre_with_the_footprint_given():
+    """geometry.pixel_ray (a cell's ray: 2 unprojections) against pixel_rays' 6: the same
+    origin, direction, hit and validity, and the footprint passed in."""
+    from addon.core.geometry import pixel_ray, pixel_rays
+    cam = SCENES["grazing"]().camera(64, 36)
+    rng = np.random.default_rng(7)
+    px, py = rng.uniform(0, 64, 200), rng.uniform(0, 36, 200)
+    shift = rng.uniform(-0.5, 0.5, (2, 200))
+    whole = pixel_rays(cam, px, py)
+    cell = pixel_rays(cam, px + shift[0], py + shift[1])
+    ray = pixel_ray(cam, px + shift[0], py + shift[1], whole.dpdx, whole.dpdy)
+    for name in ("origin", "direction", "hit"):
+        np.testing.assert_allclose(getattr(ray, name), getattr(cell, name), rtol=1e-12,
+                                   atol=1e-12)
+    np.testing.assert_array_equal(ray.valid, cell.valid)
+    assert ray.dpdx is whole.dpdx and ray.dpdy is whole.dpdy
