@@ -33,7 +33,37 @@ SWITCHES = {
     "reuse_uniforms": True,  # an unchanged frame: no CPU set-up, no upload, re-bind only
     "skip_hidden": True,     # glint-only drawing with the light below the horizon: no draw
     "skip_unseen": True,     # an ocean wholly outside the view: no set-up, no draw
+    "early_out_on_cpu": False,  # keep the early-outs where branches are masks (DEVICE)
 }
+
+# What the drawing device does with a branch.  Mesa's llvmpipe and the other CPU
+# rasterisers run both sides of every branch under a mask, so a per-pixel early-out
+# (Settings.early_out: the unreachable-lobe and faint-lookup tests) only adds its test
+# there: counted under callgrind at 640x360, compiling them out takes 2.7 % (open sea) to
+# 4.8 % (calm sea) off a frame's instructions, and the image moves by under 1e-5 in
+# coverage.  A GPU skips a branch that no thread of a warp takes, and keeps them.  The
+# renderer sets this from the GL renderer's name (``masks_branches``).
+DEVICE = {"masks_branches": False}
+CPU_RASTERISERS = ("llvmpipe", "softpipe", "lavapipe", "swiftshader", "swrast")
+
+
+def masks_branches(renderer_name: str) -> bool:
+    """Whether a GL renderer (its GL_RENDERER string) is a CPU rasteriser."""
+    name = str(renderer_name).lower()
+    return any(cpu in name for cpu in CPU_RASTERISERS)
+
+
+def device_settings(settings: Settings) -> Settings:
+    """The settings the shader runs on this device (``early_out``): the numpy twin's, to
+    compare like with like."""
+    return replace(settings, early_out=early_out(settings))
+
+
+def early_out(settings: Settings) -> bool:
+    """Whether the shader compiles the early-outs in: as the settings ask, except on a
+    device whose branches are masks (``DEVICE``), unless ``SWITCHES`` keeps them."""
+    return settings.early_out and (not DEVICE["masks_branches"]
+                                   or SWITCHES["early_out_on_cpu"])
 
 
 @dataclass
@@ -203,7 +233,7 @@ def uniforms(frame: Frame):
         waves = waves.subset(np.argsort(waves.wavenumber, kind="stable"))
     flags |= FLAGS["cull"] * settings.cull
     flags |= FLAGS["static"] * (SWITCHES["static"] and t_a == t_b)
-    flags |= FLAGS["early_out"] * settings.early_out
+    flags |= FLAGS["early_out"] * early_out(settings)
     flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
     flags |= FLAGS["refine"] * (settings.refine_cells > 1)
     mvp = np.eye(4) if frame.extent is None else vp
@@ -235,6 +265,7 @@ def frame_key(frame: Frame) -> tuple:
             np.asarray(frame.projection).tobytes(), frame.width, frame.height,
             frame.frame_time, frame.extent, frame.displacement, frame.water_color,
             frame.display, SWITCHES["static"], SWITCHES["specialize"],
+            early_out(frame.settings),
             None if env is None else (env.levels, env.sigma0, env.yaw,
                                       tuple(env.irradiance)))
 

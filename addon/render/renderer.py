@@ -22,6 +22,7 @@ from ..core.table import load_table
 from . import shader
 from .frame import (  # noqa: F401  (the rest re-exported: renderer.Frame and so on)
     BLACK,
+    DEVICE,
     FLAGS,
     GRID,
     SWITCHES,
@@ -31,6 +32,7 @@ from .frame import (  # noqa: F401  (the rest re-exported: renderer.Frame and so
     grid_cell,
     in_view,
     jitter_projection,
+    masks_branches,
     padded_atlas,
     supersample_frames,
     surface_vertices,
@@ -156,6 +158,15 @@ def release():
 
 
 _UNIFORMS: dict = {}  # frame_key -> uniforms(), the few most recent
+_DEVICE_KNOWN = []
+
+
+def know_device():
+    """Set ``DEVICE`` from the GPU backend's renderer, once (it cannot change while
+    Blender runs)."""
+    if not _DEVICE_KNOWN:
+        DEVICE["masks_branches"] = masks_branches(gpu.platform.renderer_get())
+        _DEVICE_KNOWN.append(True)
 
 
 def cached_uniforms(frame: Frame):
@@ -171,6 +182,7 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     cleared target's zeros, which is what drawing it would leave there."""
     if SWITCHES["skip_unseen"] and not in_view(frame):
         return
+    know_device()
     params, packed, block, quad = cached_uniforms(frame)
     wave_count, flags = block_counts(params)
     if (variant == "viewport" and frame.env is None and flags & FLAGS["no_glint"]

@@ -24,6 +24,7 @@ from addon.core.geometry import pixel_centres, pixel_rays
 from addon.core.method import MODES
 from addon.core.scenes import SCENES
 from addon.render import renderer
+from addon.render.frame import device_settings
 from addon.render.source import shader_dir
 from tests.addon.conftest import make_ocean_scene
 
@@ -66,7 +67,8 @@ def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
 def test_glsl_matches_numpy(gpu_ready, name, mode):
     frame, cam = core_frame(SCENES[name](), mode)
     gpu_out = renderer.render_offscreen(frame)
-    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                     device_settings(frame.settings))
     assert_twins_agree(gpu_out, cpu_out, mode)
     assert_twins_agree(gpu_out, cpu_out, mode, "glint")
     if mode not in POINT_MODES:
@@ -85,7 +87,8 @@ def test_glsl_cuts_lit_pixels_as_numpy_does(gpu_ready, name, cells):
     frame, cam = core_frame(SCENES[name](), "FULL_ELLIPTICAL")
     frame = dataclasses.replace(frame, settings=Settings("FULL_ELLIPTICAL", refine=cells))
     gpu_out = renderer.render_offscreen(frame)
-    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                     device_settings(frame.settings))
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
     assert cpu_out["coverage"].sum() > 0.1
     if name == "grazing":  # cut pixels on the horizon: their cells past it see no sea
@@ -103,7 +106,8 @@ def test_glsl_stays_accurate_far_from_the_origin_and_late(gpu_ready):
                   target=tuple(np.add(scene.target, shift)), t1=1e6)
     frame, cam = core_frame(far, "FULL_ELLIPTICAL")
     gpu_out = renderer.render_offscreen(frame)
-    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                     device_settings(frame.settings))
     assert cpu_out["coverage"].sum() > 0.1
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
 
@@ -123,7 +127,8 @@ def test_waves_past_the_uniform_block_come_from_the_texture(gpu_ready, monkeypat
     renderer._UNIFORMS.clear()
     for what in ("coverage", "variance", "glint"):
         np.testing.assert_allclose(texture[what], block[what], rtol=0, atol=1e-6, err_msg=what)
-    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                     device_settings(frame.settings))
     assert_twins_agree(texture, cpu_out, "FULL_ELLIPTICAL")
 
 
@@ -231,8 +236,8 @@ def test_blender_scene_through_both_twins(gpu_ready, empty_file):
     assert frame.t1 == pytest.approx(240 / 24) and frame.t0 == pytest.approx(239 / 24)
     gpu_out = renderer.render_offscreen(frame)
     cam = Camera(frame.view, frame.projection, frame.width, frame.height)
-    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, frame.settings,
-                     frame.frame_time, extent=frame.extent)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                     device_settings(frame.settings), frame.frame_time, extent=frame.extent)
     assert cpu_out["coverage"].sum() > 0.5  # the camera sees the glitter path
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
     np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])

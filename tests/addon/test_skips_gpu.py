@@ -33,6 +33,7 @@ def test_each_gpu_skip_keeps_the_image(gpu_ready, switches, name, skip):
     scene = SCENES[name]()
     if skip == "static":
         scene = replace(scene, shutter=0.0)  # where it applies
+    switches["early_out_on_cpu"] = True  # compiled in even where branches are masks
     on = renderer.render_offscreen(frame(scene, Settings("FULL_ELLIPTICAL"), ENV))
     settings = Settings("FULL_ELLIPTICAL")
     if skip in ("early_out", "cull"):
@@ -44,6 +45,35 @@ def test_each_gpu_skip_keeps_the_image(gpu_ready, switches, name, skip):
     # lookups magnify it a little (a tenth of the twins' 2e-3)
     for what, tol in (("coverage", 2e-5), ("glint", 2e-5), ("env", 2e-4), ("water", 2e-4)):
         np.testing.assert_allclose(on[what], off[what], rtol=0, atol=tol, err_msg=what)
+
+
+@pytest.mark.parametrize("name, cpu", [
+    ("llvmpipe (LLVM 15.0.6, 256 bits)", True), ("softpipe", True),
+    ("SwiftShader Device (Subzero)", True), ("NVIDIA GeForce RTX 4090/PCIe/SSE2", False),
+    ("AMD Radeon RX 7900 XTX (radeonsi, navi31, LLVM 15.0.7, DRM 3.54)", False),
+    ("Mesa Intel(R) UHD Graphics 620 (KBL GT2)", False), ("Apple M2", False)])
+def test_the_early_outs_are_compiled_out_only_where_branches_are_masks(switches, name, cpu):
+    """A CPU rasteriser runs both sides of a branch, so there the early-outs only cost:
+    the frame's flags leave them out on one, unless the settings or SWITCHES say."""
+    from addon.render import frame as frame_module
+    assert frame_module.masks_branches(name) is cpu
+    saved = dict(frame_module.DEVICE)
+    try:
+        frame_module.DEVICE["masks_branches"] = frame_module.masks_branches(name)
+        f = frame(SCENES["calm"](), Settings("FULL_ELLIPTICAL"))
+        off = frame(SCENES["calm"](), Settings("FULL_ELLIPTICAL", early_out=False))
+
+        def compiled_in(fr):
+            return bool(renderer.block_counts(renderer.uniforms(fr)[0])[1]
+                        & renderer.FLAGS["early_out"])
+        assert compiled_in(f) is not cpu and not compiled_in(off)
+        key = renderer.frame_key(f)
+        switches["early_out_on_cpu"] = True
+        assert compiled_in(f) and not compiled_in(off)
+        assert renderer.frame_key(f) != key or not cpu  # the uniforms' cache sees it
+    finally:
+        frame_module.DEVICE.clear()
+        frame_module.DEVICE.update(saved)
 
 
 def test_a_hidden_light_is_not_drawn_in_glint_only_views(gpu_ready, switches):

@@ -159,6 +159,10 @@ SKIPS = {
             {"specialize": False, "static": False}, "base"),
     "hidden_light": ({"hidden_light": False}, {}, "night"),  # the sun 3 degrees down
 }
+# The early-outs are compiled out where branches are masks (frame.DEVICE: llvmpipe); to
+# measure what they cost there, the skips that switch them off compare with them kept.
+ON_SWITCHES = {name: {"early_out_on_cpu": True}
+               for name, (changes, _, _) in SKIPS.items() if "early_out" in changes}
 
 
 def skip_shots(base):
@@ -246,7 +250,7 @@ def skips_entry(base, ref, cfg) -> dict:
     size = cfg.get("skip_timing", cfg["timing"])
     cases = {"baseline": (frame_of(shots["base"], glint, size), {})}
     for name, (changes, switches, shot) in SKIPS.items():
-        cases[f"{name}:on"] = (frame_of(shots[shot], glint, size), {})
+        cases[f"{name}:on"] = (frame_of(shots[shot], glint, size), ON_SWITCHES.get(name, {}))
         cases[f"{name}:off"] = (frame_of(shots[shot], copy(glint, **changes), size),
                                 switches)
     ms = timed_draws(cases, size, max(cfg["runs"], 11))
@@ -254,7 +258,8 @@ def skips_entry(base, ref, cfg) -> dict:
     for name, (changes, switches, shot) in SKIPS.items():
         on_frame, off_frame = (frame_of(shots[shot], st, cfg["error"])
                                for st in (glint, copy(glint, **changes)))
-        on = renderer.render_offscreen(on_frame)["coverage"]
+        with renderer.switched(**ON_SWITCHES.get(name, {})):
+            on = renderer.render_offscreen(on_frame)["coverage"]
         with renderer.switched(**switches):
             off = renderer.render_offscreen(off_frame)["coverage"]
         entry = {"ms_with": ms[f"{name}:on"][0], "ms_without": ms[f"{name}:off"][0],
@@ -719,7 +724,9 @@ def report(summary) -> str:
             software = "llvmpipe" in summary["device"].lower()
             lines += ["", ("llvmpipe runs both sides of every branch under a mask, so no "
                            "per-pixel early-out can save time here (the loop's early ends "
-                           "can). Where a GPU would skip: " if software else
+                           "can), and the renderer compiles them out on a CPU rasteriser "
+                           "(`frame.DEVICE`; the early-out rows above time them kept, "
+                           "against none). Where a GPU would skip: " if software else
                            "A GPU skips a branch no thread of a warp takes: ")
                       + "the early-out's table-lookup stage fires on "
                       f"{100 * ws['lookup_pixels']:.0f} % of the sea's pixels and on every "

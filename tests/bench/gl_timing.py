@@ -38,7 +38,7 @@ import numpy as np
 from addon.core.scenes import SCENES, glitter
 from addon.core.table import load_table
 from addon.render import source
-from addon.render.frame import BLACK, block_counts, padded_atlas, uniforms
+from addon.render.frame import BLACK, DEVICE, block_counts, masks_branches, padded_atlas, uniforms
 from tests.bench.methods import (
     GLINT,
     OVERHEAD_METHODS,
@@ -82,6 +82,7 @@ class GLRenderer:
         self.size = (int(width), int(height))
         self.targets = [self.ctx.texture(self.size, 4, dtype="f4") for _ in OUTPUTS]
         self.fbo = self.ctx.framebuffer(color_attachments=self.targets)
+        DEVICE["masks_branches"] = masks_branches(self.device)  # as renderer.know_device
         self.programs: dict = {}
         self.tables: dict = {}
         self.env = self._texture_2d(padded_atlas(BLACK), linear=True)
