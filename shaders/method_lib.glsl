@@ -244,6 +244,8 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
   vec3 whole = vec3(0.0);
   float n = 1.0, total = 0.0, weight = 0.0;
   vec2 axis = vec2(0.0);
+  /* before the loop: in it, the q == 0 branch's work runs again in every cell's pass */
+  vec2 cut_axis = refine_axis(ray.dpdx, ray.dpdy);
   int passes = 1, q = 0;
   do {
     PixelRay cell = pixel_ray(pixel + cell_offset(float(q - 1), n) * axis, ray.dpdx, ray.dpdy);
@@ -256,7 +258,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
       if (weight > 0.0) {
         n = u_grid.y;
         passes = 1 + int(n);
-        axis = refine_axis(ray.dpdx, ray.dpdy);
+        axis = cut_axis;
       }
     }
     else {
