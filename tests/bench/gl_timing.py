@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -69,6 +70,20 @@ def interface(stage: str, slots: int) -> str:
     else:
         out += [f"layout(location = {i}) out vec4 {name};" for i, name in enumerate(OUTPUTS)]
     return "\n".join(out) + "\n"
+
+
+def isolated(code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` in a process of its own with bpy, gpu and mathutils blocked, as on the
+    lent machine.  The tests make their standalone contexts this way: a moderngl context
+    made current in a process that has Blender's GPU module up leaves that module drawing
+    with another context's objects (the add-on's environment twin tests failed after
+    one, with env differences up to 0.95)."""
+    blocked = ("import sys\n"
+               "for name in ('bpy', 'gpu', 'mathutils', 'gpu_extras'):\n"
+               "    sys.modules[name] = None\n")
+    root = Path(__file__).resolve().parents[2]
+    return subprocess.run([sys.executable, "-c", blocked + code], cwd=root,
+                          capture_output=True, text=True, timeout=300, check=False)
 
 
 class GLRenderer:

@@ -2,8 +2,6 @@
 same passes on llvmpipe, and a timing the report shows only for a real GPU."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +22,8 @@ def test_the_standalone_draws_match_the_renderer(tmp_path):
     from tests.bench import gl_timing
     from tests.bench.methods import method_frames
     path = tmp_path / "check.npz"
-    code = ("import sys\n"
-            "for name in ('bpy', 'gpu', 'mathutils', 'gpu_extras'): sys.modules[name] = None\n"
-            "from tests.bench import gl_timing\n"
-            f"sys.exit(gl_timing.main(['--check', {str(path)!r}]))\n")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                         text=True, timeout=300, check=False)
+    out = gl_timing.isolated("from tests.bench import gl_timing\n"
+                     f"sys.exit(gl_timing.main(['--check', {str(path)!r}]))\n")
     assert out.returncode == 0, out.stderr[-2000:]
     ensure_gpu()
     with np.load(path) as standalone:
@@ -48,7 +42,11 @@ def test_the_prepared_gpu_timing_runs_and_is_reported(tmp_path):
     out: its line is only for a real GPU)."""
     from tests.bench import bench, gl_timing
     from tests.bench.methods import GLINT
-    result = gl_timing.gpu_timing(size=(64, 36), runs=1, out_dir=tmp_path)
+    out = gl_timing.isolated("from tests.bench import gl_timing\n"
+                     "gl_timing.gpu_timing(size=(64, 36), runs=1, "
+                     f"out_dir={str(tmp_path)!r})\n")
+    assert out.returncode == 0, out.stderr[-2000:]
+    result = json.loads((tmp_path / "gpu_timing.json").read_text())
     assert result["waves"] == 64 and len(result["ms_per_frame"]) == len(GLINT) + 16
     assert all(ms > 0 for ms in result["ms_per_frame"].values())
     assert all(ms > 0 for ms in result["wall_ms_per_frame"].values())
@@ -56,8 +54,7 @@ def test_the_prepared_gpu_timing_runs_and_is_reported(tmp_path):
     assert result["overhead_paired"]["glint_full_elliptical"]["runs"] == 3
     assert result["overhead_vs_point"] == result["overhead_paired"][
         "glint_full_elliptical"]["median"]
-    saved = json.loads((tmp_path / "gpu_timing.json").read_text())
-    assert saved["ms_per_frame"] == result["ms_per_frame"]
+    saved = dict(result)
     assert not list(tmp_path.glob("*.tmp"))
     assert bench.gpu_timing_text(tmp_path) is None  # llvmpipe: not a GPU timing
     saved["device"] = "NVIDIA H100 80GB HBM3"

@@ -27,28 +27,37 @@ def test_the_count_sums_the_jit_code_alone():
 
 def test_every_probe_still_applies_and_compiles():
     """A probe whose text has left the shader fails loudly (not a silent no-op that would
-    read as a free piece), and each ablated shader compiles."""
-    moderngl = pytest.importorskip("moderngl")
-    from addon.core.scenes import SCENES
+    read as a free piece), and each ablated shader compiles (in a process of its own:
+    ``gl_timing.isolated``)."""
+    pytest.importorskip("moderngl")
     from addon.render import source
-    from tests.bench.gl_timing import GLRenderer
-    from tests.bench.methods import method_frames
-    try:
-        ctx = moderngl.create_context(standalone=True, backend="egl")
-    except Exception as error:  # moderngl raises plain Exceptions for a missing context
-        pytest.skip(f"no OpenGL context: {error}")
-    frame = method_frames(SCENES["calm"](), "glint_full", (8, 8))[0]
+    from tests.bench import gl_timing
     plain = source.stage_source("glint_frag.glsl")
-    for name, (method, subs) in ir_profile.stages().items():
+    for name, (_method, subs) in ir_profile.stages().items():
         with ir_profile.patched_sources(subs):
             ablated = source.stage_source("glint_frag.glsl")
-            GLRenderer(8, 8, ctx=ctx).prepare(method_frames(SCENES["calm"](), method,
-                                                            (8, 8))[0])()
         assert (ablated != plain) == bool(subs), name
     assert source.stage_source("glint_frag.glsl") == plain  # restored
     with pytest.raises(ValueError, match="no longer holds"):
         with ir_profile.patched_sources([("method_lib.glsl", "no such text", "x")]):
-            GLRenderer(8, 8, ctx=ctx).prepare(frame)()
+            source.stage_source("glint_frag.glsl")
+    out = gl_timing.isolated(
+        "from addon.core.scenes import SCENES\n"
+        "from tests.bench import ir_profile\n"
+        "from tests.bench.gl_timing import GLRenderer\n"
+        "from tests.bench.methods import method_frames\n"
+        "try:\n"
+        "    gl = GLRenderer(8, 8)\n"
+        "except Exception as error:\n"
+        "    print(error)\n"
+        "    sys.exit(3)\n"
+        "for name, (method, subs) in ir_profile.stages().items():\n"
+        "    with ir_profile.patched_sources(subs):\n"
+        "        gl.programs.clear()\n"
+        "        gl.prepare(method_frames(SCENES['calm'](), method, (8, 8))[0])()\n")
+    if out.returncode == 3:
+        pytest.skip(f"no OpenGL context: {out.stdout.strip()}")
+    assert out.returncode == 0, out.stderr[-2000:]
 
 
 def test_the_shares_split_the_extra_whole():
