@@ -25,12 +25,21 @@ vec3 rotate_about(vec3 v, vec3 axis, float angle)
   return v * c + cross(axis, v) * s + axis * dot(axis, v) * (1.0 - c);
 }
 
+/* arc.relative_to_light: rotate_about by the angle from light1 to light0, its cosine and
+ * sine read off the dot and cross products, not through an atan and back (moving light,
+ * 640x360: 3 % of the circular method's instructions).  Both are divided by the
+ * vectors' lengths' product: llvmpipe's normalize is not exact, and an unnormalised
+ * cosine scaled r1 off the sphere (the twins then differed by up to 0.037 in coverage).
+ * Where the cross product vanishes the rotation is the identity, whatever the axis. */
 vec3 relative_to_light(vec3 r1, vec3 light0, vec3 light1)
 {
-  vec3 axis;
-  float angle;
-  arc_from_endpoints(light1, light0, axis, angle);
-  return rotate_about(r1, axis, angle);
+  vec3 c = cross(light1, light0);
+  float s = length(c), co = dot(light1, light0);
+  float len = length(vec2(s, co));
+  vec3 axis = s > 0.0 ? c / s : perpendicular(light1);
+  s /= len;
+  co /= len;
+  return r1 * co + cross(axis, r1) * s + axis * dot(axis, r1) * (1.0 - co);
 }
 
 void arc_light_frame(vec3 r0, vec3 axis, vec3 light, out float phi_l, out float d)
