@@ -23,7 +23,7 @@ def test_the_standalone_draws_match_the_renderer(tmp_path):
     from tests.bench.methods import method_frames
     path = tmp_path / "check.npz"
     out = gl_timing.isolated("from tests.bench import gl_timing\n"
-                     f"sys.exit(gl_timing.main(['--check', {str(path)!r}]))\n")
+                             f"sys.exit(gl_timing.main(['--check', {str(path)!r}]))\n")
     assert out.returncode == 0, out.stderr[-2000:]
     ensure_gpu()
     with np.load(path) as standalone:
@@ -43,8 +43,8 @@ def test_the_prepared_gpu_timing_runs_and_is_reported(tmp_path):
     from tests.bench import bench, gl_timing
     from tests.bench.methods import GLINT
     out = gl_timing.isolated("from tests.bench import gl_timing\n"
-                     "gl_timing.gpu_timing(size=(64, 36), runs=1, "
-                     f"out_dir={str(tmp_path)!r})\n")
+                             "gl_timing.gpu_timing(size=(64, 36), runs=1, "
+                             f"out_dir={str(tmp_path)!r})\n")
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads((tmp_path / "gpu_timing.json").read_text())
     assert result["waves"] == 64 and len(result["ms_per_frame"]) == len(GLINT) + 16
