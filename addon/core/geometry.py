@@ -154,11 +154,7 @@ def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
 def pixel_ray(camera: Camera, px, py, dpdx, dpdy) -> PixelRays:
     """Rays through window positions (px, py) that take the footprint ``dpdx``, ``dpdy``
     given (a pixel's, for its cells: ``method.refine_cells``) instead of their own."""
-    inv_vp = camera.inverse_view_projection
-    nx = np.asarray(px) * (2.0 / camera.width) - 1.0
-    ny = np.asarray(py) * (2.0 / camera.height) - 1.0
-    near = unproject(inv_vp, nx, ny, -1.0)
-    d = unproject(inv_vp, nx, ny, 1.0) - near
+    near, d = ray_frame(camera, px, py)[:2]
     tau, valid = plane_hit(near, d)
     return PixelRays(near, d, near + tau[..., None] * d, dpdx, dpdy, valid)
 

@@ -42,8 +42,9 @@ SWITCHES = {
 # there: counted under callgrind at 640x360, compiling them out takes 2.7 % (open sea) to
 # 4.8 % (calm sea) off a frame's instructions, and the image moves by under 1e-5 in
 # coverage.  A GPU skips a branch that no thread of a warp takes, and keeps them.  The
-# renderer sets this from the GL renderer's name (``masks_branches``).
-DEVICE = {"masks_branches": False}
+# renderer sets this from the GL renderer's name (``masks_branches``); None until then,
+# which keeps the early-outs.
+DEVICE = {"masks_branches": None}
 CPU_RASTERISERS = ("llvmpipe", "softpipe", "lavapipe", "swiftshader", "swrast")
 
 

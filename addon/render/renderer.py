@@ -158,15 +158,13 @@ def release():
 
 
 _UNIFORMS: dict = {}  # frame_key -> uniforms(), the few most recent
-_DEVICE_KNOWN = []
 
 
 def know_device():
     """Set ``DEVICE`` from the GPU backend's renderer, once (it cannot change while
     Blender runs)."""
-    if not _DEVICE_KNOWN:
+    if DEVICE["masks_branches"] is None:
         DEVICE["masks_branches"] = masks_branches(gpu.platform.renderer_get())
-        _DEVICE_KNOWN.append(True)
 
 
 def cached_uniforms(frame: Frame):
