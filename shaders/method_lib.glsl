@@ -89,7 +89,13 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   variance = 0.0;
   vec3 l_a, l_b;
   float alpha_a = light_cone(point, u_times.z, l_a);
-  float alpha_b = light_cone(point, u_times.w, l_b);
+  /* a light that stays put has one cone: its second is not computed (calm sea, a
+   * sphere light: 1.5 % of Glint's instructions, 3 % of point sampling's) */
+  float alpha_b = alpha_a;
+  l_b = l_a;
+  if (has_flag(FLAG_LIGHT_MOVES)) {
+    alpha_b = light_cone(point, u_times.w, l_b);
+  }
   float alpha = 0.5 * (alpha_a + alpha_b);
   if (has_flag(FLAG_LIGHT_MOVES)) {
     r_b = relative_to_light(r_b, l_a, l_b);

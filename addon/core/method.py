@@ -185,7 +185,8 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     """Time fraction in the light over one segment and the RDF variance, per pixel, and
     how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out)."""
     l_a, alpha_a = light_cone(light, point, s_a)
-    l_b, alpha_b = light_cone(light, point, s_b)
+    # a light that stays put has one cone (its ends within np.allclose: Light.moves)
+    l_b, alpha_b = light_cone(light, point, s_b) if light.moves else (l_a, alpha_a)
     alpha = 0.5 * (alpha_a + alpha_b)
     r_b = arc.relative_to_light(r_b, l_a, l_b) if light.moves else r_b
     axis, theta = arc.arc_from_endpoints(r_a, r_b)
