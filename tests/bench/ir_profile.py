@@ -205,7 +205,7 @@ def table(result: dict) -> list[str]:
     for scene, e in result["scenes"].items():
         c = e["counts"]
         lines.append(f"| {scene} | {c['point'] / 1e6:.0f} | {c['glint'] / 1e6:.0f} | "
-                     f"{e['ratio']:.2f} | " + " | ".join(f"{100 * e['pieces'][k]:.0f} %"
+                     f"{e['ratio']:.2f} | " + " | ".join(f"{round(100 * e['pieces'][k])} %"
                                                          for k in keys) + " |")
     return lines
 

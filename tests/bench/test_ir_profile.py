@@ -73,6 +73,16 @@ def test_the_shares_split_the_extra_whole():
     assert len(ir_profile.table({"scenes": {"calm": {"counts": counts, **out}}})) == 3
 
 
+def test_a_piece_that_costs_nothing_reads_0_not_minus_0():
+    """A probe can save a few instructions less than nothing (the compiler's scheduling):
+    its share rounds to 0 %, printed without a sign."""
+    counts = {"point": 100.0, "circular": 160.0, "uncut": 170.0, "glint": 200.0}
+    counts.update({f"circular_without_{name}": 160.001 for name in ir_profile.ABLATIONS})
+    out = ir_profile.shares(counts)
+    row = ir_profile.table({"scenes": {"calm": {"counts": counts, **out}}})[-1]
+    assert "| 0 % |" in row and "-0" not in row
+
+
 def test_without_valgrind_it_says_so(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(ir_profile.shutil, "which", lambda tool: None)
     assert ir_profile.main(["--scenes", "calm", "--out", str(tmp_path)]) == 2
