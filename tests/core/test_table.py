@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from addon.core import table as tbl
@@ -112,15 +112,22 @@ def test_rim_scan(values, sigma, half_length):
 
 @settings(max_examples=80, deadline=None)
 @given(st.floats(0, 2.5), st.floats(-3.5, 3.5), st.floats(0.05, 3.0), st.floats(1e-3, 0.2))
+@example(0.09375, 0.0, 0.99609375, 0.125)  # an end half a u cell past the chord's end
 def test_hard_disk_level_away_from_its_rim(values, h, u0, length, alpha):
     """Exact at the h nodes; between them the two nodes' chord ends are blended, which
-    misplaces the end by at most a quarter of their spread (module docstring)."""
+    misplaces the end by at most a quarter of their spread (module docstring).  A
+    segment's end within one u cell of the chord's end is interpolated across the kink
+    there (F's slope falls from 1 to 0): off by at most a quarter of that cell."""
     if 0.9 < h <= 1.0:
         h = 0.9
     got = float(line_integral(values, h * alpha, u0 * alpha, (u0 + length) * alpha, 0.0, alpha))
     dh = 2.0 / (values.shape[1] - 1)  # one h cell, in light radii
+    du = 2.0 / (values.shape[2] - 1)  # one u cell inside the disk, in light radii
     slope = h / math.sqrt(1.0 - h * h) if h < 1.0 else 0.0
     tol = 1e-3 + 0.25 * dh * slope / length  # the chord's end, blended over one cell
+    chord = math.sqrt(1.0 - h * h) if h < 1.0 else 0.0
+    kinks = sum(abs(abs(u) - chord) < du for u in (u0, u0 + length)) if h < 1.0 else 0
+    tol += kinks * 0.25 * du / length
     assert got == pytest.approx(direct_fraction(h, u0, u0 + length, 0.0), abs=tol)
 
 
