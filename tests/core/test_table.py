@@ -125,8 +125,9 @@ def test_hard_disk_level_away_from_its_rim(values, h, u0, length, alpha):
     du = 2.0 / (values.shape[2] - 1)  # one u cell inside the disk, in light radii
     slope = h / math.sqrt(1.0 - h * h) if h < 1.0 else 0.0
     tol = 1e-3 + 0.25 * dh * slope / length  # the chord's end, blended over one cell
+    # the two h nodes' chord ends lie within dh * slope of this h's
     chord = math.sqrt(1.0 - h * h) if h < 1.0 else 0.0
-    kinks = sum(abs(abs(u) - chord) < du for u in (u0, u0 + length)) if h < 1.0 else 0
+    kinks = sum(abs(abs(u) - chord) < du + dh * slope for u in (u0, u0 + length)) if h < 1.0 else 0
     tol += kinks * 0.25 * du / length
     assert got == pytest.approx(direct_fraction(h, u0, u0 + length, 0.0), abs=tol)
 
