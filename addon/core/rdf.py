@@ -181,9 +181,14 @@ def refine_axis(dpdx, dpdy):
     right singular vector of J = [dP/dx dP/dy] for s_max (J^T J's major axis), along which
     a wave's screen frequency |J^T k| is largest for most wavevectors.  A footprint within
     ``ROUND`` of round (a camera looking straight down) has no such axis, and rounding
-    would pick one at random: it takes the screen's y axis."""
+    would pick one at random: it takes the screen's y axis.  The axis does not depend on
+    the footprint's scale, so the footprint is first scaled to its largest entry: J^T J's
+    squares then never underflow (a footprint of 1e-81 gave an axis of length 0.989)."""
     a, b = dpdx[..., 0], dpdy[..., 0]
     c, d = dpdx[..., 1], dpdy[..., 1]
+    scale = np.maximum(np.maximum(np.abs(a), np.abs(b)), np.maximum(np.abs(c), np.abs(d)))
+    scale = np.where(scale > 0.0, scale, 1.0)
+    a, b, c, d = a / scale, b / scale, c / scale, d / scale
     lmax, lmin, e = principal_axes(sym2(a * a + c * c, a * b + c * d, b * b + d * d))
     round_ = (lmax - lmin <= ROUND * (lmax + lmin))[..., None]
     return np.where(round_, np.array([0.0, 1.0]), e)

@@ -3,7 +3,7 @@ forms and an SVD, the blend's continuity, and the gain against the brute-force r
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from addon.core import Settings, rdf, reference, relative_l2, render
@@ -21,6 +21,8 @@ def footprint(values):
 
 @settings(max_examples=200, deadline=None)
 @given(st.tuples(finite, finite, finite, finite))
+@example((0.0, 0.0, 0.0, 2.085327735393451e-81))  # J^T J's squares underflowed: |axis| 0.989
+@example((3e-200, 1e-200, -2e-200, 5e-200))
 def test_the_cut_axis_is_the_footprints_largest_singular_vector(values):
     dpdx, dpdy = footprint(values)
     jac = np.array([dpdx[:2], dpdy[:2]]).T  # columns dP/dx, dP/dy
@@ -31,6 +33,15 @@ def test_the_cut_axis_is_the_footprints_largest_singular_vector(values):
         assert abs(axis @ vt[0]) == pytest.approx(1.0, abs=1e-6)
         # the stretch along it is the largest singular value
         assert np.linalg.norm(jac @ axis) == pytest.approx(s[0], rel=1e-6)
+
+
+@pytest.mark.parametrize("scale", [1e-150, 1e-30, 1e30, 1e170])
+def test_the_cut_axis_does_not_depend_on_the_footprints_scale(scale):
+    """Squared, a footprint this small or large under- or overflows (1e170 squared is
+    inf); scaled to its largest entry first, it gives the axis of the unit-sized one."""
+    dpdx, dpdy = np.array([0.3, -0.1, 0.2]), np.array([0.05, 0.4, -0.1])
+    np.testing.assert_allclose(rdf.refine_axis(scale * dpdx, scale * dpdy),
+                               rdf.refine_axis(dpdx, dpdy), rtol=1e-12, atol=1e-15)
 
 
 def test_a_round_footprint_is_cut_along_the_screens_y_axis():
