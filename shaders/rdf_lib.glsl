@@ -120,10 +120,11 @@ void segment_coordinates(vec2 q0, vec2 q1, out float h, out float u0, out float 
 /* rdf.refine_axis: the screen direction the footprint stretches most along (y if round). */
 vec2 refine_axis(vec3 dpdx, vec3 dpdy)
 {
-  /* scaled to the largest entry, as in the core: J^T J's squares never underflow */
+  /* scaled to the largest entry, as in the core: J^T J's squares neither under- nor
+   * overflow */
   float scale = max(max(abs(dpdx.x), abs(dpdy.x)), max(abs(dpdx.y), abs(dpdy.y)));
-  vec2 col0 = dpdx.xy / (scale > 0.0 ? scale : 1.0), col1 = dpdy.xy / (scale > 0.0 ? scale : 1.0);
-  float a = col0.x, b = col1.x, c = col0.y, d = col1.y;
+  scale = scale > 0.0 ? scale : 1.0;
+  float a = dpdx.x / scale, b = dpdy.x / scale, c = dpdx.y / scale, d = dpdy.y / scale;
   float lmax, lmin;
   vec2 e;
   principal_axes(mat2(a * a + c * c, a * b + c * d, a * b + c * d, b * b + d * d), lmax, lmin,

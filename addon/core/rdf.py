@@ -183,7 +183,8 @@ def refine_axis(dpdx, dpdy):
     ``ROUND`` of round (a camera looking straight down) has no such axis, and rounding
     would pick one at random: it takes the screen's y axis.  The axis does not depend on
     the footprint's scale, so the footprint is first scaled to its largest entry: J^T J's
-    squares then never underflow (a footprint of 1e-81 gave an axis of length 0.989)."""
+    squares then neither under- nor overflow (a footprint of 1e-81 gave an axis of length
+    0.989, one of 1e170 none)."""
     a, b = dpdx[..., 0], dpdy[..., 0]
     c, d = dpdx[..., 1], dpdy[..., 1]
     scale = np.maximum(np.maximum(np.abs(a), np.abs(b)), np.maximum(np.abs(c), np.abs(d)))
