@@ -30,7 +30,8 @@ vec3 rotate_about(vec3 v, vec3 axis, float angle)
  * 640x360: 3 % of the circular method's instructions).  Both are divided by the
  * vectors' lengths' product: llvmpipe's normalize is not exact, and an unnormalised
  * cosine scaled r1 off the sphere (the twins then differed by up to 0.037 in coverage).
- * Where the cross product vanishes the rotation is the identity, whatever the axis. */
+ * Where the cross product vanishes it is the identity, or a half turn about
+ * perpendicular(light1) for opposite lights, the axis arc_from_endpoints takes. */
 vec3 relative_to_light(vec3 r1, vec3 light0, vec3 light1)
 {
   vec3 c = cross(light1, light0);

@@ -95,11 +95,9 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   l_b = l_a;
   if (has_flag(FLAG_LIGHT_MOVES)) {
     alpha_b = light_cone(point, u_times.w, l_b);
-  }
-  float alpha = 0.5 * (alpha_a + alpha_b);
-  if (has_flag(FLAG_LIGHT_MOVES)) {
     r_b = relative_to_light(r_b, l_a, l_b);
   }
+  float alpha = 0.5 * (alpha_a + alpha_b);
   vec3 axis;
   float theta;
   arc_from_endpoints(r_a, r_b, axis, theta);

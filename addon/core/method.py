@@ -186,9 +186,11 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out)."""
     l_a, alpha_a = light_cone(light, point, s_a)
     # a light that stays put has one cone (its ends within np.allclose: Light.moves)
-    l_b, alpha_b = light_cone(light, point, s_b) if light.moves else (l_a, alpha_a)
+    l_b, alpha_b = l_a, alpha_a
+    if light.moves:
+        l_b, alpha_b = light_cone(light, point, s_b)
+        r_b = arc.relative_to_light(r_b, l_a, l_b)
     alpha = 0.5 * (alpha_a + alpha_b)
-    r_b = arc.relative_to_light(r_b, l_a, l_b) if light.moves else r_b
     axis, theta = arc.arc_from_endpoints(r_a, r_b)
     far = np.zeros(np.shape(theta), bool)  # the lobe out of reach: skipped, no variance
     if settings.early_out:
