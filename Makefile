@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup test test-slow test-all test-matrix lint demo package bench bench-quick bench-profile gpu-timing gpu-timing-prep clean
+.PHONY: setup test test-viewport test-slow test-all test-matrix lint demo package bench bench-quick bench-profile gpu-timing gpu-timing-prep clean
 
 setup: $(STAMP)
 
@@ -18,6 +18,11 @@ $(STAMP): requirements.txt
 test: setup
 	$(PY) -m ruff check addon tests tools blend_files
 	$(PY) -m pytest -q -m "not slow"
+	@$(PY) -m tests.viewport.run --probe
+
+# Glint in a real Blender window (Debian's blender, xvfb, xauth; .ci/run installs them).
+test-viewport: setup
+	$(PY) -m tests.viewport.run
 
 # The converged brute-force reference comparisons (minutes).
 test-slow: setup
@@ -66,6 +71,8 @@ gpu-timing-prep:
 	apt-get $(APT_AMD64) update -qq
 	cd .gl && apt-get $(APT_AMD64) download $(GL_DEBS)
 
+# The extension zip in dist/, with the manifest's OpenEXR wheels fetched from PyPI
+# into build/wheels (never committed).
 package: setup
 	$(PY) tools/package.py
 
@@ -76,4 +83,4 @@ demo: setup
 	$(PY) -m addon.demo
 
 clean:
-	rm -rf $(VENV) $(LTS_VENV) .pytest_cache .ruff_cache .hypothesis out dist .whl .gl
+	rm -rf $(VENV) $(LTS_VENV) .pytest_cache .ruff_cache .hypothesis out dist build .whl .gl

@@ -12,15 +12,30 @@ def _classes():
     return props.CLASSES + ops.CLASSES + ui.CLASSES
 
 
+MIN_BLENDER = (4, 2, 0)  # blender_manifest.toml's blender_version_min
+
+
 def _use_extension_cache():
     import bpy
 
     from .core import table
+    path_user = getattr(bpy.utils, "extension_path_user", None)  # new in 4.2
     try:
-        table.set_cache_dir(bpy.utils.extension_path_user(__package__, path="cache",
-                                                          create=True))
+        table.set_cache_dir(path_user(__package__, path="cache", create=True))
     except (ValueError, RuntimeError, TypeError):
         table.set_cache_dir(None)  # running from a source tree, not as an extension
+
+
+def startup_warnings(version, openexr: bool) -> list[str]:
+    """What registration says once on the console: an unsupported Blender, no OpenEXR."""
+    from . import exr
+    found = []
+    if tuple(version) < MIN_BLENDER:
+        found.append(f"Glint needs Blender {'.'.join(map(str, MIN_BLENDER))} or newer; "
+                     f"this is {'.'.join(map(str, version))}, where it is untested")
+    if not openexr:
+        found.append(exr.missing_message())
+    return found
 
 
 _CLI = {"handle": None}
@@ -29,7 +44,9 @@ _CLI = {"handle": None}
 def register():
     import bpy
 
-    from . import cli, draw, ui
+    from . import cli, draw, exr, ui
+    for line in startup_warnings(bpy.app.version, exr.available()):
+        print(f"Glint: {line}")
     _use_extension_cache()
     for cls in _classes():
         bpy.utils.register_class(cls)
@@ -42,7 +59,7 @@ def register():
 def unregister():
     import bpy
 
-    from . import draw, ui, world
+    from . import draw, ui, view_transform, world
     from .render import renderer, shader
     if _CLI["handle"] is not None:
         bpy.utils.unregister_cli_command(_CLI["handle"])
@@ -54,3 +71,4 @@ def unregister():
     renderer.RESOURCES.free()
     shader.free()
     world.free()
+    view_transform.free()

@@ -250,6 +250,7 @@ def bake_steps(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: st
     """Bake frame by frame, yielding after each one (the UI operator steps this)."""
     if backend not in BACKENDS:
         raise GlintInputError(f"unknown backend {backend!r}; use one of {', '.join(BACKENDS)}")
+    exr.require()  # before any work: a platform without the wheel learns it at once
     if backend == "gpu":
         from .render.context import ensure_gpu
         try:

@@ -16,6 +16,7 @@ import numpy as np
 from bpy.app.handlers import persistent
 
 from . import scene as glint_scene
+from . import view_transform
 from . import world as glint_world
 from .render import renderer
 
@@ -61,16 +62,21 @@ def frame_for(obj, scene, view_world, projection, width, height, light=None, env
                           env, glint_scene.water_color(obj), display)
 
 
-def draw_oceans(scene, view_world, projection, width, height, variant="viewport",
-                view_layer=None):
-    """Draw every visible ocean into the bound framebuffer; returns how many were drawn."""
+def draw_oceans(scene, view_world, projection, width, height, view_layer=None, lut=None,
+                srgb_target=False):
+    """Draw every visible ocean into the bound framebuffer, shown through ``lut`` (the
+    view transform's table) under what the framebuffer holds; returns how many were
+    drawn."""
     drawn = 0
     display = scene.glint.viewport_display
     env = glint_world.viewport_map(scene) if display == "COMBINED" else None
+    framebuffer = gpu.state.active_framebuffer_get()
     for obj in visible_oceans(scene, view_layer):
         try:
-            renderer.draw(frame_for(obj, scene, view_world, projection, width, height,
-                                    env=env, display=display), variant)
+            frame = frame_for(obj, scene, view_world, projection, width, height, env=env,
+                              display=display)
+            renderer.draw(frame, "viewport_srgb" if srgb_target else "viewport", lut=lut,
+                          under=renderer.copy_under(framebuffer, width, height))
         except (ValueError, ReferenceError) as err:
             _ERRORS[obj.name] = str(err)
         else:
@@ -79,16 +85,24 @@ def draw_oceans(scene, view_world, projection, width, height, variant="viewport"
     return drawn
 
 
-def draw_viewport(scene, view_world, projection, width, height, view_layer=None):
+def draw_viewport(scene, view_world, projection, width, height, view_layer=None, lut=None,
+                  srgb_target=False):
     """What the viewport callback does, callable inside any bound framebuffer: the
-    opaque water (display COMBINED) or the glint added premultiplied over the scene,
-    depth-tested against the scene, no depth writes."""
-    combined = scene.glint.viewport_display == "COMBINED"
-    gpu.state.blend_set("NONE" if combined else "ADDITIVE_PREMULT")
+    opaque water (display COMBINED) or the glint alone, in display colour through the
+    scene's view transform (``lut``: its table; default the viewport's), composited
+    under what is already drawn there, depth-tested against the scene, no depth
+    writes.  Nothing is drawn until the table exists (its first build).
+    ``srgb_target``: the bound framebuffer is sRGB-encoded, as a 3D view's overlay
+    buffer is."""
+    lut = view_transform.viewport_table(scene) if lut is None else lut
+    if lut is None:
+        return 0
+    gpu.state.blend_set("NONE")
     gpu.state.depth_test_set("LESS_EQUAL")
     gpu.state.depth_mask_set(False)
     try:
-        return draw_oceans(scene, view_world, projection, width, height, "viewport", view_layer)
+        return draw_oceans(scene, view_world, projection, width, height, view_layer, lut,
+                           srgb_target)
     finally:
         gpu.state.depth_mask_set(True)
         gpu.state.depth_test_set("NONE")
@@ -103,7 +117,7 @@ def viewport_callback():
     try:
         draw_viewport(context.scene, np.array(region_data.view_matrix),
                       np.array(region_data.window_matrix), region.width, region.height,
-                      context.view_layer)
+                      context.view_layer, srgb_target=True)
     except Exception as err:  # a draw callback must never take the viewport down
         report_viewport_error(f"Glint viewport drawing failed: {err}")
 

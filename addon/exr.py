@@ -1,14 +1,52 @@
-"""EXR frames: written atomically, read back for their header, recognised as Glint's."""
+"""EXR frames: written atomically, read back for their header, recognised as Glint's.
+
+The OpenEXR module is imported here, by the functions that read or write a file,
+and nowhere at registration: the extension bundles its wheel for four platforms,
+and where none fits, the viewport still works and only a bake says why it cannot.
+"""
 
 from __future__ import annotations
 
 import os
+import platform
+import sys
+import tomllib
+from functools import cache
+from importlib.util import find_spec
 from pathlib import Path
 
 import numpy as np
-import OpenEXR
+
+from .scene import GlintInputError
 
 MARK = "glint.version"  # a file whose header carries this was written by Glint
+
+
+class ExrUnavailable(GlintInputError):
+    """OpenEXR cannot be imported: no bundled wheel fits this platform."""
+
+
+@cache
+def available() -> bool:
+    """Whether OpenEXR can be imported, without importing it (for the panel)."""
+    return find_spec("OpenEXR") is not None
+
+
+def missing_message() -> str:
+    manifest = tomllib.loads((Path(__file__).with_name("blender_manifest.toml")).read_text())
+    return (f"OpenEXR is not available on this platform ({sys.platform}, "
+            f"{platform.machine()}); the extension bundles it for "
+            f"{', '.join(manifest['platforms'])}. Bakes need it; the viewport works "
+            "without it")
+
+
+def require():
+    """The OpenEXR module, or ExrUnavailable naming the platforms it ships for."""
+    try:
+        import OpenEXR
+    except ImportError as err:
+        raise ExrUnavailable(missing_message()) from err
+    return OpenEXR
 
 
 def write(path: Path, channels: dict, attributes: dict, half: bool = False) -> None:
@@ -18,6 +56,7 @@ def write(path: Path, channels: dict, attributes: dict, half: bool = False) -> N
     temporary name in the same folder and renamed, so a kill at any instant
     leaves either the old file, the new one, or a ``.tmp`` that is not an EXR.
     """
+    OpenEXR = require()
     dtype = np.float16 if half else np.float32
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     header.update({key: str(value) for key, value in attributes.items()})
@@ -37,6 +76,7 @@ def write(path: Path, channels: dict, attributes: dict, half: bool = False) -> N
 
 def read_header(path: Path) -> dict | None:
     """The string attributes of an EXR, or None when it is not a readable EXR."""
+    OpenEXR = require()
     try:
         if path.stat().st_size < 8:
             return None
@@ -52,6 +92,7 @@ def read_header(path: Path) -> dict | None:
 
 def read_channels(path: Path) -> tuple[dict, dict]:
     """(channels as bottom-first float arrays, string attributes) of an EXR."""
+    OpenEXR = require()
     with OpenEXR.File(str(path), separate_channels=True) as exr:
         header = {k: v for k, v in exr.header().items() if isinstance(v, str)}
         channels = {name: np.array(ch.pixels)[::-1] for name, ch in exr.channels().items()}

@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import bpy
 
-from . import draw, scene
+from . import MIN_BLENDER, draw, exr, scene
+
+
+def platform_notes(layout):
+    """One line a problem of this Blender or platform: the panels' share of the console's
+    warnings at registration."""
+    if bpy.app.version < MIN_BLENDER:
+        layout.label(text=f"Glint needs Blender {MIN_BLENDER[0]}.{MIN_BLENDER[1]} or newer",
+                     icon="ERROR")
+    if not exr.available():
+        layout.label(text="No OpenEXR for this platform: bakes are off", icon="ERROR")
 
 
 class GLINT_UL_waves(bpy.types.UIList):
@@ -33,6 +43,7 @@ class GLINT_PT_ocean(ObjectPanel):
         props = obj.glint
         layout = self.layout
         layout.use_property_split = True
+        platform_notes(layout)
         for message in scene.problems(obj, context.scene) + draw.errors_for(obj):
             layout.label(text=message, icon="ERROR")
         layout.prop(props, "antialiasing")
@@ -90,6 +101,7 @@ class GLINT_PT_viewport(bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.glint
+        platform_notes(layout)
         layout.prop(settings, "show_viewport")
         row = layout.row()
         row.active = settings.show_viewport

@@ -23,7 +23,6 @@ import tempfile
 import bpy
 import numpy as np
 
-from . import exr
 from .core import environment
 
 _CACHE: dict[str, environment.EnvMap] = {}
@@ -63,12 +62,18 @@ def _node_state(node):
     return node.bl_idname, node.name, node.mute, props, inputs
 
 
+def uses_nodes(world) -> bool:
+    """Whether the World's node tree gives its radiance (before Blender 5.0 a World with
+    Use Nodes off shows its plain colour, though its tree remains)."""
+    return world.node_tree is not None and getattr(world, "use_nodes", True)
+
+
 def world_key(world, height: int) -> str:
     """A digest of everything that changes the World's radiance, and the capture size."""
     state = [height]
     if world is None:
         state.append(None)
-    elif world.node_tree is None:
+    elif not uses_nodes(world):
         state.append(tuple(world.color))
     else:
         tree = world.node_tree
@@ -82,7 +87,7 @@ def constant_color(world):
     """The World's radiance when it is one colour everywhere, else None."""
     if world is None:
         return (0.0, 0.0, 0.0)
-    if world.node_tree is None:
+    if not uses_nodes(world):
         return tuple(world.color)
     outputs = [n for n in world.node_tree.nodes
                if n.bl_idname == "ShaderNodeOutputWorld" and n.is_active_output]
@@ -116,6 +121,19 @@ def linear_cycles(scene, samples: int) -> None:
     scene.view_settings.gamma = 1.0
 
 
+def read_float_image(path: str) -> np.ndarray:
+    """An EXR's (rows, columns, 3) float pixels, read by Blender itself, so that the
+    viewport's World capture does not need the OpenEXR module."""
+    image = bpy.data.images.load(path, check_existing=False)
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * image.channels, np.float32)
+        image.pixels.foreach_get(pixels)
+        return pixels.reshape(height, width, image.channels)[..., :3].astype(np.float64)
+    finally:
+        bpy.data.images.remove(image)
+
+
 def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
     """The World's radiance as a (height, 2 height, 3) lat-long image, rendered by Cycles."""
     scene = bpy.data.scenes.new("GlintWorldCapture")
@@ -136,8 +154,7 @@ def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
         bpy.ops.render.render(scene=scene.name)
         path = os.path.join(folder, "world.exr")
         bpy.data.images["Render Result"].save_render(path, scene=scene)
-        channels, _ = exr.read_channels(path)  # bottom-first; the map is top-first
-        return np.stack([channels[c][::-1] for c in "RGB"], -1).astype(np.float64)
+        return read_float_image(path)[::-1]  # Blender's rows are bottom-first
     finally:
         bpy.data.scenes.remove(scene)
         bpy.data.objects.remove(cam)

@@ -1,6 +1,10 @@
-/* Per-pixel antialiased glint.  The DATA variant writes the bake's passes;
- * the viewport variant writes the combined water (opaque, FLAG_COMBINED) or
- * the glint alone, premultiplied for additive blending. */
+/* Per-pixel antialiased glint.  The DATA variant writes the bake's passes in
+ * scene-linear radiance.  The viewport variant draws into Blender's overlay
+ * buffer, which holds display-space colour and the overlays already drawn (the
+ * grid, outlines, wires, the 3D cursor): it shows the water through the scene's
+ * view transform (display_transform) and composites it under those overlays,
+ * premultiplied, from their copy in u_under.  The combined water is opaque; the
+ * glint alone covers the scene by its displayed brightness. */
 
 void main()
 {
@@ -26,6 +30,20 @@ void main()
   vec3 env, water;
   vec3 shade = shade_points(ray, gl_FragCoord.xy, env, water);
   vec3 glint = shade.x * shade.z * u_radiance.rgb;
-  out_glint = has_flag(FLAG_COMBINED) ? vec4(glint + env + water, 1.0) : vec4(glint, 0.0);
+  vec4 shown;
+  if (has_flag(FLAG_COMBINED)) {
+    shown = vec4(display_transform(glint + env + water), 1.0);
+  }
+  else {
+    vec3 added = max(display_transform(glint) - display_transform(vec3(0.0)), 0.0);
+    shown = vec4(added, max(added.r, max(added.g, added.b)));
+  }
+  vec4 under = texelFetch(u_under, ivec2(gl_FragCoord.xy), 0);
+#ifdef GLINT_SRGB_TARGET
+  /* an sRGB-encoded target (a 3D view's overlay buffer) encodes what is written and
+   * decodes what is read back (u_under), so compose in linear values */
+  shown.rgb = srgb_to_linear(shown.rgb);
+#endif
+  out_glint = under + shown * (1.0 - under.a);
 #endif
 }

@@ -80,6 +80,8 @@ class Resources:
         self._batch_key = None
         self._env = None
         self._env_key = None
+        self._lut = None
+        self._lut_key = None
         self._ubos: dict = {}
 
     def uniform_block(self, params: np.ndarray):
@@ -102,6 +104,18 @@ class Resources:
                                              format="RGBA32F", data=data)
             self._env_key = env_map.atlas
         return self._env
+
+    def lut(self, values):
+        """The view transform's table ((n, n, n, 3), ``core.display``) as a 3-D texture,
+        uploaded again only when the table changes."""
+        if self._lut is None or self._lut_key is not values:
+            size = values.shape[0]
+            rgba = np.concatenate([values, np.ones((*values.shape[:3], 1))], -1)
+            rgba = np.ascontiguousarray(rgba, np.float32).ravel()
+            self._lut = gpu.types.GPUTexture((size, size, size), format="RGBA32F",
+                                             data=gpu.types.Buffer("FLOAT", rgba.size, rgba))
+            self._lut_key = values
+        return self._lut
 
     def table(self, shape):
         if self._table is None or self._table_shape != tuple(shape):
@@ -140,8 +154,9 @@ class Resources:
         return 0 if self._env is None else 16 * self._env.width * self._env.height
 
     def free(self):
-        self._table = self._waves = self._batch = self._env = None
+        self._table = self._waves = self._batch = self._env = self._lut = None
         self._table_shape = self._waves_key = self._batch_key = self._env_key = None
+        self._lut_key = None
         self._ubos = {}
 
 
@@ -174,16 +189,26 @@ def cached_uniforms(frame: Frame):
     return remember(_UNIFORMS, frame_key(frame), lambda: uniforms(frame))
 
 
-def draw(frame: Frame, variant="viewport", resources=RESOURCES):
+def copy_under(framebuffer, width, height):
+    """What the bound framebuffer holds now (a 3D view's overlays), as a texture that
+    the viewport variant composites the water under."""
+    buf = framebuffer.read_color(0, 0, width, height, 4, 0, "FLOAT")
+    buf.dimensions = width * height * 4
+    return gpu.types.GPUTexture((width, height), format="RGBA16F", data=buf)
+
+
+def draw(frame: Frame, variant="viewport", resources=RESOURCES, lut=None, under=None):
     """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's).
     Nothing is drawn (or computed) for an ocean outside the view: its pixels keep the
-    cleared target's zeros, which is what drawing it would leave there."""
+    cleared target's zeros, which is what drawing it would leave there.  The viewport
+    variant takes the view transform's table (``lut``) and the overlays' copy
+    (``under``, from ``copy_under``)."""
     if SWITCHES["skip_unseen"] and not in_view(frame):
         return
     know_device()
     params, packed, block, quad = cached_uniforms(frame)
     wave_count, flags = block_counts(params)
-    if (variant == "viewport" and frame.env is None and flags & FLAGS["no_glint"]
+    if (variant.startswith("viewport") and frame.env is None and flags & FLAGS["no_glint"]
             and SWITCHES["skip_hidden"]):
         return  # the glint alone, and there is none
     specialized = SWITCHES["specialize"]
@@ -199,7 +224,10 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES):
     sh.uniform_sampler("u_waves", resources.waves(packed))
     sh.uniform_sampler("u_table", resources.table(frame.settings.table_shape))
     sh.uniform_sampler("u_env", resources.env(frame.env))
-    if variant == "viewport" and grid_cell(frame) > 0.0:
+    if variant.startswith("viewport"):
+        sh.uniform_sampler("u_lut", resources.lut(lut))
+        sh.uniform_sampler("u_under", under)
+    if variant.startswith("viewport") and grid_cell(frame) > 0.0:
         # A displaced grid can fold over itself on screen; additive blending
         # would count each layer.  A depth-only pass keeps the nearest layer.
         gpu.state.color_mask_set(False, False, False, False)

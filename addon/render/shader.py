@@ -1,9 +1,10 @@
 """Load the GLSL twin through GPUShaderCreateInfo, compile lazily, cache, free.
 
 The stages come from ``source.py`` (the ``*_lib.glsl`` files of ``shaders/`` in
-dependency order, then ``glint_vert.glsl`` or ``glint_frag.glsl``).  Two variants
-exist: ``viewport`` (one premultiplied output for additive blending) and
-``data`` (the bake's passes in four colour attachments).
+dependency order, then ``glint_vert.glsl`` or ``glint_frag.glsl``).  The variants:
+``viewport`` (what the display shows, composited under the overlays already
+drawn), ``viewport_srgb`` (the same into an sRGB-encoded target, as a 3D view's
+overlay buffer is) and ``data`` (the bake's passes in four colour attachments).
 
 The waves' parameters reach the per-pixel loop through a uniform block (read
 once per wave for all pixels alike: a constant-cache broadcast on a GPU, one
@@ -49,6 +50,11 @@ def get(variant: str = "viewport", flags=None, wave_count=0):
         info.sampler(0, "FLOAT_2D", "u_waves")
         info.sampler(1, "FLOAT_3D", "u_table")
         info.sampler(2, "FLOAT_2D", "u_env")
+        if variant == "viewport_srgb":
+            info.define("GLINT_SRGB_TARGET")
+        if variant.startswith("viewport"):  # the view transform's table, and what goes over
+            info.sampler(3, "FLOAT_3D", "u_lut")
+            info.sampler(4, "FLOAT_2D", "u_under")
         info.vertex_in(0, "VEC2", "pos")
         info.fragment_out(0, "VEC4", "out_glint")
         if variant == "data":
@@ -56,8 +62,9 @@ def get(variant: str = "viewport", flags=None, wave_count=0):
             info.fragment_out(2, "VEC4", "out_env")
             info.fragment_out(3, "VEC4", "out_water")
             info.define("GLINT_DATA")
-        info.vertex_source(stage_source("glint_vert.glsl", flags, wave_count))
-        info.fragment_source(stage_source("glint_frag.glsl", flags, wave_count))
+        viewport = variant.startswith("viewport")
+        info.vertex_source(stage_source("glint_vert.glsl", flags, wave_count, viewport))
+        info.fragment_source(stage_source("glint_frag.glsl", flags, wave_count, viewport))
         _CACHE[key] = gpu.shader.create_from_info(info)
     return _CACHE[key]
 

@@ -12,8 +12,11 @@ from __future__ import annotations
 from functools import cache
 from pathlib import Path
 
+from ..core import display
+
 LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl",
         "method_lib.glsl")
+VIEWPORT_LIBS = ("display_lib.glsl",)  # the viewport variant's own
 # The per-draw parameters travel in one std140 uniform block (288 bytes, past
 # the 128 bytes of push constants every backend guarantees).  The macros keep
 # the GLSL's names for them.
@@ -108,6 +111,14 @@ def specialization(flags=None, wave_count=None) -> str:
     return f"\n#define u_wave_count {count}\n#define u_flags {int(flags)}\n"
 
 
-def stage_source(main: str, flags=None, wave_count=None) -> str:
-    return (PARAMS_MACROS + specialization(flags, wave_count)
-            + "\n".join(source(lib) for lib in LIBS) + "\n" + source(main))
+def constants() -> str:
+    """The core's constants that the GLSL shares, as macros: one source, in Python."""
+    values = {"LUT_SIZE": display.LUT_SIZE, "SHAPER_TOE": display.SHAPER_TOE,
+              "SHAPER_MAX": display.SHAPER_MAX, "SHAPER_SPAN": display.SPAN}
+    return "".join(f"#define {name} {value!r}\n" for name, value in values.items())
+
+
+def stage_source(main: str, flags=None, wave_count=None, viewport=False) -> str:
+    libs = LIBS + (VIEWPORT_LIBS if viewport else ())
+    return (PARAMS_MACROS + constants() + specialization(flags, wave_count)
+            + "\n".join(source(lib) for lib in libs) + "\n" + source(main))

@@ -18,10 +18,11 @@ import bpy
 import numpy as np
 import pytest
 
-from addon import draw
-from addon.core import Camera, Settings, reference, relative_l2, render
+from addon import draw, view_transform
+from addon.core import Camera, Settings, render
 from addon.core.geometry import pixel_centres, pixel_rays
 from addon.core.method import MODES
+from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES
 from addon.render import renderer
 from addon.render.frame import device_settings
@@ -253,13 +254,16 @@ def sky_world(color=(0.3, 0.45, 0.7), strength=1.0):
     return world
 
 
+@pytest.mark.parametrize("srgb", [False, True])
 @pytest.mark.parametrize("display", ["GLINT", "COMBINED"])
-def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display):
-    """The viewport's own draw code, with the camera's matrices, depth-tested: the glint
-    added over the scene, or the opaque combined water (the default)."""
+def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, srgb):
+    """The viewport's own draw code, with the camera's matrices, depth-tested: what the
+    bake's passes look like through the view transform's table (the numpy twin,
+    ``core.display``), under what the framebuffer already holds."""
     import gpu
 
     from addon import world
+    from addon.core.display import display_transform, srgb_to_linear
     make_ocean_scene(empty_file)
     empty_file.world = sky_world()
     empty_file.glint.viewport_display = display
@@ -268,21 +272,38 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display):
     ocean = next(o for o in empty_file.objects if o.glint.is_ocean)
     data = renderer.render_offscreen(draw.frame_for(ocean, empty_file, view, proj, w, h,
                                                     env=env))
-    expected = data["combined" if display == "COMBINED" else "glint"]
+    lut = view_transform.table(empty_file)
+    if display == "COMBINED":
+        shown = display_transform(lut, data["combined"])
+        alpha = np.ones_like(data["alpha"])
+    else:
+        shown = np.maximum(display_transform(lut, data["glint"])
+                           - display_transform(lut, np.zeros(3)), 0.0)
+        alpha = shown.max(-1)
+    if srgb:  # an sRGB-encoded target is handed linear values (this one does not encode)
+        shown = srgb_to_linear(shown)
+    sea = data["alpha"] > 0
+    under = np.array([0.1, 0.2, 0.0, 0.4])  # an overlay's premultiplied colour
     offscreen = gpu.types.GPUOffScreen(w, h, format="RGBA32F")
     try:
         with offscreen.bind():
             fb = gpu.state.active_framebuffer_get()
             for depth, expect_water in ((1.0, True), (0.0, False)):
-                fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=depth)
-                assert draw.draw_viewport(empty_file, view, proj, w, h) == 1
-                rgba = renderer.read_rgba(fb, w, h)
+                fb.clear(color=tuple(under), depth=depth)
+                assert draw.draw_viewport(empty_file, view, proj, w, h, lut=lut,
+                                          srgb_target=srgb) == 1
+                rgba = renderer.read_rgba(fb, w, h).astype(np.float64)
                 if expect_water:
-                    np.testing.assert_allclose(rgba[..., :3], expected, atol=1e-5)
-                    np.testing.assert_array_equal(rgba[..., 3] > 0, display == "COMBINED"
-                                                  and data["alpha"] > 0)
-                else:  # a scene nearer everywhere hides the ocean
-                    assert rgba.max() == 0.0
+                    want = under + np.concatenate([shown, alpha[..., None]], -1) * 0.6
+                    lit = sea & (alpha > 0.01)
+                    assert lit.sum() > 100, lit.sum()
+                    # the overlay's copy is a half-float texture: 1e-3 of its 0.4
+                    np.testing.assert_allclose(rgba[sea], want[sea], atol=2e-3)
+                    np.testing.assert_allclose(rgba[~sea], np.broadcast_to(under, rgba[~sea].shape),
+                                               atol=1e-6)
+                else:  # a scene nearer everywhere hides the ocean: the overlay stays
+                    np.testing.assert_allclose(rgba, np.broadcast_to(under, rgba.shape),
+                                               atol=1e-6)
     finally:
         offscreen.free()
     if display == "COMBINED":  # the sky shows in the water, Fresnel-weighted
@@ -298,7 +319,8 @@ def test_a_deleted_light_is_reported_not_raised(gpu_ready, empty_file):
     offscreen = gpu.types.GPUOffScreen(w, h)
     try:
         with offscreen.bind():
-            assert draw.draw_viewport(empty_file, view, proj, w, h) == 0
+            lut = view_transform.table(empty_file)
+            assert draw.draw_viewport(empty_file, view, proj, w, h, lut=lut) == 0
     finally:
         offscreen.free()
     assert any("no light" in m for m in draw.errors_for(ocean))
@@ -319,10 +341,12 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "rdf": {"smoothstep", "sym2",  # GLSL built-ins: smoothstep, mat2
             "aliasing_suffix"},  # per frame on the CPU; the GLSL reads it with the waves
     # the map is built on the CPU, once per World; the GLSL only looks it up
+    "display": {"lut_radiance", "lut_nodes"},  # the table's nodes, filled on the CPU
     "environment": {"latlong_directions", "row_elevations", "blur_rows", "blur_columns",
                     "spherical_blur", "horizontal_irradiance", "prefilter", "constant"},
 }
-TWINNED_MODULES = ("waves", "geometry", "arc", "rdf", "table", "method", "environment")
+TWINNED_MODULES = ("waves", "geometry", "arc", "rdf", "table", "method", "environment",
+                   "display")
 
 
 def test_every_per_pixel_core_function_has_a_glsl_twin():
@@ -355,7 +379,8 @@ def test_displaced_surface_keeps_the_shading(gpu_ready, empty_file):
             for amount in (0.0, 1.0):
                 ocean.glint.displacement = amount
                 fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
-                assert draw.draw_viewport(empty_file, view, proj, w, h) == 1
+                lut = view_transform.table(empty_file)
+                assert draw.draw_viewport(empty_file, view, proj, w, h, lut=lut) == 1
                 images[amount] = renderer.read_rgba(fb, w, h)[..., :3]
     finally:
         offscreen.free()

@@ -211,14 +211,16 @@ def test_every_property_survives_saving_and_reopening(empty_file, tmp_path):
 def test_an_ocean_deleted_between_draws_is_simply_gone(gpu_ready, empty_file):
     import gpu
 
-    from addon import draw
+    from addon import draw, view_transform
     ocean, _, _ = make_ocean_scene(empty_file)
     view, proj, w, h = glint_scene.camera_matrices(empty_file)
     offscreen = gpu.types.GPUOffScreen(w, h)
     try:
         with offscreen.bind():
-            assert draw.draw_viewport(empty_file, view, proj, w, h) == 1
+            lut = view_transform.table(empty_file)
+            assert draw.draw_viewport(empty_file, view, proj, w, h, lut=lut) == 1
             bpy.data.objects.remove(ocean)
-            assert draw.draw_viewport(empty_file, view, proj, w, h) == 0
+            lut = view_transform.table(empty_file)
+            assert draw.draw_viewport(empty_file, view, proj, w, h, lut=lut) == 0
     finally:
         offscreen.free()

@@ -25,8 +25,9 @@ import numpy as np
 import pytest
 
 from addon import bake
-from addon.core import Camera, reference, relative_l2
+from addon.core import Camera
 from addon.core.geometry import point_light_radiance, sun_radiance
+from addon.core.reference import reference, relative_l2
 from tests.addon.conftest import make_ocean_scene
 from tests.bake.cycles_ref import render_cycles
 

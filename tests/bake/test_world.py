@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from addon import bake, world
-from addon.core import environment, relative_l2
+from addon.core import environment
+from addon.core.reference import relative_l2
 from addon.render import renderer
 from tests.addon.conftest import make_ocean_scene
 from tests.bake.cycles_ref import render_cycles

@@ -35,7 +35,8 @@ import bpy  # noqa: F401  (the wheel provides gpu once bpy is imported)
 import gpu
 import numpy as np
 
-from addon.core import Settings, relative_l2
+from addon.core import Settings
+from addon.core.reference import relative_l2
 from addon.core.scenes import SCENES, sky_map
 from addon.preview import side_by_side, tone_map, write_png
 from addon.render import renderer

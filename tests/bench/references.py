@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from addon.core import reference
+from addon.core.reference import reference
 from addon.core.scenes import SCENES
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from addon.core import environment as env_mod
-from addon.core import relative_l2, render, scenes
+from addon.core import render, scenes
 from addon.core.arc import perpendicular, rotate_about
 from addon.core.method import Settings, fresnel_schlick
-from addon.core.reference import environment_reference
+from addon.core.reference import environment_reference, relative_l2
 from addon.core.scenes import SCENES, sky, sun
 
 

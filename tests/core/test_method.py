@@ -5,10 +5,11 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from addon.core import Camera, Light, Settings, Waves, reference, relative_l2, render
+from addon.core import Camera, Light, Settings, Waves, render
 from addon.core.environment import reflection_fresnel
 from addon.core.geometry import normalize, pixel_centres, pixel_rays, reflect_dir
 from addon.core.method import MODES, REFINE_CELLS, facet_fresnel, fresnel_schlick
+from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES, sun
 
 SMALL = (48, 27)

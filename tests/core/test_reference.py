@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from addon.core import Camera, Light, Waves, reference
+from addon.core import Camera, Light, Waves
 from addon.core.geometry import light_cone, normalize, pixel_rays, reflect_dir
-from addon.core.reference import _jitter, _pixels, _sample_pixels, candidate_pixels
+from addon.core.reference import _jitter, _pixels, _sample_pixels, candidate_pixels, reference
 from addon.core.scenes import SCENES, sun
 from addon.core.waves import fold_phases, wave_normal
 

@@ -6,8 +6,9 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from addon.core import Settings, rdf, reference, relative_l2, render
+from addon.core import Settings, rdf, render
 from addon.core.method import REFINE_FROM, REFINE_FULL, refine_weight
+from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES
 
 finite = st.floats(-50.0, 50.0, allow_nan=False)

@@ -5,8 +5,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from addon.core import Settings, rdf, reference, render
+from addon.core import Settings, rdf, render
 from addon.core.geometry import Light
+from addon.core.reference import reference
 from addon.core.scenes import SCENES, sun
 
 SIZE = (96, 54)

@@ -1,0 +1,128 @@
+"""The scene's colour management as a lookup table, filled by Blender itself.
+
+A 3D view shows the scene through its view transform, look, exposure, gamma and
+curves, but a draw handler writes display-space colour.  So Glint asks Blender to
+colour-manage the table's nodes (``core.display.lut_nodes``): they are written as a
+float image and saved through ``Image.save_render`` with the scene's view settings
+(a 16-bit PNG, with no dither), then read back.  That is the same transform Blender
+applies to a render, whatever the OpenColorIO configuration holds.
+
+The table is cached under a key of those settings and rebuilt only when they
+change, from a timer: a draw callback may not create images or scenes.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+
+import bpy
+import numpy as np
+
+from .core import display
+
+_CACHE: dict[tuple, np.ndarray] = {}
+_PENDING: set = set()
+
+
+def settings_key(scene) -> tuple:
+    """Everything of the scene's colour management that changes what the display shows."""
+    view = scene.view_settings
+    curves = ()
+    if view.use_curve_mapping:
+        mapping = view.curve_mapping
+        curves = (tuple(mapping.black_level), tuple(mapping.white_level),
+                  tuple(tuple(tuple(p.location) for p in c.points) for c in mapping.curves))
+    return (scene.display_settings.display_device, view.view_transform, view.look,
+            round(view.exposure, 6), round(view.gamma, 6), view.use_curve_mapping, curves)
+
+
+def copy_view_settings(source, target):
+    target.display_settings.display_device = source.display_settings.display_device
+    view, into = source.view_settings, target.view_settings
+    into.view_transform = view.view_transform
+    into.look = view.look
+    into.exposure, into.gamma = view.exposure, view.gamma
+    into.use_curve_mapping = view.use_curve_mapping
+    if view.use_curve_mapping:
+        mapping, copy = view.curve_mapping, into.curve_mapping
+        copy.black_level, copy.white_level = mapping.black_level, mapping.white_level
+        for curve, twin in zip(mapping.curves, copy.curves, strict=True):
+            while len(twin.points) > 2:
+                twin.points.remove(twin.points[-1])
+            for i, point in enumerate(curve.points):
+                if i < len(twin.points):
+                    twin.points[i].location = point.location
+                else:
+                    twin.points.new(*point.location)
+        copy.update()
+
+
+def build(scene, size: int = display.LUT_SIZE) -> np.ndarray:
+    """(size, size, size, 3) display colours of ``core.display.lut_nodes``, as Blender's
+    colour management of ``scene`` shows them."""
+    nodes = display.lut_nodes(size).reshape(size * size, size, 3)  # rows: (b, g); columns: r
+    rgba = np.concatenate([nodes, np.ones((*nodes.shape[:2], 1))], -1).astype(np.float32)
+    image = bpy.data.images.new("GlintViewTransform", size, size * size, float_buffer=True)
+    holder = bpy.data.scenes.new("GlintViewTransform")
+    folder = tempfile.mkdtemp(prefix="glint_view_")
+    loaded = None
+    try:
+        image.pixels.foreach_set(rgba.ravel())
+        copy_view_settings(scene, holder)
+        holder.render.dither_intensity = 0.0
+        settings = holder.render.image_settings
+        settings.file_format, settings.color_mode, settings.color_depth = "PNG", "RGB", "16"
+        path = os.path.join(folder, "lut.png")
+        image.save_render(path, scene=holder)
+        loaded = bpy.data.images.load(path, check_existing=False)
+        loaded.colorspace_settings.name = "Non-Color"  # the display values, as written
+        out = np.empty(len(loaded.pixels), np.float32)
+        loaded.pixels.foreach_get(out)
+        return out.reshape(size, size, size, 4)[..., :3].astype(np.float64)
+    finally:
+        for block, kind in ((loaded, bpy.data.images), (image, bpy.data.images),
+                            (holder, bpy.data.scenes)):
+            if block is not None:
+                kind.remove(block)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def table(scene) -> np.ndarray:
+    """The scene's table, built now if it is not cached (bakes, tests, timers)."""
+    key = settings_key(scene)
+    if key not in _CACHE:
+        _CACHE.clear()  # one set of view settings at a time
+        _CACHE[key] = build(scene)
+    return _CACHE[key]
+
+
+def viewport_table(scene):
+    """The table for drawing: the cached one, or else the last one (None the first time)
+    while a timer builds the new one (a draw callback cannot create the image it needs)."""
+    key = settings_key(scene)
+    if key in _CACHE:
+        return _CACHE[key]
+    if scene.name not in _PENDING:
+        _PENDING.add(scene.name)
+        bpy.app.timers.register(lambda name=scene.name: _build_later(name), first_interval=0.0)
+    return next(iter(_CACHE.values()), None)
+
+
+def _build_later(scene_name):
+    _PENDING.discard(scene_name)
+    scene = bpy.data.scenes.get(scene_name)
+    if scene is not None:
+        from . import draw
+        try:
+            table(scene)
+        except Exception as err:  # a timer must not raise into Blender's event loop
+            draw.report_viewport_error(f"Glint could not read the view transform: {err}")
+        draw.tag_redraw()
+    return None
+
+
+def free():
+    _CACHE.clear()
+    _PENDING.clear()

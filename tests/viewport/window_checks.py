@@ -1,0 +1,413 @@
+"""Glint in a real Blender window: run inside Blender by ``tests/viewport/run.py``
+(``make test-viewport``), never by pytest.
+
+A timer drives the 3D view as a user would: it changes one thing, lets Blender
+redraw on its own (no ``tag_redraw`` from here, so a missing redraw shows), takes a
+screenshot of the window and measures it.  Every figure goes to ``results.json``
+in ``GLINT_OUT``; ``run.py`` judges them.
+"""
+
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+import traceback
+
+import bpy
+
+sys.path.insert(0, os.environ["GLINT_ROOT"])
+for extra in filter(None, os.environ.get("GLINT_SITE", "").split(os.pathsep)):
+    sys.path.append(extra)  # numpy and OpenEXR, where this Blender's Python lacks them
+
+import numpy as np  # noqa: E402
+from mathutils import Matrix  # noqa: E402
+
+OUT = os.environ["GLINT_OUT"]
+RESULTS: dict = {}
+
+
+def view3d():
+    window = bpy.context.window_manager.windows[0]
+    area = max((a for a in window.screen.areas if a.type == "VIEW_3D"),
+               key=lambda a: a.width * a.height)
+    region = next(r for r in area.regions if r.type == "WINDOW")
+    return window, area, region, area.spaces.active
+
+
+def override():
+    window, area, region, _ = view3d()
+    return bpy.context.temp_override(window=window, area=area, region=region)
+
+
+def screenshot(name):
+    """The 3D view's WINDOW region as (height, width, 3) display values, bottom row first."""
+    path = os.path.join(OUT, f"{name}.png")
+    window, area, region, _ = view3d()
+    with bpy.context.temp_override(window=window, area=area, region=region):
+        bpy.ops.screen.screenshot(filepath=path)
+    image = bpy.data.images.load(path, check_existing=False)
+    try:
+        image.colorspace_settings.name = "Non-Color"
+        w, h = image.size
+        px = np.empty(w * h * image.channels, np.float32)
+        image.pixels.foreach_get(px)
+        px = px.reshape(h, w, image.channels)[..., :3]
+    finally:
+        bpy.data.images.remove(image)
+    return px[region.y:region.y + region.height, region.x:region.x + region.width]
+
+
+def clear_scene():
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    scene = bpy.context.scene
+    scene.render.dither_intensity = 0.0
+    scene.cursor.location = (0.0, 0.0, 0.0)
+    return scene
+
+
+def add_camera(scene, location, rotation_deg, lens=50.0):
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    cam.location = location
+    cam.rotation_euler = [math.radians(a) for a in rotation_deg]
+    cam.data.lens = lens
+    cam.data.clip_end = 5000.0
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    return cam
+
+
+def add_light(scene, kind, location=(0, 0, 0), radius=0.0, energy=1.0, rotation=(0, 0, 0)):
+    data = bpy.data.lights.new("Light", kind)
+    data.energy = energy
+    if kind == "POINT":
+        data.shadow_soft_size = radius
+    obj = bpy.data.objects.new("Light", data)
+    obj.location, obj.rotation_euler = location, rotation
+    scene.collection.objects.link(obj)
+    return obj
+
+
+def add_ocean(size, waves):
+    bpy.ops.glint.add_ocean(size=size)
+    ocean = bpy.context.active_object
+    ocean.glint.waves.clear()
+    for amplitude, wavelength, direction in waves:
+        item = ocean.glint.waves.add()
+        item.amplitude, item.wavelength, item.direction = amplitude, wavelength, direction
+    ocean.glint.refine_cells = ocean.glint.render_refine_cells  # the bake's cells
+    return ocean
+
+
+def camera_view(space, overlays=False):
+    space.region_3d.view_perspective = "CAMERA"
+    space.overlay.show_overlays = overlays
+    space.shading.type = "SOLID"
+    with override():
+        bpy.ops.view3d.zoom_camera_1_to_1()
+    space.region_3d.view_camera_offset = (0.0, 0.0)
+
+
+def managed_bake(scene, frame):
+    """The bake's combined water at ``frame`` (its renderer, in memory: a second OpenEXR
+    library beside this Blender's own would clash), through Blender's colour management
+    of the scene (view transform, look, exposure, gamma), bottom row first; and alpha."""
+    from addon import bake
+    passes = bake.render_frame(bake.frame_inputs(scene, frame), "gpu")
+    h, w = passes["alpha"].shape
+    rgba = np.concatenate([passes["combined"], np.ones((h, w, 1))], -1)
+    image = bpy.data.images.new("GlintBake", w, h, float_buffer=True)
+    image.pixels.foreach_set(rgba.astype(np.float32).ravel())
+    settings = scene.render.image_settings
+    settings.file_format, settings.color_mode, settings.color_depth = "PNG", "RGB", "16"
+    path = os.path.join(tempfile.mkdtemp(prefix="glint_window_"), "managed.png")
+    image.save_render(path, scene=scene)
+    bpy.data.images.remove(image)
+    shown = bpy.data.images.load(path, check_existing=False)
+    shown.colorspace_settings.name = "Non-Color"
+    px = np.empty(w * h * 4, np.float32)
+    shown.pixels.foreach_get(px)
+    bpy.data.images.remove(shown)
+    return px.reshape(h, w, 4)[..., :3], passes["alpha"]
+
+
+def erode(mask):
+    out = mask.copy()
+    out[1:] &= mask[:-1]
+    out[:-1] &= mask[1:]
+    out[:, 1:] &= mask[:, :-1]
+    out[:, :-1] &= mask[:, 1:]
+    return out
+
+
+TRANSFORMS = [t for t in ("Standard", "Filmic", "AgX")]
+
+
+def colour_checks(scene, space, region):
+    """Camera-view pixels against the colour-managed bake, under each view transform."""
+    yield 0.5
+    scene.render.resolution_x = 640 + region.width % 2  # the frame's centre on a pixel
+    scene.render.resolution_y = 360 + region.height % 2
+    scene.render.resolution_percentage = 100
+    camera_view(space)
+    yield 2.0
+    for name, exposure in (("Standard", 0.0), ("Filmic", 0.5), ("AgX", -0.5)):
+        try:
+            scene.view_settings.view_transform = name
+        except TypeError:  # not in this Blender's configuration (AgX: 4.0 and later)
+            continue
+        scene.view_settings.exposure = exposure
+        view3d()[1].tag_redraw()  # as the Color Management panel redraws every window
+        yield 3.0
+        shot = screenshot(f"colour_{name}")
+        want, alpha = managed_bake(scene, scene.frame_current)
+        h, w = alpha.shape
+        # zoomed 1:1 and centred, the frame sits mid-region (to rounding: searched)
+        x0, y0 = (region.width - w) / 2, (region.height - h) / 2
+        sea = erode(alpha >= 1.0)
+        best = None
+        for dy in range(-24, 25):  # the header overlaps the region: the frame sits lower
+            for dx in range(-4, 5):
+                x, y = round(x0) + dx, round(y0) + dy
+                got = shot[y:y + h, x:x + w]
+                if got.shape != want.shape:
+                    continue
+                err = np.abs(got - want).max(-1)[sea] * 255
+                within = float((err <= 3.0).mean())
+                if best is None or within > best["within_3"]:
+                    best = {"within_3": within, "p99": float(np.percentile(err, 99)),
+                            "max": float(err.max()), "offset": [dx, dy],
+                            "pixels": int(sea.sum())}
+        np.save(os.path.join(OUT, f"colour_{name}_bake.npy"), want)
+        np.save(os.path.join(OUT, f"colour_{name}_shot.npy"), shot)
+        RESULTS[f"colour.{name}"] = best
+        print(f"colour {name} (exposure {exposure}): {best}", flush=True)
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.exposure = 0.0
+
+
+def colour_scene():
+    scene = clear_scene()
+    scene.world.color = (0.05, 0.09, 0.16)
+    if scene.world.node_tree is not None:
+        scene.world.use_nodes = False
+    add_ocean(3000.0, [(0.02, 40.0, 0.3), (0.015, 25.0, -0.6), (0.01, 13.0, 1.1),
+                       (0.004, 6.0, 0.2)])
+    add_light(scene, "POINT", location=(1500.0, 0.0, 130.0), radius=40.0, energy=2e8)
+    add_camera(scene, (0.0, 0.0, 6.0), (86.0, 0.0, -90.0))
+    scene.frame_set(24)
+    bpy.context.view_layer.update()
+    return scene
+
+
+BOX_COLOURS = {30.0: (1.0, 0.0, 0.0), 100.0: (1.0, 1.0, 0.0), 300.0: (1.0, 0.0, 1.0)}
+
+
+def depth_scene():
+    """Boxes standing in the water at 30, 100 and 300 m, seen through the 3D view's own
+    default clip range (not the camera's), flat-coloured in solid mode."""
+    scene = clear_scene()
+    scene.view_settings.view_transform = "Standard"
+    ocean = add_ocean(3000.0, [(0.05, 12.0, 0.4), (0.03, 7.0, -0.8)])
+    ocean.color = (0.0, 1.0, 0.0, 1.0)
+    add_light(scene, "SUN", rotation=(0.0, math.radians(-70.0), 0.0), energy=3.0)  # behind
+    for i, (distance, colour) in enumerate(BOX_COLOURS.items()):
+        angle = math.radians((i - 1) * 12.0)
+        height = 0.05 * distance
+        bpy.ops.mesh.primitive_cube_add(size=1.0)
+        box = bpy.context.active_object
+        box.scale = (0.04 * distance, 0.04 * distance, height + 2.0)
+        box.location = (distance * math.cos(angle), distance * math.sin(angle),
+                        0.5 * height - 1.0)
+        box.color = (*colour, 1.0)
+    add_camera(scene, (0.0, 0.0, 8.0), (88.0, 0.0, -90.0))
+    bpy.context.view_layer.objects.active = ocean
+    bpy.context.view_layer.update()
+    return scene, ocean
+
+
+def box_masks(shot):
+    return {distance: np.abs(shot - np.array(colour)).max(-1) < 0.1
+            for distance, colour in BOX_COLOURS.items()}
+
+
+def user_view(space, scene):
+    space.region_3d.view_perspective = "PERSP"
+    space.region_3d.view_matrix = scene.camera.matrix_world.inverted()
+    space.clip_start, space.clip_end = 0.01, 1000.0  # the 3D view's defaults
+    space.lens = 50.0
+    space.shading.type = "SOLID"
+    space.shading.light = "FLAT"
+    space.shading.color_type = "OBJECT"
+    space.shading.background_type = "VIEWPORT"
+    space.shading.background_color = (0.0, 0.0, 0.0)
+
+
+def depth_and_overlay_checks(space):
+    scene, ocean = depth_scene()
+    user_view(space, scene)
+    space.overlay.show_overlays = False
+    scene.glint.show_viewport = False
+    yield 2.0
+    off = screenshot("depth_off")
+    scene.glint.show_viewport = True
+    yield 3.0
+    on = screenshot("depth_on")
+    # each box's inner pixels without Glint (its edges blend with what is behind it),
+    # and how many of them still show the box with Glint drawing the water
+    inner = {d: erode(m) for d, m in box_masks(off).items()}
+    shown = box_masks(on)
+    before = {d: int(m.sum()) for d, m in inner.items()}
+    after = {d: int((m & shown[d]).sum()) for d, m in inner.items()}
+    green = np.abs(off - np.array([0.0, 1.0, 0.0])).max(-1) < 0.1  # the ocean's own mesh
+    left = np.abs(on - np.array([0.0, 1.0, 0.0])).max(-1) < 0.1
+    for distance in BOX_COLOURS:
+        kept = after[distance] / max(before[distance], 1)
+        RESULTS[f"depth.box_{int(distance)}m"] = {"pixels": before[distance], "kept": kept}
+        print(f"depth: box at {distance:.0f} m keeps {after[distance]} of "
+              f"{before[distance]} pixels ({100 * kept:.2f} %)", flush=True)
+    RESULTS["depth.mesh_showing"] = {"pixels": int(left.sum()), "ocean": int(green.sum())}
+    print(f"depth: the ocean's own mesh shows through on {int(left.sum())} of "
+          f"{int(green.sum())} ocean pixels", flush=True)
+
+    # overlays: the grid, outlines, object wires and the 3D cursor, on the water
+    ocean.select_set(True)
+    scene.cursor.location = (40.0, 3.0, 0.0)
+    overlay = space.overlay
+    overlay.show_overlays = True
+    overlay.show_floor = True
+    overlay.show_wireframes = True
+    overlay.show_cursor = True
+    overlay.show_outline_selected = True
+    shots = {}
+    for glint in (False, True):
+        scene.glint.show_viewport = glint
+        for shown in (False, True):
+            overlay.show_overlays = shown
+            yield 2.0
+            shots[glint, shown] = screenshot(f"overlays_{int(glint)}{int(shown)}")
+    sea = erode(green)
+    visible = {glint: int(((np.abs(shots[glint, True] - shots[glint, False]).max(-1)
+                            > 8 / 255) & sea).sum()) for glint in (False, True)}
+    ratio = visible[True] / max(visible[False], 1)
+    RESULTS["overlays"] = {"over_mesh": visible[False], "over_water": visible[True],
+                           "ratio": ratio}
+    print(f"overlays: {visible[True]} overlay pixels over the water against "
+          f"{visible[False]} over the plain mesh (ratio {ratio:.2f})", flush=True)
+    overlay.show_overlays = False
+
+
+def changed(a, b, mask):
+    return float((np.abs(a - b).max(-1)[mask] > 2 / 255).mean())
+
+
+def after_change(name, previous, sea, figures):
+    """Once Blender has redrawn on its own: the share of the ocean that changed, and the
+    share a forced redraw would still change (a stale picture)."""
+    shot = screenshot(f"interact_{name}")
+    view3d()[1].tag_redraw()
+    yield 1.5
+    forced = screenshot(f"interact_{name}_forced")
+    figures[name] = changed(previous, shot, sea)
+    figures[f"{name}_stale"] = changed(shot, forced, sea)
+    figures["_last"] = forced
+
+
+def interaction_checks(space, region):
+    scene = colour_scene()
+    camera_view(space)
+    yield 3.0
+    base = screenshot("interact_base")
+    scene.glint.show_viewport = False
+    yield 1.5
+    hidden = screenshot("interact_hidden")
+    sea = np.abs(base - hidden).max(-1) > 2 / 255
+    scene.glint.show_viewport = True
+    yield 1.5
+    again = screenshot("interact_again")
+    ocean = next(o for o in scene.objects if o.glint.is_ocean)
+    light = next(o for o in scene.objects if o.type == "LIGHT")
+    figures = {"toggle_off": changed(base, hidden, sea), "toggle_on": changed(base, again, sea),
+               "_last": again}
+    edits = (("wave_edit", lambda: setattr(ocean.glint.waves[0], "direction", 1.9)),
+             ("light_move", lambda: setattr(light, "location", (1500.0, 150.0, 60.0))),
+             ("frame_change", lambda: scene.frame_set(scene.frame_current + 12)))
+    for name, edit in edits:
+        previous = figures["_last"]
+        edit()
+        yield 1.5
+        yield from after_change(name, previous, sea, figures)
+    figures.pop("_last")
+    RESULTS["interaction"] = figures
+    print(f"interaction (share of the ocean's pixels that changed): {figures}", flush=True)
+
+
+def speed_checks(space):
+    """Redraw times while the view orbits, with 32 and 64 waves, Glint on and off."""
+    scene = colour_scene()
+    ocean = next(o for o in scene.objects if o.glint.is_ocean)
+    user_view(space, scene)
+    space.shading.light = "STUDIO"
+    space.shading.color_type = "MATERIAL"
+    region = view3d()[2]
+    for count in (32, 64):
+        ocean.glint.spectrum.count = count
+        with override():
+            bpy.ops.glint.generate_waves()
+        for glint in (True, False):
+            scene.glint.show_viewport = glint
+            yield 2.0
+            times = []
+            for i in range(24):
+                angle = 2 * math.pi * i / 24
+                space.region_3d.view_matrix = (
+                    Matrix.Rotation(angle, 4, "Y") @ scene.camera.matrix_world.inverted())
+                start = time.perf_counter()
+                with override():
+                    bpy.ops.wm.redraw_timer(type="DRAW", iterations=1)
+                times.append(1e3 * (time.perf_counter() - start))
+            key = f"speed.{count}_waves.{'glint' if glint else 'off'}"
+            RESULTS[key] = {"median_ms": float(np.median(times)),
+                            "p95_ms": float(np.percentile(times, 95)),
+                            "size": [region.width, region.height]}
+            print(f"speed {count} waves, Glint {'on' if glint else 'off'}: "
+                  f"{RESULTS[key]}", flush=True)
+
+
+def steps():
+    import addon
+    addon.register()
+    _, _, region, space = view3d()
+    RESULTS["blender"] = bpy.app.version_string
+    RESULTS["gpu"] = __import__("gpu").platform.renderer_get()
+    scene = colour_scene()
+    yield from colour_checks(scene, space, region)
+    if os.environ.get("GLINT_ONLY") == "colour":
+        return
+    yield from depth_and_overlay_checks(space)
+    yield from interaction_checks(space, region)
+    yield from speed_checks(space)
+
+
+def main():
+    runner = steps()
+
+    def step():
+        try:
+            return next(runner)
+        except StopIteration:
+            RESULTS["done"] = True
+        except Exception:
+            RESULTS["error"] = traceback.format_exc()
+            print(RESULTS["error"], flush=True)
+        with open(os.path.join(OUT, "results.json"), "w") as handle:
+            json.dump(RESULTS, handle, indent=1)
+        bpy.ops.wm.quit_blender()
+        return None
+
+    bpy.app.timers.register(step, first_interval=3.0)
+
+
+main()
