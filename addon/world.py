@@ -65,7 +65,9 @@ def _node_state(node):
 def uses_nodes(world) -> bool:
     """Whether the World's node tree gives its radiance (before Blender 5.0 a World with
     Use Nodes off shows its plain colour, though its tree remains)."""
-    return world.node_tree is not None and getattr(world, "use_nodes", True)
+    if bpy.app.version >= (5, 0, 0):  # always nodes; use_nodes is deprecated there
+        return world.node_tree is not None
+    return world.node_tree is not None and world.use_nodes
 
 
 def world_key(world, height: int) -> str:
