@@ -76,7 +76,7 @@ def draw_oceans(scene, view_world, projection, width, height, view_layer=None, l
             frame = frame_for(obj, scene, view_world, projection, width, height, env=env,
                               display=display)
             renderer.draw(frame, "viewport_srgb" if srgb_target else "viewport", lut=lut,
-                          under=renderer.copy_under(framebuffer, width, height))
+                          under=framebuffer)
         except (ValueError, ReferenceError) as err:
             _ERRORS[obj.name] = str(err)
         else:

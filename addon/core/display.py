@@ -5,7 +5,7 @@ A 3D view's draw handler writes into Blender's overlay buffer, which is already 
 display space: Blender colour-manages the scene's own pixels, not a handler's.  So
 the viewport applies the view transform itself, and takes it from Blender rather
 than from a hand-written curve: Blender colour-manages the table's nodes once per
-change of the view settings (``addon/display.py``), and this module says where the
+change of the view settings (``addon/view_transform.py``), and this module says where the
 nodes lie and how a colour between them is read.
 
 A view transform (Filmic, AgX, Khronos PBR Neutral) mixes the channels, so the

@@ -201,8 +201,8 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES, lut=None, under=
     """Issue the draw into the bound framebuffer (the viewport's, or an offscreen's).
     Nothing is drawn (or computed) for an ocean outside the view: its pixels keep the
     cleared target's zeros, which is what drawing it would leave there.  The viewport
-    variant takes the view transform's table (``lut``) and the overlays' copy
-    (``under``, from ``copy_under``)."""
+    variant takes the view transform's table (``lut``) and the bound framebuffer
+    (``under``), whose content it copies (``copy_under``) only once it draws."""
     if SWITCHES["skip_unseen"] and not in_view(frame):
         return
     know_device()
@@ -225,8 +225,10 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES, lut=None, under=
     sh.uniform_sampler("u_table", resources.table(frame.settings.table_shape))
     sh.uniform_sampler("u_env", resources.env(frame.env))
     if variant.startswith("viewport"):
+        # held until the draws are issued, as the blocks are
+        under_copy = copy_under(under, int(frame.width), int(frame.height))
         sh.uniform_sampler("u_lut", resources.lut(lut))
-        sh.uniform_sampler("u_under", under)
+        sh.uniform_sampler("u_under", under_copy)
     if variant.startswith("viewport") and grid_cell(frame) > 0.0:
         # A displaced grid can fold over itself on screen; additive blending
         # would count each layer.  A depth-only pass keeps the nearest layer.

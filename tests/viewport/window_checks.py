@@ -142,9 +142,6 @@ def erode(mask):
     return out
 
 
-TRANSFORMS = [t for t in ("Standard", "Filmic", "AgX")]
-
-
 def colour_checks(scene, space, region):
     """Camera-view pixels against the colour-managed bake, under each view transform."""
     yield 0.5
