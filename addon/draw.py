@@ -139,8 +139,10 @@ def on_load_pre(*_args):
 
 @persistent
 def on_load_post(*_args):
-    """A new file: forget the old file's messages; the draw handler stays, once."""
+    """A new file: forget the old file's messages; the draw handler stays, once; the
+    view settings are heard again (a load clears the message bus)."""
     _ERRORS.clear()
+    view_transform.subscribe()
 
 
 @persistent
@@ -157,6 +159,7 @@ def register():
     for handlers, fn in HANDLERS:
         if fn not in handlers:
             handlers.append(fn)
+    view_transform.subscribe()
     if _STATE["handle"] is None:
         _STATE["handle"] = bpy.types.SpaceView3D.draw_handler_add(
             viewport_callback, (), "WINDOW", "POST_VIEW")
@@ -166,6 +169,7 @@ def unregister():
     if _STATE["handle"] is not None:
         bpy.types.SpaceView3D.draw_handler_remove(_STATE["handle"], "WINDOW")
         _STATE["handle"] = None
+    view_transform.unsubscribe()
     for handlers, fn in reversed(HANDLERS):
         while fn in handlers:
             handlers.remove(fn)

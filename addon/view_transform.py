@@ -8,7 +8,9 @@ float image and saved through ``Image.save_render`` with the scene's view settin
 applies to a render, whatever the OpenColorIO configuration holds.
 
 The table is cached under a key of those settings and rebuilt only when they
-change, from a timer: a draw callback may not create images or scenes.
+change, from a timer: a draw callback may not create images or scenes.  A change
+of the settings is heard on Blender's message bus, so the rebuild starts at once,
+not at the next redraw (which an edit of the settings alone does not cause).
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from .core import display
 
 _CACHE: dict[tuple, np.ndarray] = {}
 _PENDING: set = set()
+_OWNER = object()  # the message-bus subscriptions' owner
+_BUILDING: list = []  # non-empty while build() edits its scratch scene
 
 
 def settings_key(scene) -> tuple:
@@ -68,6 +72,7 @@ def build(scene, size: int = display.LUT_SIZE) -> np.ndarray:
     holder = bpy.data.scenes.new("GlintViewTransform")
     folder = tempfile.mkdtemp(prefix="glint_view_")
     loaded = None
+    _BUILDING.append(holder.name)
     try:
         image.pixels.foreach_set(rgba.ravel())
         copy_view_settings(scene, holder)
@@ -82,6 +87,7 @@ def build(scene, size: int = display.LUT_SIZE) -> np.ndarray:
         loaded.pixels.foreach_get(out)
         return out.reshape(size, size, size, 4)[..., :3].astype(np.float64)
     finally:
+        _BUILDING.pop()
         for block, kind in ((loaded, bpy.data.images), (image, bpy.data.images),
                             (holder, bpy.data.scenes)):
             if block is not None:
@@ -104,10 +110,39 @@ def viewport_table(scene):
     key = settings_key(scene)
     if key in _CACHE:
         return _CACHE[key]
+    build_later(scene)
+    return next(iter(_CACHE.values()), None)
+
+
+def build_later(scene):
+    """Have a timer build the scene's table (once however often asked) and redraw."""
     if scene.name not in _PENDING:
         _PENDING.add(scene.name)
         bpy.app.timers.register(lambda name=scene.name: _build_later(name), first_interval=0.0)
-    return next(iter(_CACHE.values()), None)
+
+
+def _settings_changed():
+    """An edit of the view settings (message bus; never inside a draw): the new table at
+    once, then a redraw.  The table's own scratch scene is edited while it is built:
+    those edits are not the user's."""
+    scene = bpy.context.scene
+    if _BUILDING or scene is None or settings_key(scene) in _CACHE:
+        return
+    from . import draw
+    try:
+        table(scene)
+    except Exception as err:  # a notification must not raise into Blender's event loop
+        draw.report_viewport_error(f"Glint could not read the view transform: {err}")
+    draw.tag_redraw()
+
+
+def subscribe():
+    """Hear every edit of a view or display setting (once; again after a file load,
+    which clears the message bus)."""
+    bpy.msgbus.clear_by_owner(_OWNER)
+    for kind in (bpy.types.ColorManagedViewSettings, bpy.types.ColorManagedDisplaySettings,
+                 bpy.types.CurveMapping):
+        bpy.msgbus.subscribe_rna(key=kind, owner=_OWNER, args=(), notify=_settings_changed)
 
 
 def _build_later(scene_name):
@@ -121,6 +156,10 @@ def _build_later(scene_name):
             draw.report_viewport_error(f"Glint could not read the view transform: {err}")
         draw.tag_redraw()
     return None
+
+
+def unsubscribe():
+    bpy.msgbus.clear_by_owner(_OWNER)
 
 
 def free():

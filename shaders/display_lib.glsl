@@ -3,7 +3,8 @@
  * LUT_SIZE nodes an axis, red along x).  Each channel goes through the log
  * shaper, then the sampler's trilinear filter reads between node centres, as
  * display_transform does in numpy.  Needs: u_lut; LUT_SIZE, SHAPER_TOE,
- * SHAPER_MAX and SHAPER_SPAN (emitted from the core by render/source.py). */
+ * SHAPER_MAX, SHAPER_SPAN and OVERLAY_GAMMA (emitted from the core by
+ * render/source.py). */
 
 vec3 lut_coordinate(vec3 radiance)
 {
@@ -15,6 +16,12 @@ vec3 display_transform(vec3 radiance)
 {
   float n = float(LUT_SIZE);
   return texture(u_lut, (lut_coordinate(radiance) * (n - 1.0) + 0.5) / n).rgb;
+}
+
+/* Blender shows a 3D view's overlay buffer as the 2.2 root of its decoded texels */
+vec3 display_to_overlay(vec3 shown)
+{
+  return pow(max(shown, 0.0), vec3(OVERLAY_GAMMA));
 }
 
 vec3 srgb_to_linear(vec3 c)

@@ -40,9 +40,10 @@ void main()
   }
   vec4 under = texelFetch(u_under, ivec2(gl_FragCoord.xy), 0);
 #ifdef GLINT_SRGB_TARGET
-  /* an sRGB-encoded target (a 3D view's overlay buffer) encodes what is written and
-   * decodes what is read back (u_under), so compose in linear values */
-  shown.rgb = srgb_to_linear(shown.rgb);
+  /* a 3D view's overlay buffer: an sRGB-encoded texture (read back encoded, in u_under;
+   * blended in linear values) that Blender shows as the 2.2 root of its contents */
+  shown.rgb = display_to_overlay(shown.rgb);
+  under.rgb = srgb_to_linear(under.rgb);
 #endif
   out_glint = under + shown * (1.0 - under.a);
 #endif

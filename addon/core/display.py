@@ -69,8 +69,23 @@ def display_transform(lut: np.ndarray, radiance) -> np.ndarray:
     return out
 
 
+OVERLAY_GAMMA = 2.2
+
+
+def display_to_overlay(shown):
+    """What to write into a 3D view's overlay buffer for the display to show ``shown``.
+
+    Blender composites that buffer over the colour-managed scene in a "display linear"
+    space it takes as a 2.2 power (its OCIO display shader raises the scene's display
+    colour to 2.2, adds the overlays, and takes the 2.2 root), and the buffer itself is
+    an sRGB-encoded texture that decodes what it holds.  A value written there linear
+    is shown as its 2.2 root: measured in the window, the sRGB decoding instead
+    showed the water 5/255 too bright in the dark (tests/viewport)."""
+    return np.maximum(np.asarray(shown, np.float64), 0.0) ** OVERLAY_GAMMA
+
+
 def srgb_to_linear(encoded):
-    """The sRGB transfer function's inverse.  A 3D view's overlay buffer is an sRGB-encoded
-    texture that encodes what a shader writes: display values reach it decoded."""
+    """The sRGB transfer function's inverse: the overlay buffer's texels as read back
+    (sRGB-encoded) in the linear values its blending works in."""
     c = np.asarray(encoded, np.float64)
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)

@@ -114,7 +114,8 @@ def specialization(flags=None, wave_count=None) -> str:
 def constants() -> str:
     """The core's constants that the GLSL shares, as macros: one source, in Python."""
     values = {"LUT_SIZE": display.LUT_SIZE, "SHAPER_TOE": display.SHAPER_TOE,
-              "SHAPER_MAX": display.SHAPER_MAX, "SHAPER_SPAN": display.SPAN}
+              "SHAPER_MAX": display.SHAPER_MAX, "SHAPER_SPAN": display.SPAN,
+              "OVERLAY_GAMMA": display.OVERLAY_GAMMA}
     return "".join(f"#define {name} {value!r}\n" for name, value in values.items())
 
 

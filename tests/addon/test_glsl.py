@@ -263,7 +263,7 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, sr
     import gpu
 
     from addon import world
-    from addon.core.display import display_transform, srgb_to_linear
+    from addon.core.display import display_to_overlay, display_transform, srgb_to_linear
     make_ocean_scene(empty_file)
     empty_file.world = sky_world()
     empty_file.glint.viewport_display = display
@@ -280,10 +280,12 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, sr
         shown = np.maximum(display_transform(lut, data["glint"])
                            - display_transform(lut, np.zeros(3)), 0.0)
         alpha = shown.max(-1)
-    if srgb:  # an sRGB-encoded target is handed linear values (this one does not encode)
-        shown = srgb_to_linear(shown)
-    sea = data["alpha"] > 0
     under = np.array([0.1, 0.2, 0.0, 0.4])  # an overlay's premultiplied colour
+    under_linear = under.copy()
+    if srgb:  # what the overlay buffer shows as the display colour, and its texels decoded
+        shown = display_to_overlay(shown)
+        under_linear[:3] = srgb_to_linear(under[:3])
+    sea = data["alpha"] > 0
     offscreen = gpu.types.GPUOffScreen(w, h, format="RGBA32F")
     try:
         with offscreen.bind():
@@ -294,7 +296,7 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, sr
                                           srgb_target=srgb) == 1
                 rgba = renderer.read_rgba(fb, w, h).astype(np.float64)
                 if expect_water:
-                    want = under + np.concatenate([shown, alpha[..., None]], -1) * 0.6
+                    want = under_linear + np.concatenate([shown, alpha[..., None]], -1) * 0.6
                     lit = sea & (alpha > 0.01)
                     assert lit.sum() > 100, lit.sum()
                     # the overlay's copy is a half-float texture: 1e-3 of its 0.4

@@ -24,10 +24,9 @@ ROOT = Path(__file__).resolve().parents[2]
 SCREEN = "-screen 0 1280x800x24"
 PACKAGES = "blender xvfb xauth"  # Debian's, which .ci/run installs
 
-# Targets measured and printed but not yet met, with the issue that holds them; they
-# are reported as OPEN and do not fail the run until they are met.
-OPEN = {"colour.Standard.within_3": "issue 21", "colour.Filmic.within_3": "issue 21",
-        "overlays.ratio": "issue 21"}
+# Two redraws of one state differ on 0.25 % of the ocean's pixels by more than 2/255
+# (the toggle's off and on again): the bound on a picture that is the same.
+SAME = 0.01
 
 # Each target: (what it is, the figure's path in results.json, the test it must pass).
 TARGETS = [
@@ -48,14 +47,14 @@ TARGETS = [
     ("interaction: switching Glint off redraws (share changed)", "interaction.toggle_off",
      lambda v: v >= 0.95),
     ("interaction: switching it on again gives the same picture (share changed)",
-     "interaction.toggle_on", lambda v: v <= 0.01),
+     "interaction.toggle_on", lambda v: v <= SAME),
 ] + [(f"interaction: {what} redraws to the new state (share {label})",
        f"interaction.{key}{suffix}", test)
       for key, what in (("wave_edit", "editing a wave"), ("light_move", "moving the light"),
                         ("frame_change", "a frame change"))
       for suffix, label, test in (("", "changed", lambda v: v >= 0.001),
                                   ("_stale", "a forced redraw still changes",
-                                   lambda v: v <= 0.001))]
+                                   lambda v: v <= SAME))]
 
 
 def blocker() -> str | None:
@@ -126,9 +125,6 @@ def main(argv=None) -> int:
         value = lookup(results, path)
         ok = value is not None and passes(value)
         shown = f"{value:.4g}" if isinstance(value, float) else value
-        if path in OPEN and not ok:
-            print(f"  OPEN {what}: {shown} (not yet met: {OPEN[path]})")
-            continue
         failed += not ok
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {shown}")
     for key in sorted(k for k in results if k.startswith("speed.")):

@@ -142,45 +142,74 @@ def erode(mask):
     return out
 
 
+def camera_frame(scene, space, region):
+    """(x0, y0, width, height) of the camera frame in region pixels, from the view's own
+    matrices (the frame's corners projected)."""
+    cam = scene.camera
+    matrix = np.array(space.region_3d.perspective_matrix)
+    corners = []
+    for corner in cam.data.view_frame(scene=scene):
+        clip = matrix @ np.array([*(cam.matrix_world @ corner), 1.0])
+        corners.append((0.5 * (clip[:2] / clip[3]) + 0.5) * (region.width, region.height))
+    corners = np.array(corners)
+    (x0, y0), (x1, y1) = corners.min(0), corners.max(0)
+    return x0, y0, x1 - x0, y1 - y0
+
+
+def fit_frame_to_render(scene, space, region):
+    """Zoom the camera view until its frame is the render's size in pixels: the 1:1
+    operator leaves it a few pixels off (364 rows for 361 here).  The frame's size
+    goes as (sqrt(2) + zoom / 50)^2 (Blender's camera zoom factor)."""
+    r3d = space.region_3d
+    for _ in range(4):
+        yield 0.5
+        height = camera_frame(scene, space, region)[3]
+        scale = math.sqrt(scene.render.resolution_y / height)
+        r3d.view_camera_zoom = 50.0 * ((math.sqrt(2.0) + r3d.view_camera_zoom / 50.0) * scale
+                                       - math.sqrt(2.0))
+    yield 0.5
+
+
 def colour_checks(scene, space, region):
     """Camera-view pixels against the colour-managed bake, under each view transform."""
     yield 0.5
-    scene.render.resolution_x = 640 + region.width % 2  # the frame's centre on a pixel
-    scene.render.resolution_y = 360 + region.height % 2
+    scene.render.resolution_x, scene.render.resolution_y = 640, 360
     scene.render.resolution_percentage = 100
     camera_view(space)
-    yield 2.0
+    yield from fit_frame_to_render(scene, space, region)
+    # the frame's corner on a pixel corner: a small step of the view's offset shows how
+    # far it moves the frame, then one step puts the corner there
+    r3d = space.region_3d
+    start = np.array(r3d.view_camera_offset)
+    before = np.array(camera_frame(scene, space, region)[:2])
+    r3d.view_camera_offset = tuple(start + 0.01)
+    yield 0.5
+    moved = np.array(camera_frame(scene, space, region)[:2]) - before
+    r3d.view_camera_offset = tuple(start + 0.01 * (np.round(before) - before) / moved)
+    yield 1.0
+    x0, y0, w, h = camera_frame(scene, space, region)
+    RESULTS["colour.frame"] = {"x0": x0, "y0": y0, "width": w, "height": h}
+    print(f"colour: camera frame at ({x0:.3f}, {y0:.3f}), {w:.3f} x {h:.3f} px", flush=True)
     for name, exposure in (("Standard", 0.0), ("Filmic", 0.5), ("AgX", -0.5)):
         try:
             scene.view_settings.view_transform = name
         except TypeError:  # not in this Blender's configuration (AgX: 4.0 and later)
             continue
         scene.view_settings.exposure = exposure
-        view3d()[1].tag_redraw()  # as the Color Management panel redraws every window
         yield 3.0
         shot = screenshot(f"colour_{name}")
         want, alpha = managed_bake(scene, scene.frame_current)
         h, w = alpha.shape
-        # zoomed 1:1 and centred, the frame sits mid-region (to rounding: searched)
-        x0, y0 = (region.width - w) / 2, (region.height - h) / 2
+        x, y = round(x0), round(y0)
+        got = shot[y:y + h, x:x + w]
         sea = erode(alpha >= 1.0)
-        best = None
-        for dy in range(-24, 25):  # the header overlaps the region: the frame sits lower
-            for dx in range(-4, 5):
-                x, y = round(x0) + dx, round(y0) + dy
-                got = shot[y:y + h, x:x + w]
-                if got.shape != want.shape:
-                    continue
-                err = np.abs(got - want).max(-1)[sea] * 255
-                within = float((err <= 3.0).mean())
-                if best is None or within > best["within_3"]:
-                    best = {"within_3": within, "p99": float(np.percentile(err, 99)),
-                            "max": float(err.max()), "offset": [dx, dy],
-                            "pixels": int(sea.sum())}
+        err = np.abs(got - want).max(-1)[sea] * 255
+        RESULTS[f"colour.{name}"] = {"within_3": float((err <= 3.0).mean()),
+                                     "p99": float(np.percentile(err, 99)),
+                                     "max": float(err.max()), "pixels": int(sea.sum())}
         np.save(os.path.join(OUT, f"colour_{name}_bake.npy"), want)
         np.save(os.path.join(OUT, f"colour_{name}_shot.npy"), shot)
-        RESULTS[f"colour.{name}"] = best
-        print(f"colour {name} (exposure {exposure}): {best}", flush=True)
+        print(f"colour {name} (exposure {exposure}): {RESULTS[f'colour.{name}']}", flush=True)
     scene.view_settings.view_transform = "Standard"
     scene.view_settings.exposure = 0.0
 
