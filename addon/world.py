@@ -8,8 +8,11 @@ nodes, or a Background node with nothing linked) skips the render.
 
 The map is cached under a key of everything that shapes the World (its nodes,
 their settings and links, images, the capture size), so a bake renders it once
-and the viewport rebuilds it only after an edit, from a timer, never from
-inside a draw callback.
+and the viewport rebuilds it only after an edit, never from inside a draw
+callback.  The viewport's rebuild runs in a background Blender (``Capture``): the
+World is written to a scratch library, captured and prefiltered there, and the
+map comes back as arrays, so an edit never holds up the UI; until it is back
+the viewport keeps the last map.
 """
 
 from __future__ import annotations
@@ -18,7 +21,10 @@ import hashlib
 import math
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
+from pathlib import Path
 
 import bpy
 import numpy as np
@@ -144,7 +150,9 @@ def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
     folder = tempfile.mkdtemp(prefix="glint_world_")
     try:
         cam_data.type = "PANO"
-        cam_data.panorama_type = "EQUIRECTANGULAR"
+        # the camera's own setting since Blender 4.0; Cycles' before
+        pano = cam_data if hasattr(cam_data, "panorama_type") else cam_data.cycles
+        pano.panorama_type = "EQUIRECTANGULAR"
         # the panorama's centre column looks along +X, its top row at +Z
         cam.rotation_euler = (math.pi / 2, 0.0, -math.pi / 2)
         scene.collection.objects.link(cam)
@@ -193,8 +201,9 @@ def environment_map(scene, height: int | None = None) -> environment.EnvMap:
 
 def viewport_map(scene) -> environment.EnvMap:
     """The map for drawing: the cached one, a one-colour World at once, or else the last
-    map (the first time: the World's viewport colour) while a timer builds the new one
-    (a Cycles render cannot run inside a draw)."""
+    map (the first time: the World's viewport colour) while a background Blender
+    captures the new one (a Cycles render cannot run inside a draw, and would hold up
+    the UI for seconds on the main thread)."""
     height = int(scene.glint.environment_resolution)
     key = world_key(scene.world, height)
     if key in _CACHE:
@@ -204,9 +213,146 @@ def viewport_map(scene) -> environment.EnvMap:
         return environment_map(scene)
     if _PENDING.get(scene.name) != key:
         _PENDING[scene.name] = key
-        bpy.app.timers.register(lambda name=scene.name: _build_later(name), first_interval=0.2)
+        bpy.app.timers.register(lambda name=scene.name: _capture_later(name),
+                                first_interval=0.0)
     last = next(iter(_CACHE.values()), None)
     return last if last is not None else environment.constant(tuple(scene.world.color))
+
+
+# Run by a background Blender (or a Python with the bpy module): this add-on's own
+# capture and prefilter, on the World read from a scratch library; the map is
+# written as arrays, complete or not at all.
+CAPTURE_SCRIPT = """
+import importlib, os, sys
+import bpy
+root, numpy_root, package, blend, name, height, out = sys.argv[sys.argv.index("--") + 1:]
+sys.path[:0] = [root, numpy_root]
+import numpy as np
+world = importlib.import_module(package + ".world")
+environment = importlib.import_module(package + ".core.environment")
+with bpy.data.libraries.load(blend) as (_, into):
+    into.worlds = [name]
+env = environment.prefilter(world.capture(into.worlds[0], int(height)))
+np.save(out + ".atlas.npy", env.atlas)
+np.save(out + ".irradiance.npy", env.irradiance)
+with open(out + ".tmp", "w") as handle:
+    handle.write(str(env.levels))
+os.replace(out + ".tmp", out)
+"""
+
+
+def capture_command(args) -> list[str]:
+    """The command that runs ``CAPTURE_SCRIPT``: this Blender in the background, or this
+    Python where Blender is a module (``bpy.app.binary_path`` is then empty)."""
+    if bpy.app.binary_path:
+        return [bpy.app.binary_path, "-b", "--factory-startup", "--python-exit-code", "1",
+                "--python-expr", CAPTURE_SCRIPT, "--", *args]
+    return [sys.executable, "-c", CAPTURE_SCRIPT, "--", *args]
+
+
+def _self_contained(world) -> bool:
+    """Whether a scratch library holds everything the World shows: an image generated or
+    edited in this session and never saved exists only here."""
+    for node in world.node_tree.nodes:
+        image = getattr(node, "image", None)
+        if image is not None and image.packed_file is None and (
+                image.is_dirty or image.source == "GENERATED" or not image.filepath):
+            return False
+    return True
+
+
+class Capture:
+    """One World captured by a background process, polled from a timer."""
+
+    def __init__(self, world, height: int, key: str):
+        self.key = key
+        self.folder = Path(tempfile.mkdtemp(prefix="glint_world_"))
+        blend, self.out = self.folder / "world.blend", self.folder / "map"
+        bpy.data.libraries.write(str(blend), {world}, path_remap="ABSOLUTE", fake_user=True)
+        package = Path(__file__).resolve().parent
+        # numpy where this process found it (a Blender with no numpy of its own)
+        numpy_root = Path(np.__file__).resolve().parent.parent
+        args = [str(package.parent), str(numpy_root), package.name, str(blend), world.name,
+                str(height), str(self.out)]
+        # its output goes to a file: a pipe nobody reads while it runs would fill and stall it
+        self.log = self.folder / "log.txt"
+        with open(self.log, "w") as log:
+            self.process = subprocess.Popen(capture_command(args), stdout=log,
+                                            stderr=subprocess.STDOUT)
+
+    def result(self) -> environment.EnvMap | None:
+        """The map once the process is done (None while it runs); GlintInputError if it
+        failed."""
+        from .scene import GlintInputError
+        if self.process.poll() is None:
+            return None
+        try:
+            if self.process.returncode != 0 or not self.out.exists():
+                lines = [li for li in self.log.read_text(errors="replace").splitlines()
+                         if li.strip() and not li.startswith("Blender quit")]
+                raise GlintInputError(f"the background capture failed ("
+                                      f"{lines[-1] if lines else self.process.returncode})")
+            return environment.EnvMap(np.load(f"{self.out}.atlas.npy"),
+                                      int(self.out.read_text()),
+                                      np.load(f"{self.out}.irradiance.npy"))
+        finally:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+    def cancel(self):
+        self.process.kill()
+        self.process.wait()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+_JOBS: dict[str, Capture] = {}  # scene name -> its running capture
+
+
+def _capture_later(scene_name):
+    """Start the scene World's capture in the background (one a scene: a newer edit
+    replaces a capture still running), or capture here where a library cannot hold it."""
+    scene = bpy.data.scenes.get(scene_name)
+    key = _PENDING.get(scene_name)
+    if scene is None or key is None or key in _CACHE:
+        _PENDING.pop(scene_name, None)
+        return None
+    running = _JOBS.get(scene_name)
+    if running is not None and running.key == key:
+        return None
+    if running is not None:
+        running.cancel()
+    if not _self_contained(scene.world):
+        return _build_later(scene_name)
+    try:
+        _JOBS[scene_name] = Capture(scene.world, int(scene.glint.environment_resolution), key)
+    except (OSError, RuntimeError) as err:  # no scratch folder, no process
+        from .draw import report_viewport_error
+        report_viewport_error(f"Glint could not capture the World: {err}")
+        _PENDING.pop(scene_name, None)
+        return None
+    if not bpy.app.timers.is_registered(poll_captures):
+        bpy.app.timers.register(poll_captures, first_interval=0.1)
+    return None
+
+
+def poll_captures():
+    """Collect finished captures (a timer, every 0.1 s while any runs)."""
+    from .draw import report_viewport_error, tag_redraw
+    for scene_name, job in list(_JOBS.items()):
+        try:
+            env = job.result()
+        except Exception as err:  # a timer must not raise into Blender's event loop
+            # the key stays pending: the same World is not captured again until edited
+            report_viewport_error(f"Glint could not capture the World: {err}")
+        else:
+            if env is None:
+                continue
+            _CACHE.clear()  # one World at a time: the maps are megabytes
+            _CACHE[job.key] = env
+            if _PENDING.get(scene_name) == job.key:
+                _PENDING.pop(scene_name)
+        del _JOBS[scene_name]
+        tag_redraw()
+    return 0.1 if _JOBS else None
 
 
 def _build_later(scene_name):
@@ -224,5 +370,8 @@ def _build_later(scene_name):
 
 
 def free():
+    for job in _JOBS.values():
+        job.cancel()
+    _JOBS.clear()
     _CACHE.clear()
     _PENDING.clear()

@@ -12,6 +12,8 @@ the reference is the method's Gaussian model of few aliasing waves (README,
 accuracy).
 """
 
+import time
+
 import bpy
 import numpy as np
 import pytest
@@ -20,6 +22,7 @@ from addon import bake, world
 from addon.core import environment
 from addon.core.reference import relative_l2
 from addon.render import renderer
+from addon.scene import GlintInputError
 from tests.addon.conftest import make_ocean_scene
 from tests.bake.cycles_ref import render_cycles
 
@@ -165,3 +168,37 @@ def test_the_viewport_never_renders_in_a_draw(empty_file, monkeypatch):
     np.testing.assert_allclose(env.irradiance, np.pi * np.array([0.1, 0.2, 0.3]), rtol=1e-6)
     world.viewport_map(empty_file)
     assert len(timers) == 1  # one build, however often the viewport redraws meanwhile
+
+
+def wait_for(job, seconds=120):
+    start = time.monotonic()
+    while (env := job.result()) is None:
+        assert time.monotonic() - start < seconds, "the background capture never finished"
+        time.sleep(0.2)
+    return env
+
+
+def test_the_background_capture_gives_the_map_a_bake_captures(empty_file, tmp_path):
+    """The viewport's capture in a second process (this Python with the bpy module here;
+    Blender itself in the background in a window) against the bake's, in this one."""
+    w, sky = sky_texture_world()
+    sky.sun_elevation = 0.3
+    start = time.perf_counter()
+    job = world.Capture(w, 64, "key")
+    started = time.perf_counter() - start
+    env = wait_for(job)
+    here = environment.prefilter(world.capture(w, 64))
+    assert env.levels == here.levels
+    np.testing.assert_allclose(env.irradiance, here.irradiance, rtol=1e-6)
+    np.testing.assert_allclose(env.atlas, here.atlas, rtol=1e-5, atol=1e-7)
+    assert not job.folder.exists()  # the scratch library and arrays are gone
+    print(f"starting the capture took {1e3 * started:.0f} ms on this thread")
+    assert started < 0.1  # the edit's share of the main thread: writing the library
+
+
+def test_a_failed_background_capture_says_why(empty_file, monkeypatch):
+    w, _ = sky_texture_world()
+    monkeypatch.setattr(world, "CAPTURE_SCRIPT", "import sys; sys.exit('no Cycles here')")
+    job = world.Capture(w, 64, "key")
+    with pytest.raises(GlintInputError, match="no Cycles here"):
+        wait_for(job)

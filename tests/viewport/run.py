@@ -48,6 +48,13 @@ TARGETS = [
      lambda v: v >= 0.95),
     ("interaction: switching it on again gives the same picture (share changed)",
      "interaction.toggle_on", lambda v: v <= SAME),
+    ("world: Glint's longest time on the main thread after a World edit (ms)",
+     "world.glint_main_thread_max_ms", lambda v: v <= 100.0),
+    ("world: the new map arrives (seconds)", "world.edit_map_s", lambda v: v is not None),
+    ("world: the picture stays the same until it does (share unchanged)",
+     "world.kept_while_pending", lambda v: v >= 1 - SAME),
+    ("world: then the sky in the water changes (share changed)", "world.changed_after",
+     lambda v: v >= 0.05),
 ] + [(f"interaction: {what} redraws to the new state (share {label})",
        f"interaction.{key}{suffix}", test)
       for key, what in (("wave_edit", "editing a wave"), ("light_move", "moving the light"),
@@ -127,6 +134,10 @@ def main(argv=None) -> int:
         shown = f"{value:.4g}" if isinstance(value, float) else value
         failed += not ok
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {shown}")
+    if "world" in results:
+        print(f"  world: longest gap between 10 ms ticks {results['world']['longest_gap_ms']:.0f}"
+              f" ms after the edit, {results['world']['quiet_gap_ms']:.0f} ms before it; Glint's "
+              f"longest draws meanwhile {results['world']['draw_ms']} ms (llvmpipe)")
     for key in sorted(k for k in results if k.startswith("speed.")):
         print(f"  speed {key[6:]}: median {results[key]['median_ms']:.1f} ms, "
               f"95th percentile {results[key]['p95_ms']:.1f} ms at {results[key]['size']}")

@@ -402,6 +402,94 @@ def speed_checks(space):
                   f"{RESULTS[key]}", flush=True)
 
 
+def timed(module, name, log):
+    """Replace ``module.name`` by a wrapper that logs each call's seconds."""
+    original = getattr(module, name)
+
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            log.append(time.perf_counter() - start)
+    setattr(module, name, wrapper)
+    return original
+
+
+def sky_world(scene):
+    world = bpy.data.worlds.new("Sky")
+    world.use_nodes = True
+    sky = world.node_tree.nodes.new("ShaderNodeTexSky")
+    sky.sky_type = "NISHITA"
+    sky.sun_disc = False
+    sky.sun_elevation = math.radians(20.0)
+    world.node_tree.links.new(sky.outputs[0], world.node_tree.nodes["Background"].inputs[0])
+    scene.world = world
+    return sky
+
+
+def wait_for_map(scene, seconds=90.0):
+    """Yield until the World's map is in the viewport's cache; the seconds it took."""
+    from addon import world
+    key = world.world_key(scene.world, int(scene.glint.environment_resolution))
+    start = time.perf_counter()
+    while key not in world._CACHE and time.perf_counter() - start < seconds:
+        yield 0.2
+    return time.perf_counter() - start if key in world._CACHE else None
+
+
+def world_checks(space):
+    """An edit of a Sky Texture World: Glint's share of the main thread, the longest
+    gap between 10 ms timer ticks, and the water kept on screen with the old map."""
+    from addon import draw, world
+    from addon.render import renderer
+    scene = colour_scene()
+    sky = sky_world(scene)
+    camera_view(space)
+    first = yield from wait_for_map(scene)
+    yield 1.0
+    before = screenshot("world_before")
+    log: list = []
+    originals = [(world, "_capture_later", timed(world, "_capture_later", log)),
+                 (world, "poll_captures", timed(world, "poll_captures", log)),
+                 (renderer.RESOURCES, "env", timed(renderer.RESOURCES, "env", log))]
+    draws: list = []
+    originals.append((draw, "draw_viewport", timed(draw, "draw_viewport", draws)))
+    gaps = {"last": None, "max": 0.0, "on": True}
+
+    def tick():
+        now = time.perf_counter()
+        if gaps["on"] and gaps["last"] is not None:
+            gaps["max"] = max(gaps["max"], now - gaps["last"])
+        gaps["last"] = now if gaps["on"] else None
+        return 0.01 if gaps["on"] is not None else None
+    bpy.app.timers.register(tick, first_interval=0.0)
+    yield 0.5
+    quiet = gaps["max"]  # the gaps of redraws alone, before any edit
+    gaps["max"] = 0.0
+    sky.sun_elevation = math.radians(8.0)
+    yield 0.6
+    gaps["on"] = False
+    pending = screenshot("world_pending")  # the old map, while the new one is captured
+    gaps["on"] = True
+    took = yield from wait_for_map(scene)
+    yield 1.0
+    gaps["on"] = None
+    after = screenshot("world_after")
+    for owner, name, original in originals:
+        setattr(owner, name, original)
+    sea = np.abs(before - pending).max(-1) < 2 / 255
+    RESULTS["world"] = {"first_map_s": first, "edit_map_s": took,
+                        "glint_main_thread_max_ms": 1e3 * max(log, default=0.0),
+                        "glint_main_thread_calls": len(log),
+                        "longest_gap_ms": 1e3 * gaps["max"], "quiet_gap_ms": 1e3 * quiet,
+                        "draw_ms": sorted(round(1e3 * d) for d in draws)[-5:],
+                        "kept_while_pending": float(sea.mean()),
+                        "changed_after": float((np.abs(after - before).max(-1) > 2 / 255)
+                                               .mean())}
+    print(f"world: {RESULTS['world']}", flush=True)
+
+
 def steps():
     import addon
     addon.register()
@@ -414,6 +502,7 @@ def steps():
         return
     yield from depth_and_overlay_checks(space)
     yield from interaction_checks(space, region)
+    yield from world_checks(space)
     yield from speed_checks(space)
 
 
