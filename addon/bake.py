@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
 import re
 import time
@@ -89,34 +88,6 @@ def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
     return Path(pattern)
 
 
-def interval_lights(oceans, scene, frame_number: int) -> list:
-    """Each ocean's Light with its state at both ends of its shutter interval.  The scene
-    moves once to each distinct end (oceans that share an interval share the moves: three
-    frame changes a frame however many oceans, each one a depsgraph evaluation), then
-    back to the frame."""
-    fps = glint_scene.frame_rate(scene)
-    light_objs = [glint_scene.find_light(ocean, scene) for ocean in oceans]
-    ends = [glint_scene.shutter_interval(ocean, scene, frame=frame_number)[:2]
-            for ocean in oceans]
-    states = {}
-    try:
-        for t in sorted({t for pair in ends for t in pair}):
-            f = t * fps
-            scene.frame_set(math.floor(f), subframe=f - math.floor(f))
-            for i, ocean in enumerate(oceans):
-                if t in ends[i]:
-                    states[i, t] = glint_scene.light_state(ocean, light_objs[i])
-    finally:  # a bad light's error leaves the scene at its frame, not at a subframe
-        scene.frame_set(frame_number)
-    lights = []
-    for i, ocean in enumerate(oceans):
-        start, end = (states[i, t] for t in ends[i])
-        moving = not np.allclose(start[0], end[0], rtol=0.0, atol=1e-9)
-        lights.append(glint_scene.ocean_light(ocean, scene, light_objs[i],
-                                              end if moving else None, start_state=start))
-    return lights
-
-
 def frame_inputs(scene, frame_number: int):
     """The renderer Frames of every visible ocean at a frame (the scene is moved there)."""
     scene.frame_set(frame_number)
@@ -130,10 +101,10 @@ def frame_inputs(scene, frame_number: int):
         if not len(ocean.glint.waves):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
+    lights = glint_scene.interval_lights(oceans, scene, frame_number)
     return [glint_draw.frame_for(ocean, scene, view, projection, width, height, light,
                                  env=env, render=True)
-            for ocean, light in zip(oceans, interval_lights(oceans, scene, frame_number),
-                                    strict=True)]
+            for ocean, light in zip(oceans, lights, strict=True)]
 
 
 def files_digest(paths) -> str:

@@ -22,6 +22,7 @@ from .render import renderer
 
 _STATE = {"handle": None}
 _ERRORS: dict[str, str] = {}
+_LIGHTS: dict = {}  # viewport_light's key -> the ocean's Light over its shutter
 
 
 VIEWPORT_KEY = "<viewport>"  # a failure of the whole callback, not of one ocean
@@ -62,6 +63,52 @@ def frame_for(obj, scene, view_world, projection, width, height, light=None, env
                           env, glint_scene.water_color(obj), display)
 
 
+def _light_key(obj, scene, light_obj):
+    """What the light over an ocean's shutter depends on, as the draw can see it now."""
+    return (scene.name, scene.frame_current, obj.name, light_obj.name,
+            tuple(map(tuple, obj.matrix_world)), tuple(map(tuple, light_obj.matrix_world)),
+            glint_scene.shutter_interval(obj, scene))
+
+
+def viewport_light(obj, scene):
+    """The ocean's light integrated over its shutter, as a bake takes it, for a light
+    that can move; None (the light as it is now) for one that cannot, and while a
+    timer evaluates the scene at the shutter's ends (a draw cannot change the frame)."""
+    light_obj = glint_scene.find_light(obj, scene)
+    if not glint_scene.may_move(light_obj):
+        return None
+    key = _light_key(obj, scene, light_obj)
+    if key in _LIGHTS:
+        return _LIGHTS[key]
+    if not _STATE.get("lights_pending"):
+        _STATE["lights_pending"] = True
+        bpy.app.timers.register(lambda name=scene.name: _evaluate_lights(name),
+                                first_interval=0.0)
+    return None
+
+
+def _evaluate_lights(scene_name):
+    """The moving lights of the scene's visible oceans at the shutter's ends (the bake's
+    own ``interval_lights``, which moves the scene there and back), then a redraw."""
+    _STATE["lights_pending"] = False
+    scene = bpy.data.scenes.get(scene_name)
+    if scene is None:
+        return None
+    try:
+        oceans = [o for o in visible_oceans(scene, bpy.context.view_layer)
+                  if glint_scene.may_move(glint_scene.find_light(o, scene))]
+        keys = [_light_key(o, scene, glint_scene.find_light(o, scene)) for o in oceans]
+        lights = glint_scene.interval_lights(oceans, scene, scene.frame_current)
+    except Exception as err:  # a timer must not raise into Blender's event loop
+        report_viewport_error(f"Glint could not follow the light over the shutter: {err}")
+        return None
+    if len(_LIGHTS) > 64:
+        _LIGHTS.clear()
+    _LIGHTS.update(zip(keys, lights, strict=True))
+    tag_redraw()
+    return None
+
+
 def draw_oceans(scene, view_world, projection, width, height, view_layer=None, lut=None,
                 srgb_target=False):
     """Draw every visible ocean into the bound framebuffer, shown through ``lut`` (the
@@ -73,8 +120,8 @@ def draw_oceans(scene, view_world, projection, width, height, view_layer=None, l
     framebuffer = gpu.state.active_framebuffer_get()
     for obj in visible_oceans(scene, view_layer):
         try:
-            frame = frame_for(obj, scene, view_world, projection, width, height, env=env,
-                              display=display)
+            frame = frame_for(obj, scene, view_world, projection, width, height,
+                              light=viewport_light(obj, scene), env=env, display=display)
             renderer.draw(frame, "viewport_srgb" if srgb_target else "viewport", lut=lut,
                           under=framebuffer)
         except (ValueError, ReferenceError) as err:
@@ -174,3 +221,4 @@ def unregister():
         while fn in handlers:
             handlers.remove(fn)
     _ERRORS.clear()
+    _LIGHTS.clear()

@@ -106,6 +106,45 @@ def shutter_interval(obj, scene, frame=None):
     return start / fps, (start + s) / fps, f / fps
 
 
+def interval_lights(oceans, scene, frame_number: int) -> list:
+    """Each ocean's Light with its state at both ends of its shutter interval.  The scene
+    moves once to each distinct end (oceans that share an interval share the moves: three
+    frame changes a frame however many oceans, each one a depsgraph evaluation), then
+    back to the frame."""
+    fps = frame_rate(scene)
+    light_objs = [find_light(ocean, scene) for ocean in oceans]
+    ends = [shutter_interval(ocean, scene, frame=frame_number)[:2]
+            for ocean in oceans]
+    states = {}
+    try:
+        for t in sorted({t for pair in ends for t in pair}):
+            f = t * fps
+            scene.frame_set(math.floor(f), subframe=f - math.floor(f))
+            for i, ocean in enumerate(oceans):
+                if t in ends[i]:
+                    states[i, t] = light_state(ocean, light_objs[i])
+    finally:  # a bad light's error leaves the scene at its frame, not at a subframe
+        scene.frame_set(frame_number)
+    lights = []
+    for i, ocean in enumerate(oceans):
+        start, end = (states[i, t] for t in ends[i])
+        moving = not np.allclose(start[0], end[0], rtol=0.0, atol=1e-9)
+        lights.append(ocean_light(ocean, scene, light_objs[i], end if moving else None,
+                                  start_state=start))
+    return lights
+
+
+def may_move(obj) -> bool:
+    """Whether an object can be elsewhere at another time: animated, driven or
+    constrained, itself or through a parent (a light that cannot is never re-evaluated
+    at the shutter's ends)."""
+    while obj is not None:
+        if obj.animation_data is not None or len(obj.constraints):
+            return True
+        obj = obj.parent
+    return False
+
+
 def water_color(obj) -> tuple:
     rho = tuple(float(c) for c in obj.glint.water_color)
     for c in rho:

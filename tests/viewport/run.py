@@ -34,6 +34,8 @@ TARGETS = [
      "colour.Standard.within_3", lambda v: v >= 0.99),
     ("colour: pixels within 3/255 of the colour-managed bake (Filmic, exposure 0.5)",
      "colour.Filmic.within_3", lambda v: v >= 0.99),
+    ("colour: a light moving over the shutter, as the bake integrates it",
+     "colour.moving_light.within_3", lambda v: v >= 0.99),
     ("depth: a box at 30 m keeps its pixels above the waterline", "depth.box_30m.kept",
      lambda v: v >= 0.99),
     ("depth: a box at 100 m keeps its pixels above the waterline", "depth.box_100m.kept",

@@ -190,12 +190,20 @@ def colour_checks(scene, space, region):
     x0, y0, w, h = camera_frame(scene, space, region)
     RESULTS["colour.frame"] = {"x0": x0, "y0": y0, "width": w, "height": h}
     print(f"colour: camera frame at ({x0:.3f}, {y0:.3f}), {w:.3f} x {h:.3f} px", flush=True)
-    for name, exposure in (("Standard", 0.0), ("Filmic", 0.5), ("AgX", -0.5)):
+    light = next(o for o in scene.objects if o.type == "LIGHT")
+    cases = (("Standard", 0.0, None), ("Filmic", 0.5, None), ("AgX", -0.5, None),
+             ("moving_light", 0.0, light))
+    for name, exposure, moving in cases:
         try:
-            scene.view_settings.view_transform = name
+            scene.view_settings.view_transform = "Standard" if moving else name
         except TypeError:  # not in this Blender's configuration (AgX: 4.0 and later)
             continue
         scene.view_settings.exposure = exposure
+        if moving is not None:  # across the shutter, frames 23 to 24: a streak
+            for frame, y in ((23, -150.0), (24, 150.0)):
+                moving.location.y = y
+                moving.keyframe_insert("location", frame=frame)
+            scene.frame_set(24)
         yield 3.0
         shot = screenshot(f"colour_{name}")
         want, alpha = managed_bake(scene, scene.frame_current)
