@@ -377,6 +377,7 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
     summary = {"config": config_name, "device": device, "error_size": cfg["error"],
                "timing_size": cfg["timing"], "frames": cfg["frames"], "scenes": {},
                "instruction_profile": instruction_profile(out_dir),
+               "viewport_timing": viewport_timing(out_dir),
                "gpu_device_timing": gpu_timing_text(out_dir) or (
                    "no GPU was lent to this task: no GPU timing was possible (the prepared "
                    "script: python -m tests.bench.gl_timing)")}
@@ -478,6 +479,26 @@ def gpu_timing_text(out_dir=RESULTS) -> str | None:
             f"waves, open sea): Glint {ms['glint_full_elliptical']:.2f} ms, point "
             f"{ms['point']:.2f} ms (overhead {t['overhead_vs_point']:.2f}), 4x4x4 "
             f"{ms['ss_4x4x4']:.1f} ms, 8x8x8 {ms['ss_8x8x8']:.1f} ms")
+
+
+def viewport_timing(out_dir=RESULTS) -> dict | None:
+    """``viewport_timing.json`` beside the results (``make test-viewport``), or None."""
+    path = Path(out_dir) / "viewport_timing.json"
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def viewport_timing_lines(timing) -> list[str]:
+    """The report's paragraph on redraws in a real Blender window while the view orbits."""
+    rows = ["| waves | Glint on: median | 95th percentile | Glint off: median | "
+            "95th percentile |", "|---|---|---|---|---|"]
+    for waves in sorted({int(k.split("_")[0]) for k in timing["redraw_ms"]}):
+        on, off = (timing["redraw_ms"][f"{waves}_waves.{s}"] for s in ("glint", "off"))
+        rows.append(f"| {waves} | {on['median_ms']:.0f} ms | {on['p95_ms']:.0f} ms | "
+                    f"{off['median_ms']:.0f} ms | {off['p95_ms']:.0f} ms |")
+    w, h = timing["size"]
+    return ["", f"Redraws of a real 3D view while it orbits (`make test-viewport`: "
+            f"Blender {timing['blender']} on {timing['gpu']}, a {w}x{h} region, 24 views, "
+            "`wm.redraw_timer`, Blender's own drawing included):", "", *rows]
 
 
 def instruction_profile(out_dir=RESULTS) -> dict | None:
@@ -662,6 +683,8 @@ def report(summary) -> str:
             f"{name} {f:.1f}x and {w:.1f}x" for name, (f, w) in ratios.items())
             + ". With many waves the overhead tends to the second ratio, with few to the "
             "first."]
+    if summary.get("viewport_timing"):
+        lines += viewport_timing_lines(summary["viewport_timing"])
     profile = summary.get("instruction_profile")
     if profile:
         lines += ["", "Where Glint's extra work goes, counted (`make bench-profile`, "
@@ -767,6 +790,7 @@ def retime(out_dir=RESULTS) -> dict:
         entry["overhead"] = overhead_entry(SCENES[scene_name](), cfg["timing"],
                                            cfg["overhead_runs"])
     summary["cost_model"] = cost_model_entry(cfg["timing"], cfg["runs"], cfg["cost_counts"])
+    summary["viewport_timing"] = viewport_timing(out_dir)
     summary["headline"] = headline(summary)
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
     plot(summary, out_dir)

@@ -52,3 +52,15 @@ def test_a_rerun_without_results_says_so(tmp_path, capsys):
             bench.main([flag, "--out", str(tmp_path)])
         assert exit_info.value.code == 2
         assert "no summary.json in" in capsys.readouterr().err
+
+
+def test_the_report_shows_the_window_redraw_times():
+    from tests.bench.bench import viewport_timing_lines
+    timing = {"blender": "3.4.1", "gpu": "llvmpipe", "size": [1057, 667], "redraw_ms": {
+        f"{n}_waves.{s}": {"median_ms": m, "p95_ms": p, "size": [1057, 667]}
+        for n, s, m, p in ((32, "glint", 498.0, 656.0), (32, "off", 374.0, 397.0),
+                           (64, "glint", 518.0, 778.0), (64, "off", 388.0, 393.0))}}
+    lines = viewport_timing_lines(timing)
+    assert "| 32 | 498 ms | 656 ms | 374 ms | 397 ms |" in lines
+    assert "| 64 | 518 ms | 778 ms | 388 ms | 393 ms |" in lines
+    assert "1057x667" in lines[1] and "3.4.1" in lines[1]

@@ -144,7 +144,21 @@ def main(argv=None) -> int:
         print(f"  speed {key[6:]}: median {results[key]['median_ms']:.1f} ms, "
               f"95th percentile {results[key]['p95_ms']:.1f} ms at {results[key]['size']}")
     (out / "summary.txt").write_text(json.dumps(results, indent=1))
+    write_timing(results)
     return 1 if failed else 0
+
+
+def write_timing(results, folder=ROOT / "tests" / "bench" / "results"):
+    """The redraw figures for the benchmark's report (its next run or retime shows them)."""
+    speed = {k[len("speed."):]: v for k, v in results.items() if k.startswith("speed.")}
+    if not speed:
+        return
+    timing = {"blender": results.get("blender"), "gpu": results.get("gpu"),
+              "size": next(iter(speed.values()))["size"], "redraw_ms": speed}
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / "viewport_timing.json.tmp"
+    tmp.write_text(json.dumps(timing, indent=1))
+    tmp.replace(folder / "viewport_timing.json")
 
 
 if __name__ == "__main__":
