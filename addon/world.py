@@ -268,7 +268,6 @@ class Capture:
         self.key = key
         self.folder = Path(tempfile.mkdtemp(prefix="glint_world_"))
         blend, self.out = self.folder / "world.blend", self.folder / "map"
-        bpy.data.libraries.write(str(blend), {world}, path_remap="ABSOLUTE", fake_user=True)
         package = Path(__file__).resolve().parent
         # numpy where this process found it (a Blender with no numpy of its own)
         numpy_root = Path(np.__file__).resolve().parent.parent
@@ -276,9 +275,15 @@ class Capture:
                 str(height), str(self.out)]
         # its output goes to a file: a pipe nobody reads while it runs would fill and stall it
         self.log = self.folder / "log.txt"
-        with open(self.log, "w") as log:
-            self.process = subprocess.Popen(capture_command(args), stdout=log,
-                                            stderr=subprocess.STDOUT)
+        try:
+            bpy.data.libraries.write(str(blend), {world}, path_remap="ABSOLUTE",
+                                     fake_user=True)
+            with open(self.log, "w") as log:
+                self.process = subprocess.Popen(capture_command(args), stdout=log,
+                                                stderr=subprocess.STDOUT)
+        except BaseException:  # nothing started: no scratch folder left behind
+            shutil.rmtree(self.folder, ignore_errors=True)
+            raise
 
     def result(self) -> environment.EnvMap | None:
         """The map once the process is done (None while it runs); GlintInputError if it

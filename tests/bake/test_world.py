@@ -202,3 +202,19 @@ def test_a_failed_background_capture_says_why(empty_file, monkeypatch):
     job = world.Capture(w, 64, "key")
     with pytest.raises(GlintInputError, match="no Cycles here"):
         wait_for(job)
+
+
+def test_a_capture_that_cannot_start_leaves_no_scratch_folder(empty_file, monkeypatch,
+                                                              tmp_path):
+    w, _ = sky_texture_world()
+    made = []
+
+    def mkdtemp(prefix):
+        made.append(tmp_path / prefix)
+        made[-1].mkdir()
+        return str(made[-1])
+    monkeypatch.setattr(world.tempfile, "mkdtemp", mkdtemp)
+    monkeypatch.setattr(world, "capture_command", lambda args: [str(tmp_path / "no-blender")])
+    with pytest.raises(OSError):
+        world.Capture(w, 64, "key")
+    assert made and not made[0].exists()
