@@ -137,9 +137,8 @@ def main(argv=None) -> int:
         failed += not ok
         print(f"  {'ok  ' if ok else 'FAIL'} {what}: {shown}")
     if "world" in results:
-        print(f"  world: longest gap between 10 ms ticks {results['world']['longest_gap_ms']:.0f}"
-              f" ms after the edit, {results['world']['quiet_gap_ms']:.0f} ms before it; Glint's "
-              f"longest draws meanwhile {results['world']['draw_ms']} ms (llvmpipe)")
+        print(f"  world: Glint's longest draws while the map is captured "
+              f"{results['world']['draw_ms']} ms (llvmpipe)")
     for key in sorted(k for k in results if k.startswith("speed.")):
         print(f"  speed {key[6:]}: median {results[key]['median_ms']:.1f} ms, "
               f"95th percentile {results[key]['p95_ms']:.1f} ms at {results[key]['size']}")

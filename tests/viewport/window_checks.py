@@ -447,8 +447,11 @@ def wait_for_map(scene, seconds=90.0):
 
 
 def world_checks(space):
-    """An edit of a Sky Texture World: Glint's share of the main thread, the longest
-    gap between 10 ms timer ticks, and the water kept on screen with the old map."""
+    """An edit of a Sky Texture World: Glint's share of the main thread (every call of
+    its World code and of the map's upload, timed; its draws, timed apart), and the
+    water kept on screen with the old map.  (A 10 ms timer's ticks were tried as a
+    measure of the UI's stalls: Blender ran them only when events came, so they
+    measured nothing.)"""
     from addon import draw, world
     from addon.render import renderer
     scene = colour_scene()
@@ -463,26 +466,11 @@ def world_checks(space):
                  (renderer.RESOURCES, "env", timed(renderer.RESOURCES, "env", log))]
     draws: list = []
     originals.append((draw, "draw_viewport", timed(draw, "draw_viewport", draws)))
-    gaps = {"last": None, "max": 0.0, "on": True}
-
-    def tick():
-        now = time.perf_counter()
-        if gaps["on"] and gaps["last"] is not None:
-            gaps["max"] = max(gaps["max"], now - gaps["last"])
-        gaps["last"] = now if gaps["on"] else None
-        return 0.01 if gaps["on"] is not None else None
-    bpy.app.timers.register(tick, first_interval=0.0)
-    yield 0.5
-    quiet = gaps["max"]  # the gaps of redraws alone, before any edit
-    gaps["max"] = 0.0
     sky.sun_elevation = math.radians(8.0)
     yield 0.6
-    gaps["on"] = False
     pending = screenshot("world_pending")  # the old map, while the new one is captured
-    gaps["on"] = True
     took = yield from wait_for_map(scene)
     yield 1.0
-    gaps["on"] = None
     after = screenshot("world_after")
     for owner, name, original in originals:
         setattr(owner, name, original)
@@ -490,7 +478,6 @@ def world_checks(space):
     RESULTS["world"] = {"first_map_s": first, "edit_map_s": took,
                         "glint_main_thread_max_ms": 1e3 * max(log, default=0.0),
                         "glint_main_thread_calls": len(log),
-                        "longest_gap_ms": 1e3 * gaps["max"], "quiet_gap_ms": 1e3 * quiet,
                         "draw_ms": sorted(round(1e3 * d) for d in draws)[-5:],
                         "kept_while_pending": float(sea.mean()),
                         "changed_after": float((np.abs(after - before).max(-1) > 2 / 255)
