@@ -1,9 +1,8 @@
 """Blender fixtures: the bpy wheel, the add-on registered from the source tree, a live GPU."""
 
+import bpy  # pinned (requirements.txt): its absence fails, it never skips
 import numpy as np
 import pytest
-
-bpy = pytest.importorskip("bpy")
 
 
 @pytest.fixture(scope="session")

@@ -5,11 +5,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import bpy  # pinned (requirements.txt): its absence fails, it never skips
 import pytest
 
-bpy = pytest.importorskip("bpy")
-
-from tests.addon.conftest import empty_file, gpu_ready, registered  # noqa: E402, F401  (shared)
+from tests.addon.conftest import empty_file, gpu_ready, registered  # noqa: F401  (shared)
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -5,11 +5,10 @@ import json
 import subprocess
 import sys
 
+import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
 import pytest
 
 from tests.bake.conftest import ROOT
-
-pytest.importorskip("bpy")
 
 
 def test_bench_quick_writes_summary_report_and_plots(tmp_path):

@@ -4,10 +4,9 @@ same passes on llvmpipe, and a timing the report shows only for a real GPU."""
 import json
 from pathlib import Path
 
+import moderngl
 import numpy as np
-import pytest
 
-pytest.importorskip("moderngl")
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -15,7 +14,6 @@ def test_the_standalone_draws_match_the_renderer(tmp_path):
     """Its interface declarations, bindings and texture formats stand in for Blender's
     GPUShaderCreateInfo; any drift shows here as different passes.  It runs in a process
     of its own, with bpy, gpu and mathutils blocked, as on the lent machine."""
-    pytest.importorskip("bpy")
     from addon.core.scenes import SCENES
     from addon.render import renderer
     from addon.render.context import ensure_gpu
@@ -80,7 +78,6 @@ def test_a_time_query_that_misses_the_work_falls_back_to_the_wall_clock():
 
 def test_no_gl_context_gets_a_message(monkeypatch, capsys):
     """A machine without a usable EGL driver: one line saying so, no traceback."""
-    import moderngl
 
     from tests.bench import gl_timing
 

@@ -29,7 +29,6 @@ def test_every_probe_still_applies_and_compiles():
     """A probe whose text has left the shader fails loudly (not a silent no-op that would
     read as a free piece), and each ablated shader compiles (in a process of its own:
     ``gl_timing.isolated``)."""
-    pytest.importorskip("moderngl")
     from addon.render import source
     from tests.bench import gl_timing
     plain = source.stage_source("glint_frag.glsl")
@@ -55,8 +54,8 @@ def test_every_probe_still_applies_and_compiles():
         "    with ir_profile.patched_sources(subs):\n"
         "        gl.programs.clear()\n"
         "        gl.prepare(method_frames(SCENES['calm'](), method, (8, 8))[0])()\n")
-    if out.returncode == 3:
-        pytest.skip(f"no OpenGL context: {out.stdout.strip()}")
+    # no OpenGL context is a failure, not a skip: make test installs what it needs
+    assert out.returncode != 3, f"no OpenGL context: {out.stdout.strip()}"
     assert out.returncode == 0, out.stderr[-2000:]
 
 
@@ -96,7 +95,6 @@ def test_the_benchmark_report_shows_a_profile_beside_its_results(tmp_path):
     import json
     from pathlib import Path
 
-    pytest.importorskip("bpy")
     from tests.bench import bench
     assert bench.instruction_profile(tmp_path) is None
     counts = {"point": 100.0, "circular": 160.0, "uncut": 170.0, "glint": 200.0}

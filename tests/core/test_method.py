@@ -87,12 +87,20 @@ def test_segments_split_the_interval_consistently():
 
 
 def test_small_time_steps_change_the_antialiased_image_smoothly():
+    """Against the image's own peak (0.011 here, so a fixed bound would hold for any
+    image): a 0.1 ms step changes it by 1.2e-4 of its peak, and a 10 ms step by about
+    a hundred times as much (130x measured), as a smooth function of time does."""
     scene = SCENES["glitter"]()
     cam = scene.camera(*SMALL)
-    a = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
-    b = render(scene.waves, cam, scene.light, scene.t0 + 1e-4, scene.t1 + 1e-4,
-               Settings("FULL_ELLIPTICAL"))
-    assert np.abs(a["coverage"] - b["coverage"]).max() < 0.02
+
+    def at(dt):
+        return render(scene.waves, cam, scene.light, scene.t0 + dt, scene.t1 + dt,
+                      Settings("FULL_ELLIPTICAL"))["coverage"]
+    a = at(0.0)
+    small, large = (np.abs(at(dt) - a).max() for dt in (1e-4, 1e-2))
+    assert (a > 1e-3).sum() >= 20  # a lit image
+    assert small <= 1e-3 * a.max()
+    assert 20 * small <= large <= 500 * small
 
 
 def test_glint_is_coverage_times_fresnel_times_radiance():

@@ -1,5 +1,7 @@
 """The brute-force reference against closed forms, and its own noise estimate."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -106,11 +108,22 @@ def test_reference_is_deterministic_per_seed():
 
 @pytest.mark.parametrize("name", ["calm", "moving_light"])
 def test_light_motion_and_size_are_respected(name):
+    """A light twice the size reflects several times more (measured 5.5x calm, 4.8x
+    moving); a light that moves over the shutter lights more pixels than the same light
+    held at its start (39 against 14), and a static one exactly as many."""
     scene = SCENES[name]()
     cam = scene.camera(32, 18)
-    ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=8)
-    assert ((ref.coverage >= 0) & (ref.coverage <= 1)).all()
-    assert ref.coverage.sum() > 0
+
+    def coverage(light):
+        return reference(scene.waves, cam, light, scene.t0, scene.t1, spatial=8).coverage
+    ref = coverage(scene.light)
+    assert ((ref >= 0) & (ref <= 1)).all() and ref.sum() > 0
+    assert coverage(replace(scene.light, size=2 * scene.light.size)).sum() > 3 * ref.sum()
+    still = coverage(replace(scene.light, position_end=None))
+    if scene.light.moves:
+        assert (ref > 0).sum() > 2 * (still > 0).sum()
+    else:
+        np.testing.assert_array_equal(still, ref)
 
 
 def _float64_hits(scene, light, cam, pixels, spatial, temporal, seed, budget):

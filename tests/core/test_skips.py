@@ -128,10 +128,11 @@ def test_a_light_below_the_horizon_gives_no_glint(light):
     ref = reference(scene.waves, cam, light, scene.t0, scene.t1, spatial=8, temporal=2,
                     replicas=1, pilot=4)
     assert ref.coverage.max() == 0.0  # the brute force agrees: the skip is exact
-    # without the skip the method's wide lobes leak a little light from under the sea
+    # without the skip the method's wide lobes leak light from under the sea (measured
+    # peaks: 0.022 for the sun, 0.14 for the point light), which the skip removes
     leak = render(scene.waves, cam, light, scene.t0, scene.t1,
                   Settings("FULL_ELLIPTICAL", hidden_light=False))
-    assert leak["coverage"].max() >= 0.0
+    assert leak["coverage"].max() > 0.01
 
 
 def test_a_sun_just_touching_the_horizon_still_glints():

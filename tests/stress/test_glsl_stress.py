@@ -9,10 +9,8 @@ cut along the screen's y axis in both twins (rdf.refine_axis), else float32 and
 float64 would pick different axes.
 """
 
+import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
 import numpy as np
-import pytest
-
-pytest.importorskip("bpy")
 
 from addon.core import Settings, render
 from addon.render import renderer
