@@ -38,10 +38,16 @@ def psnr(a, b, peak=1.0):
     return np.inf if mse == 0 else 10 * np.log10(peak**2 / mse)
 
 
-def core_frame(scene, mode):
-    cam = scene.camera(*SIZE)
+# Point sampling lights a few pixels of SIZE (none on the grazing sea): its twins are
+# compared at eight times the size, where every scene lights 40 or more.
+POINT_SIZE = (8 * SIZE[0], 8 * SIZE[1])
+MIN_LIT = 20  # a case with fewer lit pixels cannot tell an empty image from a right one
+
+
+def core_frame(scene, mode, size=SIZE):
+    cam = scene.camera(*size)
     return renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings(mode), cam.view,
-                          cam.projection, *SIZE), cam
+                          cam.projection, *size), cam
 
 
 def horizon_pixels(cam):
@@ -53,11 +59,27 @@ def horizon_pixels(cam):
 
 
 def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
+    """The twins on the lit pixels (either twin above 1e-3 of the peak), at least
+    ``MIN_LIT`` of them.  Filtered modes: 99 % of the lit pixels within 1e-3 of the
+    peak, and all within 1e-2 (measured over every scene and mode: 3.7e-4 and 6.3e-3,
+    the latter on a few pixels of the glitter's circular lobe).
+    Point-sampled ones: a pixel is in or out of the light's disk at a float32 rounding
+    of its normal (moving the camera 10 um flips pixels of the glitter in numpy alone),
+    so the totals are compared: within three standard deviations of the lit pixels
+    flipping at random, 3 / sqrt(lit) (measured: 0.97 to 1.16 of numpy's, on 40 to
+    2,400 lit pixels)."""
     a, b = gpu_out[what], cpu_out[what]
+    peak = float(max(np.abs(a).max(), np.abs(b).max()))
+    lit = (np.abs(a) > 1e-3 * peak) | (np.abs(b) > 1e-3 * peak)
+    assert peak > 0 and lit.sum() >= MIN_LIT, (mode, what, int(lit.sum()))
     if mode in POINT_MODES:
         assert np.mean(np.isclose(a, b, atol=1e-3)) >= 0.995, mode
+        assert abs(a.sum() / b.sum() - 1.0) <= 3.0 / np.sqrt(lit.sum()), (
+            mode, what, a.sum() / b.sum(), int(lit.sum()))
     else:
         assert np.abs(a - b).max() <= 1e-3, (mode, np.abs(a - b).max())
+        rel = np.abs(a - b)[lit] / peak
+        assert np.percentile(rel, 99) <= 1e-3 and rel.max() <= 1e-2, (mode, what, rel.max())
         # PSNR over the quantity's range: coverage is in [0, 1], the glint in
         # [0, radiance] (every scene here has radiance 1)
         assert psnr(a, b, 1.0) >= 60.0, mode
@@ -66,7 +88,7 @@ def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
 @pytest.mark.parametrize("mode", MODES)
 @pytest.mark.parametrize("name", sorted(SCENES))
 def test_glsl_matches_numpy(gpu_ready, name, mode):
-    frame, cam = core_frame(SCENES[name](), mode)
+    frame, cam = core_frame(SCENES[name](), mode, POINT_SIZE if mode in POINT_MODES else SIZE)
     gpu_out = renderer.render_offscreen(frame)
     cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
                      device_settings(frame.settings))
@@ -403,7 +425,7 @@ def test_supersampling_passes_are_the_numpy_twins_average(gpu_ready):
     gpu_out = renderer.render_accumulated(passes)
     cpu = np.mean([render(p.waves, Camera(p.view, p.projection, *SIZE), p.light, p.t0, p.t1,
                           p.settings, p.frame_time)["coverage"] for p in passes], axis=0)
-    assert np.mean(np.isclose(gpu_out["coverage"], cpu, atol=1e-3)) >= 0.995
+    assert_twins_agree(gpu_out, {"coverage": cpu}, "FULL")  # an average: filtered
     # 1 x 1 x 1 is point sampling at the middle of the shutter
     from dataclasses import replace
     single = renderer.render_accumulated(renderer.supersample_frames(frame, 1, 1))
