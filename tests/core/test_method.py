@@ -149,15 +149,29 @@ def test_bad_input_is_refused_with_a_message(kwargs, match):
         render(scene.waves, scene.camera(8, 8), scene.light, **args)
 
 
-def test_default_run_beats_point_sampling_on_a_small_glitter_frame():
+# Glint's relative L2 against the seeded coarse reference below (96 x 54, 24^2 x 4
+# samples a lit pixel), measured on this code: the reference is seeded, so the figure
+# repeats exactly and moves only with the method.  Its own noise is large (0.05 to
+# 0.34; another seed moves Glint's figure by up to 0.03), which is why the guard is
+# the figure, not an absolute accuracy: a regression of 15 % fails.
+QUICK_ERRORS = {"calm": 0.566, "glitter": 0.425, "moving_light": 0.344, "grazing": 0.568}
+QUICK_MARGIN = 1.15
+
+
+@pytest.mark.parametrize("name", sorted(QUICK_ERRORS))
+def test_default_run_keeps_its_measured_error_on_a_small_frame(name):
     """A quick version of the slow check below, with a coarse reference."""
-    scene = SCENES["glitter"]()
+    scene = SCENES[name]()
     cam = scene.camera(96, 54)
     ref = reference(scene.waves, cam, scene.light, scene.t0, scene.t1, spatial=24, temporal=4)
     point = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("OFF"))
     glint = render(scene.waves, cam, scene.light, scene.t0, scene.t1, Settings("FULL_ELLIPTICAL"))
-    assert relative_l2(glint["coverage"], ref.coverage) * 5 < relative_l2(
-        point["coverage"], ref.coverage)
+    error = relative_l2(glint["coverage"], ref.coverage)
+    print(f"{name}: Glint {error:.4f} (guard {QUICK_MARGIN * QUICK_ERRORS[name]:.3f}), point "
+          f"{relative_l2(point['coverage'], ref.coverage):.3f}")
+    assert error <= QUICK_MARGIN * QUICK_ERRORS[name]
+    if name == "glitter":
+        assert error * 5 < relative_l2(point["coverage"], ref.coverage)
 
 
 # The converged comparison.  Measured here (96 x 54, reference 128^2 x 4 samples a
