@@ -2,13 +2,13 @@
 
 What agreement to expect, and why (measured here, 64x36):
 - a flat mirror under a sun or a sphere light: the lit pixels equal Cycles'
-  to 1e-6; the radiance formulas (``core.geometry.sun_radiance`` and
+  to 1e-6 (1.4e-7 and 1.8e-7 measured: float32); the radiance formulas (``core.geometry.sun_radiance`` and
   ``point_light_radiance``) are Cycles' own.
 - a wavy sea (8 waves, sun 30 degrees up), exact coverage (the brute-force
   reference) x radiance against a Cycles mirror with the node-graph normal,
-  256 samples x 16 subframes: sums within 5 %, per pixel a relative L2 of
-  0.2, which is the two renders' own noise (the reference's alone is 0.06)
-  and Cycles' 16 discrete subframes.  At grazing views they part: Cycles bends
+  256 samples x 16 subframes: sums within 5 % (1.6 % measured), per pixel a
+  relative L2 under 0.3 (0.09 measured), which is the two renders' own noise
+  (the reference's alone is 0.05) and Cycles' 16 discrete subframes.  At grazing views they part: Cycles bends
   a shading normal whose mirror ray would dive under the geometric surface,
   where the reference and Glint see a miss (a 1.6-pixel shift of the glint's
   centroid at a 6 degree sun), so the test looks from 30 degrees.
@@ -52,7 +52,8 @@ def test_flat_mirror_sun_in_cycles_units(sea):
     assert frame.light.radiance[0] == pytest.approx(expected)
     plateau = cyc[..., 0][cyc[..., 0] > 0.99 * cyc[..., 0].max()]
     assert plateau.size > 10
-    assert np.median(plateau) == pytest.approx(expected, rel=1e-5)
+    print(f"\nflat mirror, sun: Cycles / Glint {np.median(plateau) / expected - 1:+.2e}")
+    assert np.median(plateau) == pytest.approx(expected, rel=1e-6)
 
 
 def test_flat_mirror_sphere_light_in_cycles_units(sea):
@@ -69,7 +70,8 @@ def test_flat_mirror_sphere_light_in_cycles_units(sea):
     expected = point_light_radiance(1e6, 12.0)
     plateau = cyc[..., 0][cyc[..., 0] > 0.99 * cyc[..., 0].max()]
     assert plateau.size > 10
-    assert np.median(plateau) == pytest.approx(expected, rel=1e-5)
+    print(f"\nflat mirror, sphere: Cycles / Glint {np.median(plateau) / expected - 1:+.2e}")
+    assert np.median(plateau) == pytest.approx(expected, rel=1e-6)
 
 
 def test_wavy_sea_against_cycles(sea):
@@ -88,7 +90,7 @@ def test_wavy_sea_against_cycles(sea):
     exact = ref.coverage * radiance
     mirror = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, samples=256, subframes=16,
                            fresnel=False)[..., 0]
-    assert mirror.sum() == pytest.approx(exact.sum(), rel=0.08)
+    assert mirror.sum() == pytest.approx(exact.sum(), rel=0.05)
     assert relative_l2(mirror, exact) < 0.3
     with_fresnel = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, samples=128,
                                  fresnel=True)[..., 0]
