@@ -2,16 +2,17 @@
 
 What agreement to expect, and why (measured here, 64x36):
 - a flat mirror under a sun or a sphere light: the lit pixels equal Cycles'
-  to 1e-6 (1.4e-7 and 1.8e-7 measured: float32); the radiance formulas (``core.geometry.sun_radiance`` and
-  ``point_light_radiance``) are Cycles' own.
+  to 1e-6 (1.4e-7 and 1.8e-7 measured: float32); the radiance formulas
+  (``core.geometry.sun_radiance`` and ``point_light_radiance``) are Cycles' own.
 - a wavy sea (8 waves, sun 30 degrees up), exact coverage (the brute-force
   reference) x radiance against a Cycles mirror with the node-graph normal,
   256 samples x 16 subframes: sums within 5 % (1.6 % measured), per pixel a
   relative L2 under 0.3 (0.09 measured), which is the two renders' own noise
-  (the reference's alone is 0.05) and Cycles' 16 discrete subframes.  At grazing views they part: Cycles bends
-  a shading normal whose mirror ray would dive under the geometric surface,
-  where the reference and Glint see a miss (a 1.6-pixel shift of the glint's
-  centroid at a 6 degree sun), so the test looks from 30 degrees.
+  (the reference's alone is 0.05) and Cycles' 16 discrete subframes.  At
+  grazing views they part: Cycles bends a shading normal whose mirror ray
+  would dive under the geometric surface, where the reference and Glint see a
+  miss (a 1.6-pixel shift of the glint's centroid at a 6 degree sun), so the
+  test looks from 30 degrees.
 - the bake itself (Glint's method, Schlick Fresnel, the bake's 8 cells per lit
   pixel) against Cycles with the exact Fresnel of water: the sum is 1.001x
   Cycles' here.  With 4 cells it was 1.09x, uncut (1 cell) 1.3x: the Gaussian
