@@ -35,9 +35,12 @@ tests/core/test_table.py).
 from __future__ import annotations
 
 import hashlib
+import inspect
 import os
+import sys
 import tempfile
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -164,8 +167,21 @@ def cache_dir() -> Path:
     return Path(root)
 
 
+# The functions whose results the table holds: a cached table is named after their
+# source, so an edit of any of them can never load a table the old code computed.
+COMPUTED_BY = ("erfc", "normal_cdf", "sigma_of_s", "blurred_disk", "table_axis",
+               "coordinate_inverse", "_level", "compute_table")
+
+
+@cache
+def code_digest() -> str:
+    module = sys.modules[__name__]
+    source = "".join(inspect.getsource(getattr(module, name)) for name in COMPUTED_BY)
+    return hashlib.sha256(source.encode()).hexdigest()[:12]
+
+
 def cache_key(shape) -> str:
-    tag = f"v{TABLE_VERSION}-K{SUPPORT_K}-{'x'.join(map(str, shape))}"
+    tag = f"v{TABLE_VERSION}-K{SUPPORT_K}-{'x'.join(map(str, shape))}-{code_digest()}"
     return f"line_table_{tag}_{hashlib.sha1(tag.encode()).hexdigest()[:8]}.npy"
 
 

@@ -178,6 +178,31 @@ def test_cache_round_trip_and_recovery(tmp_path, monkeypatch):
     np.testing.assert_array_equal(load_table(shape, tmp_path).values, compute_table(shape).values)
 
 
+def test_the_cache_is_keyed_on_the_code_that_computes_it(monkeypatch):
+    key = tbl.cache_key((5, 6, 9))
+    assert tbl.code_digest() in key
+    original = tbl._level
+    changed = lambda *args, **kwargs: original(*args, **kwargs)  # noqa: E731  (new source)
+    monkeypatch.setattr(tbl, "_level", changed)
+    tbl.code_digest.cache_clear()
+    try:
+        assert tbl.cache_key((5, 6, 9)) != key
+    finally:
+        monkeypatch.setattr(tbl, "_level", original)
+        tbl.code_digest.cache_clear()
+    assert tbl.cache_key((5, 6, 9)) == key
+
+
+def test_the_cached_default_table_is_what_the_code_computes(values):
+    """Slices of the table in use (loaded from the cache when one exists) against the
+    same levels computed afresh: a stale cache would show here."""
+    n_s, n_h, n_u = tbl.DEFAULT_SHAPE
+    x_h, x_u = np.linspace(0.0, 1.0, n_h), np.linspace(0.0, 1.0, n_u)
+    for i in (0, n_s // 3, n_s - 1):
+        fresh = tbl._level(i / (n_s - 1), x_h, x_u).astype(np.float32)
+        np.testing.assert_array_equal(values[i], fresh)
+
+
 def test_table_is_float32_and_finite(values):
     assert values.dtype == np.float32 and values.shape == tbl.DEFAULT_SHAPE
     assert np.isfinite(values).all()
