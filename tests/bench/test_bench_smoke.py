@@ -36,6 +36,22 @@ def test_bench_quick_writes_summary_report_and_plots(tmp_path):
         paired = entry["overhead"]["glint_full_elliptical"]["paired_ratio"]
         assert paired["min"] <= paired["q1"] <= paired["median"] <= paired["q3"] <= paired["max"]
         assert headline["overhead_vs_point"][scene] == paired["median"]
+        # what the headline claims, recomputed from the methods: Glint beats point
+        # sampling, and the named supersampler is the cheapest at or below its error
+        methods = entry["methods"]
+        assert glint["rel_l2_coverage"] < methods["point"]["rel_l2_coverage"], scene
+        speed = headline["equal_error_speedup"][scene]
+        ss = {k: v for k, v in methods.items() if k.startswith("ss_")}
+        matching = [k for k, v in ss.items()
+                    if v["rel_l2_coverage"] <= glint["rel_l2_coverage"]]
+        if "speedup" in speed:
+            chosen = ss[speed["supersampling"]]
+            assert speed["supersampling"] in matching
+            assert all(chosen["ms_per_frame"] <= ss[k]["ms_per_frame"] for k in matching)
+            assert speed["speedup"] == pytest.approx(chosen["ms_per_frame"]
+                                                     / glint["ms_per_frame"])
+        else:
+            assert not matching, scene
     cost = summary["cost_model"]["methods"]
     assert set(cost) == {"point", "glint_uncut", "glint_full_elliptical"}
     assert all(len(e["ms"]) == len(summary["cost_model"]["counts"]) for e in cost.values())
