@@ -95,10 +95,12 @@ def _evaluate_lights(scene_name):
     if scene is None:
         return None
     try:
-        oceans = [o for o in visible_oceans(scene, bpy.context.view_layer)
-                  if glint_scene.may_move(glint_scene.find_light(o, scene))]
-        keys = [_light_key(o, scene, glint_scene.find_light(o, scene)) for o in oceans]
-        lights = glint_scene.interval_lights(oceans, scene, scene.frame_current)
+        pairs = [(o, glint_scene.find_light(o, scene))
+                 for o in visible_oceans(scene, bpy.context.view_layer)]
+        moving = [(o, lamp) for o, lamp in pairs if glint_scene.may_move(lamp)]
+        keys = [_light_key(o, scene, lamp) for o, lamp in moving]
+        lights = glint_scene.interval_lights([o for o, _ in moving], scene,
+                                             scene.frame_current)
     except Exception as err:  # a timer must not raise into Blender's event loop
         report_viewport_error(f"Glint could not follow the light over the shutter: {err}")
         return None

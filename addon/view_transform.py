@@ -126,14 +126,8 @@ def _settings_changed():
     once, then a redraw.  The table's own scratch scene is edited while it is built:
     those edits are not the user's."""
     scene = bpy.context.scene
-    if _BUILDING or scene is None or settings_key(scene) in _CACHE:
-        return
-    from . import draw
-    try:
-        table(scene)
-    except Exception as err:  # a notification must not raise into Blender's event loop
-        draw.report_viewport_error(f"Glint could not read the view transform: {err}")
-    draw.tag_redraw()
+    if not _BUILDING and scene is not None and settings_key(scene) not in _CACHE:
+        _build_later(scene.name)  # now, not from a timer
 
 
 def subscribe():
