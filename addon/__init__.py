@@ -44,13 +44,14 @@ _CLI = {"handle": None}
 def register():
     import bpy
 
-    from . import cli, draw, exr, ui
+    from . import cli, draw, exr, ops, ui
     for line in startup_warnings(bpy.app.version, exr.available()):
         print(f"Glint: {line}")
     _use_extension_cache()
     for cls in _classes():
         bpy.utils.register_class(cls)
     ui.register_menus()
+    ops.register()
     draw.register()
     if hasattr(bpy.utils, "register_cli_command"):  # blender -c glint bake ...
         _CLI["handle"] = bpy.utils.register_cli_command("glint", cli.blender_command)
@@ -59,12 +60,13 @@ def register():
 def unregister():
     import bpy
 
-    from . import draw, ui, view_transform, world
+    from . import draw, ops, ui, view_transform, world
     from .render import renderer, shader
     if _CLI["handle"] is not None:
         bpy.utils.unregister_cli_command(_CLI["handle"])
         _CLI["handle"] = None
     draw.unregister()
+    ops.unregister()
     ui.unregister_menus()
     for cls in reversed(_classes()):
         bpy.utils.unregister_class(cls)

@@ -27,7 +27,6 @@ import bpy
 import numpy as np
 
 from . import __version__, exr
-from . import draw as glint_draw
 from . import scene as glint_scene
 from . import world as glint_world
 from .core.geometry import Camera, pixel_rays
@@ -92,7 +91,7 @@ def frame_inputs(scene, frame_number: int):
     """The renderer Frames of every visible ocean at a frame (the scene is moved there)."""
     scene.frame_set(frame_number)
     view, projection, width, height = glint_scene.camera_matrices(scene)
-    oceans = glint_draw.visible_oceans(scene)
+    oceans = glint_scene.visible_oceans(scene)
     if not oceans:
         raise GlintInputError(f"scene '{scene.name}' has no visible Glint ocean; add one with "
                               "Add > Glint > Add Glint Ocean")
@@ -102,7 +101,7 @@ def frame_inputs(scene, frame_number: int):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
     lights = glint_scene.interval_lights(oceans, scene, frame_number)
-    return [glint_draw.frame_for(ocean, scene, view, projection, width, height, light,
+    return [glint_scene.frame_for(ocean, scene, view, projection, width, height, light,
                                  env=env, render=True)
             for ocean, light in zip(oceans, lights, strict=True)]
 

@@ -8,59 +8,18 @@ per object and shown in the ocean's panel.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import bpy
 import gpu
 import numpy as np
 from bpy.app.handlers import persistent
 
 from . import scene as glint_scene
-from . import view_transform
+from . import status, view_transform
 from . import world as glint_world
 from .render import renderer
 
 _STATE = {"handle": None}
-_ERRORS: dict[str, str] = {}
 _LIGHTS: dict = {}  # viewport_light's key -> the ocean's Light over its shutter
-
-
-VIEWPORT_KEY = "<viewport>"  # a failure of the whole callback, not of one ocean
-
-
-def report_viewport_error(message: str) -> None:
-    """A failure of the viewport as a whole, shown in every ocean's panel."""
-    _ERRORS[VIEWPORT_KEY] = message
-
-
-def errors_for(obj) -> list[str]:
-    """The ocean's own drawing problem and any failure of the viewport callback."""
-    return [m for m in (_ERRORS.get(obj.name), _ERRORS.get(VIEWPORT_KEY)) if m]
-
-
-def visible_oceans(scene, view_layer=None):
-    layer = view_layer or scene.view_layers[0]
-    return [obj for obj in scene.objects
-            if obj.glint.is_ocean and obj.visible_get(view_layer=layer)]
-
-
-def frame_for(obj, scene, view_world, projection, width, height, light=None, env=None,
-              display="GLINT", render=False) -> renderer.Frame:
-    """The renderer's Frame for an ocean seen through a view (world-space matrices);
-    ``light`` defaults to the ocean's light as it is now; ``env`` is the World's map
-    (None: the glint alone); ``render``: a bake's settings, not a 3D view's."""
-    waves = glint_scene.ocean_waves(obj)
-    light = light or glint_scene.ocean_light(obj, scene)
-    t0, t1, frame_time = glint_scene.shutter_interval(obj, scene)
-    world = np.array(obj.matrix_world, np.float64)
-    view_local = np.asarray(view_world, np.float64) @ world
-    if env is not None:  # the map is in world space, the ocean's frame turned about Z
-        env = replace(env, yaw=float(np.arctan2(world[1, 0], world[0, 0])))
-    return renderer.Frame(waves, light, t0, t1, glint_scene.ocean_settings(obj, render),
-                          view_local,
-                          np.asarray(projection, np.float64), int(width), int(height),
-                          frame_time, glint_scene.ocean_extent(obj), obj.glint.displacement,
-                          env, glint_scene.water_color(obj), display)
 
 
 def _light_key(obj, scene, light_obj):
@@ -96,18 +55,19 @@ def _evaluate_lights(scene_name):
         return None
     try:
         pairs = [(o, glint_scene.find_light(o, scene))
-                 for o in visible_oceans(scene, bpy.context.view_layer)]
+                 for o in glint_scene.visible_oceans(scene, bpy.context.view_layer)]
         moving = [(o, lamp) for o, lamp in pairs if glint_scene.may_move(lamp)]
         keys = [_light_key(o, scene, lamp) for o, lamp in moving]
         lights = glint_scene.interval_lights([o for o, _ in moving], scene,
                                              scene.frame_current)
     except Exception as err:  # a timer must not raise into Blender's event loop
-        report_viewport_error(f"Glint could not follow the light over the shutter: {err}")
+        status.report_viewport_error(
+            f"Glint could not follow the light over the shutter: {err}")
         return None
     if len(_LIGHTS) > 64:
         _LIGHTS.clear()
     _LIGHTS.update(zip(keys, lights, strict=True))
-    tag_redraw()
+    status.tag_redraw()
     return None
 
 
@@ -120,16 +80,16 @@ def draw_oceans(scene, view_world, projection, width, height, view_layer=None, l
     display = scene.glint.viewport_display
     env = glint_world.viewport_map(scene) if display == "COMBINED" else None
     framebuffer = gpu.state.active_framebuffer_get()
-    for obj in visible_oceans(scene, view_layer):
+    for obj in glint_scene.visible_oceans(scene, view_layer):
         try:
-            frame = frame_for(obj, scene, view_world, projection, width, height,
+            frame = glint_scene.frame_for(obj, scene, view_world, projection, width, height,
                               light=viewport_light(obj, scene), env=env, display=display)
             renderer.draw(frame, "viewport_srgb" if srgb_target else "viewport", lut=lut,
                           under=framebuffer)
         except (ValueError, ReferenceError) as err:
-            _ERRORS[obj.name] = str(err)
+            status.report(obj.name, str(err))
         else:
-            _ERRORS.pop(obj.name, None)
+            status.resolve(obj.name)
             drawn += 1
     return drawn
 
@@ -168,39 +128,23 @@ def viewport_callback():
                       np.array(region_data.window_matrix), region.width, region.height,
                       context.view_layer, srgb_target=True)
     except Exception as err:  # a draw callback must never take the viewport down
-        report_viewport_error(f"Glint viewport drawing failed: {err}")
-
-
-def tag_redraw():
-    wm = bpy.context.window_manager
-    for window in getattr(wm, "windows", ()):
-        for area in window.screen.areas:
-            if area.type == "VIEW_3D":
-                area.tag_redraw()
-
-
-@persistent
-def on_load_pre(*_args):
-    """Another file is coming: a UI bake of this one stops at its next step."""
-    from .ops import cancel_bakes
-    cancel_bakes()
+        status.report_viewport_error(f"Glint viewport drawing failed: {err}")
 
 
 @persistent
 def on_load_post(*_args):
     """A new file: forget the old file's messages; the draw handler stays, once; the
     view settings are heard again (a load clears the message bus)."""
-    _ERRORS.clear()
+    status.clear()
     view_transform.subscribe()
 
 
 @persistent
 def on_frame_change_post(*_args):
-    tag_redraw()
+    status.tag_redraw()
 
 
-HANDLERS = ((bpy.app.handlers.load_pre, on_load_pre),
-            (bpy.app.handlers.load_post, on_load_post),
+HANDLERS = ((bpy.app.handlers.load_post, on_load_post),
             (bpy.app.handlers.frame_change_post, on_frame_change_post))
 
 
@@ -222,5 +166,5 @@ def unregister():
     for handlers, fn in reversed(HANDLERS):
         while fn in handlers:
             handlers.remove(fn)
-    _ERRORS.clear()
+    status.clear()
     _LIGHTS.clear()

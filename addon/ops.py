@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import bpy
+from bpy.app.handlers import persistent
 from bpy.props import EnumProperty, FloatProperty
 
 from .core.spectrum import SpectrumSettings, generate_waves
@@ -236,6 +237,22 @@ _BAKING: set = set()  # running UI bakes; a file load cancels them
 
 def cancel_bakes():
     _BAKING.clear()
+
+
+@persistent
+def on_load_pre(*_args):
+    """Another file is coming: a UI bake of this one stops at its next step."""
+    cancel_bakes()
+
+
+def register():
+    if on_load_pre not in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.append(on_load_pre)
+
+
+def unregister():
+    while on_load_pre in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.remove(on_load_pre)
 
 
 CLASSES = (*CLASSES, GLINT_OT_bake)

@@ -8,12 +8,14 @@ wrong (a .blend written by a script can hold values no property limit allows).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from .core.geometry import Light, point_light_radiance, sun_radiance
 from .core.method import Settings
 from .core.waves import Waves
+from .render.frame import Frame
 
 
 class GlintInputError(ValueError):
@@ -167,6 +169,30 @@ def ocean_extent(obj):
     corners = np.array([tuple(c) for c in obj.bound_box], np.float64)
     return (float(corners[:, 0].min()), float(corners[:, 1].min()),
             float(corners[:, 0].max()), float(corners[:, 1].max()))
+
+
+def visible_oceans(scene, view_layer=None):
+    """The ocean objects visible in ``view_layer`` (default the scene's first)."""
+    layer = view_layer or scene.view_layers[0]
+    return [obj for obj in scene.objects
+            if obj.glint.is_ocean and obj.visible_get(view_layer=layer)]
+
+
+def frame_for(obj, scene, view_world, projection, width, height, light=None, env=None,
+              display="GLINT", render=False) -> Frame:
+    """The renderer's Frame for an ocean seen through a view (world-space matrices);
+    ``light`` defaults to the ocean's light as it is now; ``env`` is the World's map
+    (None: the glint alone); ``render``: a bake's settings, not a 3D view's."""
+    waves = ocean_waves(obj)
+    light = light or ocean_light(obj, scene)
+    t0, t1, frame_time = shutter_interval(obj, scene)
+    world = np.array(obj.matrix_world, np.float64)
+    view_local = np.asarray(view_world, np.float64) @ world
+    if env is not None:  # the map is in world space, the ocean's frame turned about Z
+        env = replace(env, yaw=float(np.arctan2(world[1, 0], world[0, 0])))
+    return Frame(waves, light, t0, t1, ocean_settings(obj, render), view_local,
+                 np.asarray(projection, np.float64), int(width), int(height), frame_time,
+                 ocean_extent(obj), obj.glint.displacement, env, water_color(obj), display)
 
 
 def problems(obj, scene) -> list[str]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import MIN_BLENDER, draw, exr, scene
+from . import MIN_BLENDER, exr, scene, status
 
 
 def platform_notes(layout):
@@ -44,7 +44,7 @@ class GLINT_PT_ocean(ObjectPanel):
         layout = self.layout
         layout.use_property_split = True
         platform_notes(layout)
-        for message in scene.problems(obj, context.scene) + draw.errors_for(obj):
+        for message in scene.problems(obj, context.scene) + status.errors_for(obj):
             layout.label(text=message, icon="ERROR")
         layout.prop(props, "antialiasing")
         col = layout.column(align=True)

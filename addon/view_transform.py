@@ -22,6 +22,7 @@ import tempfile
 import bpy
 import numpy as np
 
+from . import status
 from .core import display
 
 _CACHE: dict[tuple, np.ndarray] = {}
@@ -143,12 +144,11 @@ def _build_later(scene_name):
     _PENDING.discard(scene_name)
     scene = bpy.data.scenes.get(scene_name)
     if scene is not None:
-        from . import draw
         try:
             table(scene)
         except Exception as err:  # a timer must not raise into Blender's event loop
-            draw.report_viewport_error(f"Glint could not read the view transform: {err}")
-        draw.tag_redraw()
+            status.report_viewport_error(f"Glint could not read the view transform: {err}")
+        status.tag_redraw()
     return None
 
 

@@ -330,7 +330,7 @@ def _capture_later(scene_name):
     try:
         _JOBS[scene_name] = Capture(scene.world, int(scene.glint.environment_resolution), key)
     except (OSError, RuntimeError) as err:  # no scratch folder, no process
-        from .draw import report_viewport_error
+        from .status import report_viewport_error
         report_viewport_error(f"Glint could not capture the World: {err}")
         _PENDING.pop(scene_name, None)
         return None
@@ -341,7 +341,7 @@ def _capture_later(scene_name):
 
 def poll_captures():
     """Collect finished captures (a timer, every 0.1 s while any runs)."""
-    from .draw import report_viewport_error, tag_redraw
+    from .status import report_viewport_error, tag_redraw
     for scene_name, job in list(_JOBS.items()):
         try:
             env = job.result()
@@ -367,9 +367,9 @@ def _build_later(scene_name):
         try:
             environment_map(scene)
         except Exception as err:  # a timer must not raise into Blender's event loop
-            from .draw import report_viewport_error
+            from .status import report_viewport_error
             report_viewport_error(f"Glint could not capture the World: {err}")
-        from .draw import tag_redraw
+        from .status import tag_redraw
         tag_redraw()
     return None
 

@@ -1,7 +1,5 @@
 /* Twin of addon/core/arc.py: the non-aliasing band's exact arc integral. */
 
-#define ZERO_ARC 1e-9
-
 vec3 perpendicular(vec3 v)
 {
   float sign_z = v.z >= 0.0 ? 1.0 : -1.0;

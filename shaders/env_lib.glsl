@@ -9,9 +9,6 @@
  * 8-bit weights move a lookup by at most 1/512 of a texel step).
  * u_env_info = (levels, sigma0, yaw, 0). */
 
-#define MAX_TAPS 8
-
-float fresnel_schlick(float cos_theta); /* method_lib.glsl */
 
 vec2 env_uv(vec3 direction, float yaw)
 {
@@ -57,11 +54,6 @@ void lobe_taps(mat2 cov, out float n, out float sigma, out float spacing, out ve
   sigma = clamp(sqrt(3.0) * spread / n, sigma_min, sqrt(lmax));
   float rest = max(lmax - sigma * sigma, 0.0);
   spacing = n > 1.0 ? sqrt(rest * 12.0 / max(n * n - 1.0, 1.0)) : 0.0;
-}
-
-float reflection_fresnel(vec3 incident, vec3 reflected)
-{
-  return fresnel_schlick(min(0.5 * length(reflected - incident), 1.0)); /* no cancellation */
 }
 
 vec3 env_lobe(vec3 mean, vec3 e1, vec3 e2, mat2 cov, vec3 incident, bool fresnel)

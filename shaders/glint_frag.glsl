@@ -8,6 +8,18 @@
 
 void main()
 {
+#ifdef GLINT_DATA
+  if (has_flag(FLAG_JITTER)) { /* a pass of the supersampler: its own sample per pixel */
+    bool valid;
+    vec3 env, water;
+    vec3 shade = valid_or_zero(jittered_coverage(gl_FragCoord.xy, valid, env, water), valid);
+    out_glint = vec4(shade.x * shade.z * u_radiance.rgb, valid ? 1.0 : 0.0);
+    out_data = vec4(shade, 1.0);
+    out_env = vec4(valid_or_zero(env, valid), 1.0);
+    out_water = vec4(valid_or_zero(water, valid), 1.0);
+    return;
+  }
+#endif
   PixelRay ray = pixel_rays(gl_FragCoord.xy);
 #ifdef GLINT_DATA
   if (!ray.valid) {

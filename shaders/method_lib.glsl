@@ -1,24 +1,7 @@
 /* Twin of addon/core/method.py (and light_cone from geometry.py): one pixel. */
 
-#define FLAG_CLASSIFY 1
-#define FLAG_TEMPORAL 2
-#define FLAG_ELLIPTICAL 4
-#define FLAG_FOOTPRINT 8
-#define FLAG_FRESNEL 16
-#define FLAG_LIGHT_MOVES 32
-#define FLAG_ENV 64
-#define FLAG_COMBINED 128
-#define FLAG_CULL 256      /* the loop stops at the pixel's first fully aliasing wave */
-#define FLAG_STATIC 512    /* both ends of the interval at one time: one wave sum */
-#define FLAG_EARLY_OUT 1024
-#define FLAG_NO_GLINT 2048 /* the light is below the horizon: coverage 0 */
-#define FLAG_SUN 4096      /* the light is a sun (else a sphere): one of light_cone's paths */
-#define FLAG_REFINE 8192   /* lit pixels are cut into u_grid.y cells (method.refine_cells) */
-#define REFINE_FROM 1e-4
-#define REFINE_FULL 1e-3
-#define SUPPORT_K_EARLY 5.0
-#define COVARIANCE_EPS 1e-14
-#define WATER_F0 0.020373
+/* The FLAG_* bits, REFINE_FROM, REFINE_FULL, COVARIANCE_EPS, FAINT and SUPPORT_K come
+ * from Python (render.source.constants), where the numpy twin reads them. */
 /* The waves' phases are folded at the shutter's end (renderer.uniforms: t_b = 0), so the
  * loops evaluate them at time 0 and read no omega (8-12 % of a frame on llvmpipe, point
  * sampling's and Glint's alike; the start comes from the turn, wave_turn). */
@@ -45,20 +28,6 @@ float light_cone(vec3 point, float s, out vec3 direction)
   return ratio < 1.0 ? asin(ratio) : M_PI;
 }
 
-float fresnel_schlick(float cos_theta)
-{
-  float c = clamp(cos_theta, 0.0, 1.0);
-  float m = 1.0 - c, m2 = m * m;
-  return WATER_F0 + (1.0 - WATER_F0) * (m2 * m2 * m);
-}
-
-/* method.facet_fresnel: a facet facing away from the viewer reflects as the facet
- * turned over, at the angle |v . n|. */
-float facet_fresnel(vec3 incident, vec3 normal)
-{
-  return fresnel_schlick(abs(dot(incident, normal)));
-}
-
 float lobe_trace(vec3 c0, vec3 c1, mat2 slope_cov)
 {
   return slope_cov[0][0] * dot(c0, c0) + 2.0 * slope_cov[1][0] * dot(c0, c1)
@@ -70,10 +39,8 @@ bool unreachable(vec3 r_a, vec3 r_b, float theta, vec3 light_dir, float alpha, f
   vec3 mid = r_a + r_b; /* atan below needs no unit vector */
   float gap = atan(length(cross(mid, light_dir)), dot(mid, light_dir)) - 0.5 * theta;
   return length(mid) > 1e-3
-         && gap > alpha + (SUPPORT_K_EARLY + 1.0) * sqrt(trace + 0.25 * alpha * alpha) + 1e-6;
+         && gap > alpha + (SUPPORT_K + 1.0) * sqrt(trace + 0.25 * alpha * alpha) + 1e-6;
 }
-
-#define FAINT 1e-5
 
 bool faint(float h, float u0, float u1, float sigma2, float alpha)
 {

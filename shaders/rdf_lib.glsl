@@ -115,8 +115,6 @@ void segment_coordinates(vec2 q0, vec2 q1, out float h, out float u0, out float 
   u1 = dot(q1, dir);
 }
 
-#define ROUND 1e-3
-
 /* rdf.refine_axis: the screen direction the footprint stretches most along (y if round). */
 vec2 refine_axis(vec3 dpdx, vec3 dpdy)
 {

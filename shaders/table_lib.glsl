@@ -8,7 +8,6 @@
  * scenes (tests/core/test_table.py).  The one filtered fetch replaces eight
  * texelFetch and their weights (13-17 % of Glint's frame at 1280x720, llvmpipe). */
 
-#define SUPPORT_K 5.0
 
 float table_lookup(float x_h, float x_u, float s)
 {

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .arc import arc_from_endpoints, rotate_about
+from .optics import reflection_fresnel
 from .rdf import circular_variance, principal_axes
 
 MAX_TAPS = 8     # taps along a lobe's major axis
@@ -223,17 +224,6 @@ def lobe_taps(env: EnvMap, cov):
     rest = np.maximum(lmax - sigma * sigma, 0.0)
     spacing = np.where(n > 1, np.sqrt(rest * 12.0 / np.maximum(n * n - 1.0, 1.0)), 0.0)
     return n, sigma, spacing, e
-
-
-def reflection_fresnel(incident, reflected):
-    """Schlick's Fresnel of the facet that mirrors unit ``incident`` into unit
-    ``reflected``: r - v = -2 (v . n) n, so the cosine of incidence is |r - v| / 2.
-    (The cosine of half the angle between -v and r, sqrt((1 - v . r) / 2), is the same
-    number but cancels at grazing incidence, where r nears v: 4e-8 off in the factor at v . n = 0,
-    found by hypothesis in tests/core/test_method.py.)"""
-    from .method import fresnel_schlick  # method imports this module: import late
-    half = 0.5 * np.linalg.norm(np.asarray(reflected) - np.asarray(incident), axis=-1)
-    return fresnel_schlick(np.minimum(half, 1.0))
 
 
 def env_lobe(env: EnvMap, mean, e1, e2, cov, incident=None):

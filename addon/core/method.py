@@ -41,11 +41,11 @@ from .geometry import (
     pixel_rays,
     reflect_dir,
 )
+from .optics import facet_fresnel
 from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table
 from .waves import Waves, fold_phases, surface_normal
 
 MODES = ("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL")
-WATER_F0 = ((1.333 - 1.0) / (1.333 + 1.0)) ** 2
 COVARIANCE_EPS = 1e-14  # slope variance below which a pixel has no aliasing band
 FAINT = 1e-5  # coverage below which the blurred disk's table lookup is skipped
 BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
@@ -115,23 +115,6 @@ class Settings:
     def use_footprint(self) -> bool:
         on = self.mode == "FULL_ELLIPTICAL" if self.footprint is None else self.footprint
         return on and self.classify
-
-
-def fresnel_schlick(cos_theta, f0=WATER_F0):
-    c = np.clip(cos_theta, 0.0, 1.0)
-    return f0 + (1.0 - f0) * (1.0 - c) ** 5
-
-
-def facet_fresnel(incident, normal):
-    """Schlick's Fresnel of a facet of unit ``normal`` seen along unit ``incident``.
-
-    The plane model also shades facets that face away from the viewer (hidden in
-    reality behind the wave's crest, common at grazing views).  Such a facet's mirror
-    reflection is the one of the facet turned over, which faces the viewer at the
-    angle |v . n|: its Fresnel factor is used, as the environment pass does
-    (``environment.reflection_fresnel``), not the 1 that clamping a negative cosine
-    to 0 would give (on the grazing scene a tenth of the glint came from such facets)."""
-    return fresnel_schlick(np.abs(np.sum(incident * normal, -1)))
 
 
 def sample_times(t0, t1, settings: Settings, frame_time=None):

@@ -2,7 +2,9 @@
 
 ``uniforms`` turns a ``Frame`` (core objects and the camera's matrices) into the
 uniform block, the packed waves and the surface's vertices that the GLSL reads;
-``supersample_frames`` turns one frame into the jittered passes of supersampling.
+``jittered_frames`` turns one frame into the passes of the strongest plain
+supersampler (``core.supersample``), ``supersample_frames`` into those of a regular
+grid of offsets crossed with fixed times.
 The renderer (``renderer.py``) binds them through Blender's ``gpu`` module; the
 benchmark's standalone GPU timing (``tests/bench/gl_timing.py``) binds the very
 same arrays through moderngl on a machine without Blender.
@@ -19,7 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..core import environment, rdf
+from ..core import environment, rdf, supersample
 from ..core.method import BLEND_SIGMA, Settings, sample_times
 from ..core.waves import Waves, fold_phases
 from . import source
@@ -86,6 +88,7 @@ class Frame:
     env: environment.EnvMap | None = None   # the World, prefiltered; None: no env/water
     water_color: tuple = (0.0, 0.0, 0.0)    # the body's albedo
     display: str = "GLINT"                  # viewport variant: COMBINED or GLINT
+    jitter: tuple | None = None  # a supersampler's pass: its Halton point (core.supersample)
 
 
 def padded_atlas(env_map) -> np.ndarray:
@@ -237,6 +240,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["early_out"] * early_out(settings)
     flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
     flags |= FLAGS["refine"] * (settings.refine_cells > 1)
+    flags |= FLAGS["jitter"] * (frame.jitter is not None)
     mvp = np.eye(4) if frame.extent is None else vp
     quad = surface_vertices(frame, origin)
     params = np.concatenate([
@@ -251,6 +255,7 @@ def uniforms(frame: Frame):
         [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
+        [*(frame.jitter or (0.0, 0.0, 0.0)), frame.t1 - frame.t0],
     ]).astype(np.float32)
     packed = pack_waves(waves, origin, t_ref, t_b - t_a)
     slots = source.wave_slots(len(waves), flags if SWITCHES["specialize"] else None)
@@ -265,7 +270,7 @@ def frame_key(frame: Frame) -> tuple:
             frame.settings, np.asarray(frame.view).tobytes(),
             np.asarray(frame.projection).tobytes(), frame.width, frame.height,
             frame.frame_time, frame.extent, frame.displacement, frame.water_color,
-            frame.display, SWITCHES["static"], SWITCHES["specialize"],
+            frame.display, frame.jitter, SWITCHES["static"], SWITCHES["specialize"],
             early_out(frame.settings),
             None if env is None else (env.levels, env.sigma0, env.yaw,
                                       tuple(env.irradiance)))
@@ -278,9 +283,21 @@ def jitter_projection(projection, dx, dy, width, height):
     return shift @ projection
 
 
+def jittered_frames(frame: Frame, samples: int, first: int = 0) -> list:
+    """The passes ``first`` .. ``first + samples - 1`` of the strongest plain supersampler
+    (``core.supersample``): every pass a point sample at each pixel's own position and
+    time, from the pass's Halton point turned by the pixel's shift.  The point samples
+    are evaluated over the frame's whole shutter, its phases folded at the end."""
+    point = replace(frame.settings, mode="OFF", elliptical=None, footprint=None)
+    return [replace(frame, settings=point, frame_time=None,
+                    jitter=tuple(float(v) for v in supersample.pass_point(index)))
+            for index in range(first, first + samples)]
+
+
 def supersample_frames(frame: Frame, spatial: int, temporal: int) -> list:
     """Point-sampled passes on a regular spatial x spatial grid of sub-pixel offsets, each
-    at ``temporal`` frame times spread over the shutter interval (stratum midpoints)."""
+    at ``temporal`` frame times spread over the shutter interval (stratum midpoints): the
+    weaker supersampler, one offset for every pixel of a pass, kept as a second row."""
     point = replace(frame.settings, mode="OFF", elliptical=None, footprint=None)
     frames = []
     for b in range(temporal):

@@ -32,6 +32,7 @@ from .frame import (  # noqa: F401  (the rest re-exported: renderer.Frame and so
     grid_cell,
     in_view,
     jitter_projection,
+    jittered_frames,
     masks_branches,
     padded_atlas,
     supersample_frames,

@@ -12,17 +12,18 @@ from __future__ import annotations
 from functools import cache
 from pathlib import Path
 
-from ..core import display
+from ..core import arc, display, environment, method, optics, rdf, supersample, table
 
-LIBS = ("waves_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl",
-        "method_lib.glsl")
+LIBS = ("waves_lib.glsl", "optics_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl",
+        "env_lib.glsl", "method_lib.glsl", "supersample_lib.glsl")
 VIEWPORT_LIBS = ("display_lib.glsl",)  # the viewport variant's own
-# The per-draw parameters travel in one std140 uniform block (288 bytes, past
+# The per-draw parameters travel in one std140 uniform block (304 bytes, past
 # the 128 bytes of push constants every backend guarantees).  The macros keep
 # the GLSL's names for them.
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
-                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"))
+                 ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"),
+                 ("vec4", "jitter"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
@@ -38,6 +39,7 @@ PARAMS_MACROS = """
 #define u_env_info u_params.env_info
 #define u_water u_params.water
 #define u_sky u_params.sky
+#define u_sample u_params.jitter
 """
 GENERIC = """
 #define GLINT_GENERIC
@@ -49,7 +51,8 @@ GENERIC = """
 # The shader's feature bits (method_lib.glsl's FLAG_*), set per frame by the renderer.
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
          "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
-         "early_out": 1024, "no_glint": 2048, "sun": 4096, "refine": 8192}
+         "early_out": 1024, "no_glint": 2048, "sun": 4096, "refine": 8192,
+         "jitter": 16384}  # jitter: a pass of the supersampler (core.supersample)
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512
@@ -112,10 +115,17 @@ def specialization(flags=None, wave_count=None) -> str:
 
 
 def constants() -> str:
-    """The core's constants that the GLSL shares, as macros: one source, in Python."""
+    """The constants the GLSL shares with the core, as macros: one source, in Python
+    (the feature bits as ``FLAG_<NAME>``)."""
     values = {"LUT_SIZE": display.LUT_SIZE, "SHAPER_TOE": display.SHAPER_TOE,
               "SHAPER_MAX": display.SHAPER_MAX, "SHAPER_SPAN": display.SPAN,
-              "OVERLAY_GAMMA": display.OVERLAY_GAMMA}
+              "OVERLAY_GAMMA": display.OVERLAY_GAMMA,
+              "REFINE_FROM": method.REFINE_FROM, "REFINE_FULL": method.REFINE_FULL,
+              "COVARIANCE_EPS": method.COVARIANCE_EPS, "WATER_F0": optics.WATER_F0,
+              "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
+              "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,
+              "HASH_SCALE": supersample.HASH_SCALE,
+              **{f"FLAG_{name.upper()}": bit for name, bit in FLAGS.items()}}
     return "".join(f"#define {name} {value!r}\n" for name, value in values.items())
 
 

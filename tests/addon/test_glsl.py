@@ -18,7 +18,8 @@ import bpy
 import numpy as np
 import pytest
 
-from addon import draw, view_transform
+from addon import draw, status, view_transform
+from addon import scene as glint_scene
 from addon.core import Camera, Settings, render
 from addon.core.geometry import pixel_centres, pixel_rays
 from addon.core.method import MODES
@@ -246,9 +247,9 @@ def test_glsl_against_the_brute_force_reference(gpu_ready):
 
 
 def blender_frame(scene):
-    view, proj, w, h = draw.glint_scene.camera_matrices(scene)
+    view, proj, w, h = glint_scene.camera_matrices(scene)
     ocean = next(o for o in scene.objects if o.glint.is_ocean)
-    return draw.frame_for(ocean, scene, view, proj, w, h)
+    return glint_scene.frame_for(ocean, scene, view, proj, w, h)
 
 
 def test_blender_scene_through_both_twins(gpu_ready, empty_file):
@@ -289,10 +290,10 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, sr
     make_ocean_scene(empty_file)
     empty_file.world = sky_world()
     empty_file.glint.viewport_display = display
-    view, proj, w, h = draw.glint_scene.camera_matrices(empty_file)
+    view, proj, w, h = glint_scene.camera_matrices(empty_file)
     env = world.environment_map(empty_file) if display == "COMBINED" else None
     ocean = next(o for o in empty_file.objects if o.glint.is_ocean)
-    data = renderer.render_offscreen(draw.frame_for(ocean, empty_file, view, proj, w, h,
+    data = renderer.render_offscreen(glint_scene.frame_for(ocean, empty_file, view, proj, w, h,
                                                     env=env))
     lut = view_transform.table(empty_file)
     if display == "COMBINED":
@@ -337,7 +338,7 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, sr
 def test_a_deleted_light_is_reported_not_raised(gpu_ready, empty_file):
     ocean, sun, _ = make_ocean_scene(empty_file)
     ocean.glint.light = sun
-    view, proj, w, h = draw.glint_scene.camera_matrices(empty_file)
+    view, proj, w, h = glint_scene.camera_matrices(empty_file)
     bpy.data.objects.remove(sun)
     import gpu
     offscreen = gpu.types.GPUOffScreen(w, h)
@@ -347,7 +348,7 @@ def test_a_deleted_light_is_reported_not_raised(gpu_ready, empty_file):
             assert draw.draw_viewport(empty_file, view, proj, w, h, lut=lut) == 0
     finally:
         offscreen.free()
-    assert any("no light" in m for m in draw.errors_for(ocean))
+    assert any("no light" in m for m in status.errors_for(ocean))
 
 
 CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
@@ -368,9 +369,11 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "display": {"lut_radiance", "lut_nodes"},  # the table's nodes, filled on the CPU
     "environment": {"latlong_directions", "row_elevations", "blur_rows", "blur_columns",
                     "spherical_blur", "horizontal_irradiance", "prefilter", "constant"},
+    # the pass's Halton point is a uniform; the mean of the passes is the GPU's blending
+    "supersample": {"radical_inverse", "pass_point", "supersample"},
 }
 TWINNED_MODULES = ("waves", "geometry", "arc", "rdf", "table", "method", "environment",
-                   "display")
+                   "display", "supersample", "optics")
 
 
 def test_every_per_pixel_core_function_has_a_glsl_twin():
@@ -392,7 +395,7 @@ def test_displaced_surface_keeps_the_shading(gpu_ready, empty_file):
     """Displacement moves the drawn surface (a grid), never what a pixel shows."""
     import gpu
     ocean, _, _ = make_ocean_scene(empty_file, size=150.0)
-    view, proj, w, h = draw.glint_scene.camera_matrices(empty_file)
+    view, proj, w, h = glint_scene.camera_matrices(empty_file)
     frame = blender_frame(empty_file)
     assert renderer.surface_vertices(frame, (0.0, 0.0)).shape == (4, 2)
     images = {}
@@ -433,6 +436,48 @@ def test_supersampling_passes_are_the_numpy_twins_average(gpu_ready):
     np.testing.assert_array_equal(single["coverage"], renderer.render_offscreen(mid)["coverage"])
 
 
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_halton_passes_are_the_numpy_twins(gpu_ready, name):
+    """The baseline's passes (``core.supersample``: each pixel its own sample, from a
+    hash both twins compute in 32-bit integers) summed on the GPU, against numpy's mean
+    of the same passes; point samples, so compared as point modes are."""
+    from addon.core.supersample import supersample
+    scene = SCENES[name]()
+    frame, cam = core_frame(scene, "OFF", POINT_SIZE)
+    gpu_out = renderer.render_accumulated(renderer.jittered_frames(frame, 4))
+    cpu = supersample(scene.waves, cam, scene.light, scene.t0, scene.t1, 4)
+    assert_twins_agree(gpu_out, cpu, "OFF")
+    if name == "calm":
+        # the same samples, not merely the same statistics: where waves are resolved,
+        # most lit pixels agree exactly (where they alias, float32 and float64 phases
+        # pick unrelated points of a wave, as in every point-sampled mode)
+        lit = (gpu_out["coverage"] > 0) | (cpu["coverage"] > 0)
+        assert np.mean(gpu_out["coverage"][lit] == cpu["coverage"][lit]) >= 0.9
+
+
+def test_halton_env_twins_agree_where_nothing_aliases(gpu_ready):
+    """The baseline's environment and water passes: mirror lookups at the samples."""
+    from addon.core import environment as env_mod
+    from addon.core import rdf
+    from addon.core.scenes import sky
+    from addon.core.supersample import supersample
+    env = env_mod.prefilter(sky(env_mod.latlong_directions(64)))
+    scene = SCENES["calm"]()
+    frame, cam = core_frame(scene, "OFF")
+    frame = dataclasses.replace(frame, env=env, water_color=(0.02, 0.05, 0.06))
+    gpu_out = renderer.render_accumulated(renderer.jittered_frames(frame, 4))
+    cpu = supersample(scene.waves, cam, scene.light, scene.t0, scene.t1, 4, env,
+                      (0.02, 0.05, 0.06))
+    rays = pixel_rays(cam)
+    freq = rdf.screen_frequency(scene.waves.k, rays.dpdx.reshape(-1, 3),
+                                rays.dpdy.reshape(-1, 3)).reshape(*rays.valid.shape, -1)
+    resolved = rays.valid & (freq.max(-1) < 0.25)
+    assert resolved.mean() > 0.2 and cpu["env"][resolved].mean() > 0.05
+    for what in ("env", "water"):
+        close = np.isclose(gpu_out[what], cpu[what], atol=1e-3).all(-1)
+        assert close[resolved].mean() >= 0.995, what
+
+
 def test_jitter_moves_the_sample_by_a_sub_pixel_offset():
     proj = np.eye(4)
     shifted = renderer.jitter_projection(proj, 0.25, -0.5, 100, 50)
@@ -442,9 +487,9 @@ def test_jitter_moves_the_sample_by_a_sub_pixel_offset():
 
 def test_a_failed_viewport_callback_is_shown_in_every_ocean_panel(empty_file):
     ocean, _, _ = make_ocean_scene(empty_file)
-    draw._ERRORS[draw.VIEWPORT_KEY] = "Glint viewport drawing failed: boom"
+    status.report_viewport_error("Glint viewport drawing failed: boom")
     try:
-        assert "Glint viewport drawing failed: boom" in draw.errors_for(ocean)
+        assert "Glint viewport drawing failed: boom" in status.errors_for(ocean)
     finally:
-        draw._ERRORS.pop(draw.VIEWPORT_KEY)
-    assert draw.errors_for(ocean) == []
+        status.resolve(status.VIEWPORT_KEY)
+    assert status.errors_for(ocean) == []

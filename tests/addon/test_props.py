@@ -26,12 +26,13 @@ def test_add_ocean_at_the_cursor(empty_file):
 def test_views_and_bakes_cut_lit_pixels_into_their_own_cells(empty_file):
     """Viewport and render cells, as Blender's subdivision has viewport and render levels:
     a 3D view's frame takes ``refine_cells``, a bake's ``render_refine_cells``."""
-    from addon import bake, draw
+    from addon import bake
     ocean, _, _ = make_ocean_scene(empty_file)
     assert (ocean.glint.refine_cells, ocean.glint.render_refine_cells) == (4, 8)
     ocean.glint.refine_cells, ocean.glint.render_refine_cells = 3, 7
     view, projection, w, h = glint_scene.camera_matrices(empty_file)
-    assert draw.frame_for(ocean, empty_file, view, projection, w, h).settings.refine_cells == 3
+    frame = glint_scene.frame_for(ocean, empty_file, view, projection, w, h)
+    assert frame.settings.refine_cells == 3
     assert bake.frame_inputs(empty_file, 240)[0].settings.refine_cells == 7
     ocean.glint.antialiasing = "FULL"  # the paper's mode cuts nothing, in either
     assert glint_scene.ocean_settings(ocean).refine_cells == 1

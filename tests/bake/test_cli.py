@@ -86,7 +86,9 @@ def test_the_hash_covers_the_code_so_an_update_never_leaves_a_stale_frame(tmp_pa
     before = bake.code_digest.__wrapped__()
     assert before == bake.code_digest()  # the cached one reads the same files
     lib = shaders / "method_lib.glsl"
-    lib.write_text(lib.read_text().replace("#define FAINT 1e-5", "#define FAINT 2e-5"))
+    text = lib.read_text()
+    assert "#define SHUTTER_END 0.0" in text
+    lib.write_text(text.replace("#define SHUTTER_END 0.0", "#define SHUTTER_END 1e-3"))
     assert bake.code_digest.__wrapped__() != before
     base = bake.parameter_hash([], "gpu", False)
     monkeypatch.setattr(bake, "code_digest", lambda: "other code")

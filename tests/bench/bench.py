@@ -44,16 +44,22 @@ from addon.render.context import ensure_gpu
 from tests.bench import ir_profile, references
 from tests.bench.methods import (
     GLINT,
+    HALTON_COUNTS,
     OVERHEAD_METHODS,
+    PUBLISHED,
     RESULTS,
+    code_state,
     frame_of,
+    halton,
     method_frames,
+    passes_of,
     supersampling,
     write_text,
 )
 
 CONFIGS = {
-    "quick": dict(error=(96, 54), frames=3, ss=(1, 2, 4), timing=(320, 180),
+    "quick": dict(error=(96, 54), half=(48, 27), frames=3, ss=(1, 2, 4),
+                  halton=(1, 2, 4, 8, 16, 32, 64), timing=(320, 180),
                   ref=dict.fromkeys(SCENES, (48, 24, 6)),
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
                   cost_counts=(8, 32), workers=1),
@@ -63,7 +69,8 @@ CONFIGS = {
     # core, 12 minutes on two.  The open sea's noise falls at the plain Monte-Carlo
     # rate (its glints are smaller than a stratum): at 220 strata it read 2.6 % on
     # frame 0.  The errors are also given with the noise removed.
-    "full": dict(error=(320, 180), frames=8, ss=(1, 2, 4, 8), timing=(1280, 720), runs=5,
+    "full": dict(error=(320, 180), half=(160, 90), frames=8, ss=(1, 2, 4, 8),
+                 halton=HALTON_COUNTS, timing=(1280, 720), runs=5,
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
                  cost_counts=(8, 16, 32, 64), workers=2,
                  ref={"calm": (64, 32, 6), "glitter": (312, 156, 26),
@@ -72,22 +79,76 @@ CONFIGS = {
 REF_DEFAULT = (24, None, None)
 
 
-def methods_ms(scene, cases, size, runs) -> dict:
-    """Milliseconds of the GPU work of one frame of each case, label -> (method, env map or
-    None): the method's pass count times the median of ``runs`` draws of one pass (the
-    passes of supersampling are identical draws), each synchronised by a one-pixel read,
-    every case's draws interleaved run by run so that the machine's drift falls on all of
-    them alike.  Reading the passes back is the bake's cost, the same for every method,
-    and is timed apart (``readback_ms``): the viewport reads nothing back."""
-    frames = {label: method_frames(scene, name, size, env)
-              for label, (name, env) in cases.items()}
-    ms = timed_draws({label: (f[0], {}) for label, f in frames.items()}, size, runs)
-    return {label: len(frames[label]) * ms[label][1] for label in cases}
+def pass_draws(scene, names, size, env=None) -> dict:
+    """One draw of each distinct kind the methods take, label -> (frame, switches): every
+    Glint variant, a pass of the Halton supersampler (``halton_pass``) and one of the
+    grid (``grid_pass``), and point sampling, which the others are paired with."""
+    draws = {"point": frame_of(scene, GLINT["point"], size, env)}
+    for name in names:
+        if name in GLINT:
+            draws[name] = frame_of(scene, GLINT[name], size, env)
+        elif name.startswith("halton_"):
+            draws["halton_pass"] = method_frames(scene, "halton_2", size, env)[1]
+        elif name.startswith("ss_"):
+            draws["grid_pass"] = method_frames(scene, "ss_2x2x2", size, env)[1]
+    return {label: (frame, {}) for label, frame in draws.items()}
 
 
-def plain(names) -> dict:
-    """``methods_ms`` cases of the methods alone (no environment)."""
-    return {name: (name, None) for name in names}
+def draw_label(name) -> str:
+    return ("halton_pass" if name.startswith("halton_") else "grid_pass"
+            if name.startswith("ss_") else name)
+
+
+def methods_ms(scene, names, size, runs, env=None) -> dict:
+    """Each method's frame time, paired with point sampling's: every distinct draw
+    (``pass_draws``) timed one after another in each of ``runs`` runs, and a method's
+    time is its pass count times the median of its draw's per-run ratio to point
+    sampling's, times point sampling's median.  A ratio of neighbours in time is what
+    this shared VM's drift disturbs least; ``pass_ratio`` keeps the ratios' spread.
+    Reading the passes back is the bake's cost, the same for every method, and is timed
+    apart (``readback_ms``): the viewport reads nothing back."""
+    times = timed_runs(pass_draws(scene, names, size, env), size, runs)
+    point = np.asarray(times["point"])
+    ratio = {label: np.asarray(t) / point for label, t in times.items()}
+    return {"point_ms": spread(point), "pass_ratio": {k: spread(v) for k, v in ratio.items()},
+            "ms": {name: passes_of(name) * float(np.median(ratio[draw_label(name)]))
+                   * float(np.median(point)) for name in names}}
+
+
+def equal_error(errors: dict, target: float) -> dict:
+    """Where a supersampler's error (sample count -> error) falls to ``target``: the
+    first count at or below it and the one before, interpolated in log-log (error falls
+    as a power of the count between them); ``samples_at_least`` when none reaches it,
+    ``samples_at_most`` when the fewest already do."""
+    counts = sorted(errors)
+    below = [n for n in counts if errors[n] <= target]
+    if not below:
+        return {"samples_at_least": counts[-1]}
+    hi = below[0]
+    if hi == counts[0]:
+        return {"samples_at_most": hi}
+    lo = counts[counts.index(hi) - 1]
+    e_lo, e_hi = errors[lo], errors[hi]
+    if e_hi >= e_lo:
+        return {"samples": float(hi)}
+    frac = np.log(e_lo / target) / np.log(e_lo / e_hi)
+    return {"samples": float(np.exp(np.log(lo) + frac * np.log(hi / lo)))}
+
+
+def halton_series(shot, size, counts, env=None) -> dict:
+    """The Halton supersampler's passes (``renderer.render_accumulated``'s dict) at every
+    sample count of ``counts``: its samples are one sequence, so each count's image is
+    the one before plus the passes between, drawn once."""
+    frame = frame_of(shot, Settings("OFF"), size, env)
+    out, total, done = {}, None, 0
+    for count in sorted(counts):
+        chunk = renderer.render_accumulated(renderer.jittered_frames(frame, count - done,
+                                                                     done))
+        part = {k: v * (count - done) for k, v in chunk.items()}
+        total = part if total is None else {k: total[k] + part[k] for k in part}
+        done = count
+        out[count] = {k: v / count for k, v in total.items()}
+    return out
 
 
 def readback_ms(size, slots, runs) -> float:
@@ -117,34 +178,37 @@ def reference_flicker(refs, stderr):
     return float(np.sqrt(max(total, 0.0)))
 
 
-ENV_REFERENCE = (16, 4)  # supersampling of the env pass's reference: N x N x M
+ENV_REFERENCE = 1024  # samples a pixel of the env pass's reference: the Halton supersampler
 
 
 def environment_entry(base, cfg) -> dict:
-    """The environment pass (analytic sky): its error against a 16x16x4 supersampled
-    reference (mirror samples of the map's level 0, the brute force's estimator), the
-    methods' frame times with the pass, and Glint's cost of adding it."""
+    """The environment pass (analytic sky): its error against the Halton supersampler at
+    ``ENV_REFERENCE`` samples (mirror samples of the map's level 0, the brute force's
+    estimator), the Halton supersampler's error at each count, the samples at which it
+    equals Glint's, and the paired frame times with the pass at the error size."""
     env = sky_map(256)
     size = cfg["error"]
-    n, m = ENV_REFERENCE
-    ref = renderer.render_accumulated(renderer.supersample_frames(
-        frame_of(base, Settings("OFF"), size, env), n, m))["env"]
-    names = ["point", "glint_full", "glint_full_elliptical", *supersampling(cfg["ss"])]
-    out = {"reference": f"ss_{n}x{n}x{m}", "methods": {}}
-    cases = {name: (name, env) for name in names}
-    cases["without_env"] = ("glint_full_elliptical", None)
-    ms = methods_ms(base, cases, cfg["timing"], cfg["runs"])
+    counts = tuple(cfg["halton"])
+    series = halton_series(base, size, (*counts, ENV_REFERENCE), env)
+    ref = series[ENV_REFERENCE]["env"]
+    names = ["point", "glint_full", "glint_full_elliptical", *halton(counts),
+             *supersampling(cfg["ss"])]
+    out = {"reference": f"halton_{ENV_REFERENCE}", "methods": {}}
+    times = methods_ms(base, names, size, cfg["runs"], env)
+    without = methods_ms(base, ["glint_full_elliptical"], size, cfg["runs"])
     for name in names:
-        img = renderer.render_accumulated(method_frames(base, name, size, env))["env"]
-        out["methods"][name] = {"rel_l2_env": relative_l2(img, ref), "ms_per_frame": ms[name]}
+        img = (series[passes_of(name)] if name.startswith("halton_") else
+               renderer.render_accumulated(method_frames(base, name, size, env)))["env"]
+        out["methods"][name] = {"rel_l2_env": relative_l2(img, ref),
+                                "ms_per_frame": times["ms"][name]}
     glint = out["methods"]["glint_full_elliptical"]
-    without = ms["without_env"]
-    out["glint_ms_without_env"] = without
-    out["env_cost_ms"] = glint["ms_per_frame"] - without
-    ss = sorted((v["ms_per_frame"], k) for k, v in out["methods"].items()
-                if k.startswith("ss_") and v["rel_l2_env"] <= glint["rel_l2_env"])
-    out["equal_error"] = ({"supersampling": ss[0][1], "speedup": ss[0][0] / glint["ms_per_frame"]}
-                          if ss else {"supersampling": "none reaches Glint's env error"})
+    out["glint_ms_without_env"] = without["ms"]["glint_full_elliptical"]
+    out["env_cost_ms"] = glint["ms_per_frame"] - out["glint_ms_without_env"]
+    out["equal_error"] = equal_error({n: out["methods"][f"halton_{n}"]["rel_l2_env"]
+                                      for n in counts}, glint["rel_l2_env"])
+    if "samples" in out["equal_error"]:
+        out["equal_error"]["speedup"] = (out["equal_error"]["samples"]
+                                         * times["ms"]["halton_1"] / glint["ms_per_frame"])
     out["env_map_bytes"] = env.nbytes
     return out
 
@@ -207,20 +271,42 @@ def spread(values) -> dict:
             "max": float(np.max(values)), "runs": len(values)}
 
 
+def half_size_entry(scene_name, shots, cfg, refs) -> dict:
+    """Glint's error and the Halton supersampler's at half the error size, against
+    references of their own (the same strata a pixel): whether the samples at which the
+    two errors meet depend on the resolution."""
+    size = cfg["half"]
+    glint = [renderer.render_accumulated(method_frames(shot, "glint_full_elliptical", size))[
+        "coverage"] for shot in shots]
+    series = [halton_series(shot, size, cfg["halton"]) for shot in shots]
+    err = lambda images: float(np.mean([relative_l2(c, r[0]) for c, r in  # noqa: E731
+                                        zip(images, refs, strict=True)]))
+    halton_err = {n: err([s[n]["coverage"] for s in series]) for n in cfg["halton"]}
+    out = {"size": list(size), "glint_rel_l2": err(glint),
+           "halton_rel_l2": {str(n): e for n, e in halton_err.items()},
+           "reference_noise": float(np.mean([r[2] for r in refs]))}
+    out["equal_error"] = equal_error(halton_err, out["glint_rel_l2"])
+    return out
+
+
 def overhead_entry(scene, size, runs) -> dict:
     """Glint's frame time over point sampling's, run by run: point and each Glint variant
     drawn back to back ``runs`` times, the ratio taken within each run (``timed_runs``).
     The median of these paired ratios is the headline's ``overhead_vs_point``; on this
     VM the ratio of two separately taken medians moved by up to 0.4 between runs of
-    the whole benchmark, the paired ratios' quartiles show how far it can be trusted."""
+    the whole benchmark, the paired ratios' quartiles show how far it can be trusted.
+    ``halton_pass`` is one pass of the Halton supersampler, paired the same way: with
+    the methods' ratios at the error size (``methods_ms``) it shows whether a ratio
+    carries from one resolution to the other."""
     cases = {name: (frame_of(scene, GLINT[name], size), {})
              for name in ("point", *OVERHEAD_METHODS)}
+    cases["halton_pass"] = (method_frames(scene, "halton_2", size)[1], {})
     ms = timed_runs(cases, size, runs)
     point = np.asarray(ms["point"])
     return {"point_ms": spread(point), **{
         name: {"ms": spread(ms[name]), "paired_ratio": spread(np.asarray(ms[name]) / point),
                "ratio_of_fastest": float(np.min(ms[name]) / point.min())}
-        for name in OVERHEAD_METHODS}}
+        for name in (*OVERHEAD_METHODS, "halton_pass")}}
 
 
 def cost_model_entry(size, runs, counts) -> dict:
@@ -373,8 +459,9 @@ def table_cache_entry(shape) -> dict:
 def run(config_name: str, out_dir=RESULTS) -> dict:
     cfg = CONFIGS[config_name]
     device = ensure_gpu()
-    methods = list(GLINT) + supersampling(cfg["ss"])
-    summary = {"config": config_name, "device": device, "error_size": cfg["error"],
+    methods = list(GLINT) + halton(cfg["halton"]) + supersampling(cfg["ss"])
+    summary = {"config": config_name, "device": device, "code": code_state(),
+               "error_size": cfg["error"],
                "timing_size": cfg["timing"], "frames": cfg["frames"], "scenes": {},
                "instruction_profile": instruction_profile(out_dir),
                "viewport_timing": viewport_timing(out_dir),
@@ -384,18 +471,22 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
     started = time.perf_counter()
     strips = []
     # every reference first, on every core, so that nothing else runs while a time is taken
-    jobs = [references.Job(name, f, cfg["error"], *cfg["ref"].get(name, REF_DEFAULT))
+    # (the half size's too: the equal-error point measured at two resolutions)
+    jobs = [references.Job(name, f, size, *cfg["ref"].get(name, REF_DEFAULT))
+            for size in (cfg["error"], cfg["half"])
             for name in cfg["scenes"] for f in range(cfg["frames"])]
     stage = time.perf_counter()
-    computed = dict(zip([(j.scene, j.frame) for j in jobs],
+    computed = dict(zip([(j.scene, j.frame, j.size) for j in jobs],
                         references.compute(jobs, cfg["workers"]), strict=True))
+    half = {name: [computed[name, f, cfg["half"]] for f in range(cfg["frames"])]
+            for name in cfg["scenes"]}
     summary["reference_wall_seconds"] = time.perf_counter() - stage
     print(f"references: {summary['reference_wall_seconds']:.0f} s on {cfg['workers']} "
           "processes", flush=True)
     for scene_name in cfg["scenes"]:
         base = SCENES[scene_name]()
         shots = [base.at_frame(f) for f in range(cfg["frames"])]
-        frames = [computed[scene_name, f] for f in range(cfg["frames"])]
+        frames = [computed[scene_name, f, cfg["error"]] for f in range(cfg["frames"])]
         refs, stderr, noise = ([r[i] for r in frames] for i in range(3))
         radiance = float(base.light.radiance[0])
         # Glint's Fresnel factor per pixel, the same for every method at a pixel
@@ -409,12 +500,15 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
         print(f"{scene_name}: reference {entry['reference_seconds']:.0f} s, noise "
               f"{entry['reference_noise']:.3f}", flush=True)
         stage = time.perf_counter()
+        outs = {name: [renderer.render_accumulated(method_frames(shot, name, cfg["error"]))
+                       for shot in shots] for name in methods if not name.startswith("halton_")}
+        series = [halton_series(shot, cfg["error"], cfg["halton"]) for shot in shots]
+        for n in cfg["halton"]:
+            outs[f"halton_{n}"] = [s[n] for s in series]
         images = {}
         for name in methods:
-            outs = [renderer.render_accumulated(method_frames(shot, name, cfg["error"]))
-                    for shot in shots]
-            cov = [o["coverage"] for o in outs]
-            beauty = [o["glint"][..., 0] for o in outs]
+            cov = [o["coverage"] for o in outs[name]]
+            beauty = [o["glint"][..., 0] for o in outs[name]]
             err = float(np.mean([relative_l2(c, r) for c, r in zip(cov, refs, strict=True)]))
             # the reference's noise adds in quadrature: E|x - r|^2 = |x - truth|^2 + |noise|^2
             corrected = float(np.mean([np.sqrt(max(relative_l2(c, r) ** 2 - n ** 2, 0.0))
@@ -423,16 +517,17 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
                                                                      strict=True)]))
             flip_err = hdr_flip(beauty[0], ref_beauty[0])
             flick = flicker(cov) / max(reference_flicker(refs, stderr), 1e-12)
-            passes = len(method_frames(shots[0], name, cfg["timing"]))
             entry["methods"][name] = {"rel_l2_coverage": err,
                                       "rel_l2_coverage_noise_corrected": corrected,
                                       "rel_l2_beauty": err_b,
                                       "flip_hdr": flip_err, "flicker_ratio": flick,
-                                      "passes": passes}
+                                      "passes": passes_of(name)}
             images[name] = beauty[0]
-        for name, ms in methods_ms(shots[0], plain(methods), cfg["timing"],
-                                   cfg["runs"]).items():
+        # times at the error size: the equal-error speedup is measured where its errors are
+        entry["timing"] = methods_ms(shots[0], methods, cfg["error"], cfg["runs"])
+        for name, ms in entry["timing"]["ms"].items():
             entry["methods"][name]["ms_per_frame"] = ms
+        entry["half_size"] = half_size_entry(scene_name, shots, cfg, half[scene_name])
         entry["overhead"] = overhead_entry(shots[0], cfg["timing"], cfg["overhead_runs"])
         entry["error_sources"] = error_sources_entry(shots[0], refs[0], entry["methods"])
         entry["readback_ms"] = {"glint_passes": readback_ms(cfg["timing"], 2, cfg["runs"]),
@@ -449,7 +544,7 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
             print(f"{scene_name}: skips {time.perf_counter() - stage:.0f} s", flush=True)
         summary["scenes"][scene_name] = entry
         strips.append((scene_name, [ref_beauty[0], images["point"],
-                                    images[f"ss_{cfg['ss'][-1]}x{cfg['ss'][-1]}x{cfg['ss'][-1]}"],
+                                    images[f"halton_{cfg['halton'][-1]}"],
                                     images["glint_full_elliptical"]]))
     stage = time.perf_counter()
     summary["cost_model"] = cost_model_entry(cfg["timing"], cfg["runs"], cfg["cost_counts"])
@@ -477,14 +572,28 @@ def gpu_timing_text(out_dir=RESULTS) -> str | None:
     ms = t["ms_per_frame"]
     return (f"GPU timing on {t['device']} ({t['size'][0]}x{t['size'][1]}, {t['waves']} "
             f"waves, open sea): Glint {ms['glint_full_elliptical']:.2f} ms, point "
-            f"{ms['point']:.2f} ms (overhead {t['overhead_vs_point']:.2f}), 4x4x4 "
-            f"{ms['ss_4x4x4']:.1f} ms, 8x8x8 {ms['ss_8x8x8']:.1f} ms")
+            f"{ms['point']:.2f} ms (overhead {t['overhead_vs_point']:.2f}), Halton "
+            f"supersampling at 64 and 512 samples {ms.get('halton_64', float('nan')):.1f} and "
+            f"{ms.get('halton_512', float('nan')):.1f} ms")
+
+
+def side_result(name, out_dir=RESULTS) -> dict | None:
+    """A measurement another command writes (``make test-viewport``, ``make
+    bench-profile``), from ``out_dir`` or the quick runs' folder, when it measured the code
+    that is here now (its ``code`` digest); None otherwise: a report never shows a
+    figure of other code."""
+    for folder in (Path(out_dir), RESULTS):
+        path = folder / name
+        if path.is_file():
+            data = json.loads(path.read_text())
+            if data.get("code", {}).get("digest") == code_state()["digest"]:
+                return data
+    return None
 
 
 def viewport_timing(out_dir=RESULTS) -> dict | None:
-    """``viewport_timing.json`` beside the results (``make test-viewport``), or None."""
-    path = Path(out_dir) / "viewport_timing.json"
-    return json.loads(path.read_text()) if path.is_file() else None
+    """``viewport_timing.json`` (``make test-viewport``) of this code, or None."""
+    return side_result("viewport_timing.json", out_dir)
 
 
 def viewport_timing_lines(timing) -> list[str]:
@@ -502,9 +611,8 @@ def viewport_timing_lines(timing) -> list[str]:
 
 
 def instruction_profile(out_dir=RESULTS) -> dict | None:
-    """``ir_profile.json`` beside the results (``make bench-profile``), or None."""
-    path = Path(out_dir) / "ir_profile.json"
-    return json.loads(path.read_text()) if path.is_file() else None
+    """``ir_profile.json`` (``make bench-profile``) of this code, or None."""
+    return side_result("ir_profile.json", out_dir)
 
 
 def hdr_flip(test, ref):
@@ -518,17 +626,21 @@ def hdr_flip(test, ref):
 
 def headline(summary) -> dict:
     """The headline figures.  ``overhead_vs_point`` is the median of the paired per-run
-    ratios (``overhead_entry``); ``uncut`` and ``fine`` are the same method without its
-    cells and with twice as many (``refine_cells`` 1 and 8): their price and their gain."""
+    ratios at the timing size (``overhead_entry``).  ``equal_error_speedup`` is against
+    the Halton supersampler: the samples at which its error equals Glint's
+    (``equal_error``, at the error size and at half of it) times its pass's paired time
+    over Glint's, both at the error size; ``grid`` names the cheapest regular grid at or
+    below Glint's error, the weaker second row.  ``flicker_ratio`` is Glint's
+    frame-to-frame change over the reference's, ``flicker_ratio_halton`` the largest
+    Halton supersampler's, the control.  ``uncut`` and ``fine`` are the same method
+    without its cells and with twice as many (``refine_cells`` 1 and 8)."""
     out = {"overhead_vs_point": {}, "equal_error_speedup": {}, "rel_l2": {}, "flicker_ratio": {},
+           "flicker_ratio_halton": {},
            "uncut": {"overhead_vs_point": {}, "rel_l2": {}},
            "fine": {"overhead_vs_point": {}, "rel_l2": {}}}
 
     def overhead(entry, name):
-        paired = entry.get("overhead", {}).get(name)
-        m = entry["methods"]
-        return (paired["paired_ratio"]["median"] if paired
-                else m[name]["ms_per_frame"] / m["point"]["ms_per_frame"])
+        return entry["overhead"][name]["paired_ratio"]["median"]
 
     for scene, entry in summary["scenes"].items():
         m = entry["methods"]
@@ -540,16 +652,22 @@ def headline(summary) -> dict:
                 out[key]["rel_l2"][scene] = m[name]["rel_l2_coverage"]
         out["rel_l2"][scene] = glint["rel_l2_coverage"]
         out["flicker_ratio"][scene] = glint["flicker_ratio"]
-        ss = sorted((v["ms_per_frame"], k) for k, v in m.items() if k.startswith("ss_")
-                    and v["rel_l2_coverage"] <= glint["rel_l2_coverage"])
-        if ss:
-            out["equal_error_speedup"][scene] = {"speedup": ss[0][0] / glint["ms_per_frame"],
-                                                 "supersampling": ss[0][1]}
-        else:
-            biggest = max((v["passes"], k) for k, v in m.items() if k.startswith("ss_"))[1]
-            out["equal_error_speedup"][scene] = {
-                "speedup_at_least": m[biggest]["ms_per_frame"] / glint["ms_per_frame"],
-                "supersampling": f"none up to {biggest} reaches Glint's error"}
+        counts = sorted(int(k.split("_")[1]) for k in m if k.startswith("halton_"))
+        out["flicker_ratio_halton"][scene] = m[f"halton_{counts[-1]}"]["flicker_ratio"]
+        eq = equal_error({n: m[f"halton_{n}"]["rel_l2_coverage"] for n in counts},
+                         glint["rel_l2_coverage"])
+        ratio = entry["timing"]["pass_ratio"]
+        per_sample = ratio["halton_pass"]["median"] / ratio["glint_full_elliptical"]["median"]
+        samples = eq.get("samples", eq.get("samples_at_least", eq.get("samples_at_most")))
+        key = {"samples": "speedup", "samples_at_least": "speedup_at_least",
+               "samples_at_most": "speedup_at_most"}[next(iter(eq))]
+        speed = {**eq, key: samples * per_sample, "halton_pass_over_glint": per_sample}
+        if "half_size" in entry:
+            speed["half_size"] = entry["half_size"]["equal_error"]
+        grid = sorted((v["ms_per_frame"], k) for k, v in m.items() if k.startswith("ss_")
+                      and v["rel_l2_coverage"] <= glint["rel_l2_coverage"])
+        speed["grid"] = grid[0][1] if grid else "none"
+        out["equal_error_speedup"][scene] = speed
     return out
 
 
@@ -572,12 +690,11 @@ def plot(summary, out_dir=RESULTS):
     fig, axes = plt.subplots(1, len(scenes), figsize=(4.2 * len(scenes), 4.2), squeeze=False)
     for ax, scene in zip(axes[0], scenes, strict=True):
         m = summary["scenes"][scene]["methods"]
-        for m_count in sorted({k.split("x")[-1] for k in m if k.startswith("ss_")}, key=int):
-            keys = sorted((k for k in m if k.startswith("ss_") and k.endswith("x" + m_count)),
-                          key=lambda k: m[k]["passes"])
+        for prefix, label in (("halton_", "Halton supersampling (the baseline)"),
+                              ("ss_", "grid supersampling N x N x N")):
+            keys = sorted((k for k in m if k.startswith(prefix)), key=lambda k: m[k]["passes"])
             ax.loglog([m[k]["ms_per_frame"] for k in keys],
-                      [m[k]["rel_l2_coverage"] for k in keys], "o-", ms=3,
-                      label=f"supersampling N x N x {m_count}")
+                      [m[k]["rel_l2_coverage"] for k in keys], "o-", ms=3, label=label)
         for k, style in (("point", "kx"), ("glint_full", "bs"), ("glint_uncut", "ro"),
                          ("glint_full_elliptical", "r*"), ("glint_fine", "kP"),
                          ("spatial_only", "g^"), ("temporal_only", "mv")):
@@ -586,7 +703,7 @@ def plot(summary, out_dir=RESULTS):
             ax.loglog(m[k]["ms_per_frame"], m[k]["rel_l2_coverage"], style, ms=8, label=k)
         ax.set_title(f"{scene} (reference noise {summary['scenes'][scene]['reference_noise']:.3f})",
                      fontsize=9)
-        ax.set_xlabel("ms per frame")
+        ax.set_xlabel(f"ms per frame at {summary['error_size'][0]}x{summary['error_size'][1]}")
         ax.set_ylabel("relative L2 of coverage")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=7)
@@ -604,6 +721,44 @@ def readback_text(summary) -> str:
     return lo if lo == hi else f"{lo}-{hi}"
 
 
+def samples_text(eq) -> str:
+    if "samples" in eq:
+        return f"{eq['samples']:.0f}"
+    if "samples_at_least" in eq:
+        return f"> {eq['samples_at_least']}"
+    return f"<= {eq['samples_at_most']}"
+
+
+def speedup_text(eq) -> str:
+    if "speedup" in eq:
+        return f"{eq['speedup']:.0f}x"
+    if "speedup_at_least" in eq:
+        return f"> {eq['speedup_at_least']:.0f}x"
+    return f"<= {eq['speedup_at_most']:.1f}x"
+
+
+SCENE_TITLES = {"calm": "calm sea, sphere light", "glitter": "open sea, low sun",
+                "moving_light": "moving sphere light", "grazing": "grazing sun"}
+
+
+def headline_table(summary) -> str:
+    """The README's one table, from a full run's summary (tests/bench/test_published.py
+    requires the README to hold it as written here)."""
+    h = summary["headline"]
+    tw, th = summary["timing_size"]
+    lines = [f"| scene | Glint's error | point sampling's | supersampling samples at "
+             f"Glint's error | speedup at equal error | Glint's time over point "
+             f"sampling's ({tw}x{th}) |", "|---|---|---|---|---|---|"]
+    for scene, entry in summary["scenes"].items():
+        m = entry["methods"]
+        eq = h["equal_error_speedup"][scene]
+        lines.append(f"| {SCENE_TITLES.get(scene, scene)} | "
+                     f"{m['glint_full_elliptical']['rel_l2_coverage']:.3f} | "
+                     f"{m['point']['rel_l2_coverage']:.2f} | {samples_text(eq)} | "
+                     f"{speedup_text(eq)} | {h['overhead_vs_point'][scene]:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def report(summary) -> str:
     h = summary["headline"]
     lines = [f"# Glint benchmark ({summary['config']})", "",
@@ -614,22 +769,41 @@ def report(summary) -> str:
              f"{readback_text(summary)} ms a frame to every method alike). "
              f"{summary['gpu_device_timing']}.", "",
              "| scene | reference noise | Glint rel L2 (noise removed) | point rel L2 | "
-             "overhead vs point | equal-error speedup | flicker ratio |",
-             "|---|---|---|---|---|---|---|"]
+             "Halton samples at Glint's error | equal-error speedup | cheapest grid at "
+             "Glint's error | overhead vs point | flicker ratio, Glint / Halton |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for scene, entry in summary["scenes"].items():
         m = entry["methods"]
-        paired = entry.get("overhead", {}).get("glint_full_elliptical")
-        quartiles = (f" ({paired['paired_ratio']['q1']:.2f}-{paired['paired_ratio']['q3']:.2f})"
-                     if paired else "")
+        paired = entry["overhead"]["glint_full_elliptical"]["paired_ratio"]
+        quartiles = f" ({paired['q1']:.2f}-{paired['q3']:.2f})"
         eq = h["equal_error_speedup"][scene]
-        speed = (f"{eq['speedup']:.1f}x vs {eq['supersampling']}" if "speedup" in eq
-                 else f">= {eq['speedup_at_least']:.1f}x ({eq['supersampling']})")
+        half = eq.get("half_size")
         lines.append(f"| {scene} | {entry['reference_noise']:.3f} | "
                      f"{m['glint_full_elliptical']['rel_l2_coverage']:.3f} "
                      f"({m['glint_full_elliptical']['rel_l2_coverage_noise_corrected']:.3f}) | "
-                     f"{m['point']['rel_l2_coverage']:.2f} | "
-                     f"{h['overhead_vs_point'][scene]:.2f}{quartiles} | {speed} | "
-                     f"{h['flicker_ratio'][scene]:.2f} |")
+                     f"{m['point']['rel_l2_coverage']:.2f} | {samples_text(eq)}"
+                     + (f" ({samples_text(half)} at half size)" if half else "")
+                     + f" | {speedup_text(eq)} | {eq['grid']} | "
+                     f"{h['overhead_vs_point'][scene]:.2f}{quartiles} | "
+                     f"{h['flicker_ratio'][scene]:.2f} / "
+                     f"{h['flicker_ratio_halton'][scene]:.2f} |")
+    largest = max(int(k.split("_")[1]) for k in next(iter(summary["scenes"].values()))[
+        "methods"] if k.startswith("halton_"))
+    lines += ["", "The baseline is the strongest plain supersampler (`addon/core/supersample.py`):"
+              " every sample of a pixel has its own position and its own time, the 3-D Halton "
+              "points in bases 2, 3 and 5 under a per-pixel toroidal shift, one sample a pass "
+              "on the GPU. Its samples at Glint's error are interpolated in log-log between "
+              "the powers of two that bracket it; the speedup is those samples times the "
+              "pass's time over Glint's, both paired with point sampling run by run at the "
+              f"error size ({summary['error_size'][0]}x{summary['error_size'][1]}), where "
+              "the errors are measured. The half size's samples come from references of "
+              "their own. The regular grid (N x N offsets x N times, one offset for every "
+              "pixel of a pass) is the weaker second row. Overhead: at the timing size "
+              f"({summary['timing_size'][0]}x{summary['timing_size'][1]}). Flicker ratio: "
+              "the frame-to-frame change of the coverage over the reference's, its noise "
+              "taken out; 1 is right, below 1 smoother than the truth, above 1 more "
+              f"flicker. Halton at {largest} samples is the control: a ratio below 1 there "
+              "too would be the reference's, not the method's."]
     strata = {scene: e["reference_strata"] for scene, e in summary["scenes"].items()
               if "reference_strata" in e}
     if strata:
@@ -656,8 +830,8 @@ def report(summary) -> str:
                   "sampling (" + ", ".join(uncut) + ") for an error of "
                   + ", ".join(f"{h['uncut']['rel_l2'][s]:.3f}" for s in uncut) + "."]
     if fine:
-        biggest = [summary["scenes"][s]["methods"].get("ss_8x8x8") for s in fine]
-        versus = ("" if None in biggest else " (8x8x8 supersampling: " + ", ".join(
+        biggest = [summary["scenes"][s]["methods"].get("halton_512") for s in fine]
+        versus = ("" if None in biggest else " (Halton supersampling at 512: " + ", ".join(
             f"{b['rel_l2_coverage']:.3f}" for b in biggest) + ")")
         lines += [f"With {GLINT['glint_fine'].refine_cells} cells (`refine_cells = "
                   f"{GLINT['glint_fine'].refine_cells}`) it costs "
@@ -712,19 +886,20 @@ def report(summary) -> str:
                   "within a frame (one great-circle arc per shutter) the difference of the "
                   "last two errors; what is left is the Gaussian within the cells, against "
                   "the reference's own noise (first table)."]
-    lines += ["", "Environment pass (an analytic sky; reference: "
-              f"{ENV_REFERENCE[0]}x{ENV_REFERENCE[0]}x{ENV_REFERENCE[1]} supersampling):", "",
-              "| scene | Glint env rel L2 | point | cheapest supersampling at Glint's error | "
-              "env cost (ms) | Glint ms with / without env |", "|---|---|---|---|---|---|"]
+    lines += ["", f"Environment pass (an analytic sky; reference: the Halton supersampler at "
+              f"{ENV_REFERENCE} samples; times paired at the error size):", "",
+              "| scene | point | paper (circular lobe) | Glint (full elliptical) | Halton "
+              "samples at Glint's error | equal-error speedup | env cost (ms) | Glint ms "
+              "with / without env |", "|---|---|---|---|---|---|---|---|"]
     for scene, entry in summary["scenes"].items():
         e = entry.get("environment")
         if e is None:
             continue
         g, eq = e["methods"]["glint_full_elliptical"], e["equal_error"]
-        eq_text = (f"{eq['supersampling']} ({eq['speedup']:.1f}x Glint's time)"
-                   if "speedup" in eq else eq["supersampling"])
-        lines.append(f"| {scene} | {g['rel_l2_env']:.3f} | "
-                     f"{e['methods']['point']['rel_l2_env']:.3f} | {eq_text} | "
+        lines.append(f"| {scene} | {e['methods']['point']['rel_l2_env']:.3f} | "
+                     f"{e['methods']['glint_full']['rel_l2_env']:.3f} | "
+                     f"**{g['rel_l2_env']:.3f}** | {samples_text(eq)} | "
+                     f"{speedup_text(eq) if 'speedup' in eq else '-'} | "
                      f"{e['env_cost_ms']:.1f} | {g['ms_per_frame']:.1f} / "
                      f"{e['glint_ms_without_env']:.1f} |")
     skips = summary.get("skips")
@@ -783,10 +958,10 @@ def retime(out_dir=RESULTS) -> dict:
     cfg = CONFIGS[summary["config"]]
     ensure_gpu()
     for scene_name, entry in summary["scenes"].items():
-        ms = methods_ms(SCENES[scene_name](), plain(entry["methods"]), cfg["timing"],
-                        cfg["runs"])
+        entry["timing"] = methods_ms(SCENES[scene_name](), list(entry["methods"]),
+                                     tuple(summary["error_size"]), cfg["runs"])
         for name, values in entry["methods"].items():
-            values["ms_per_frame"] = ms[name]
+            values["ms_per_frame"] = entry["timing"]["ms"][name]
         entry["overhead"] = overhead_entry(SCENES[scene_name](), cfg["timing"],
                                            cfg["overhead_runs"])
     summary["cost_model"] = cost_model_entry(cfg["timing"], cfg["runs"], cfg["cost_counts"])
@@ -820,12 +995,19 @@ def main(argv=None) -> int:
     group.add_argument("--retime", action="store_true")
     group.add_argument("--skips", action="store_true",
                        help="re-measure only the skips table, at 1280x720")
-    parser.add_argument("--out", type=Path, default=RESULTS,
-                        help=f"folder of the results (default {RESULTS})")
+    parser.add_argument("--out", type=Path, default=None,
+                        help=f"folder of the results (default: {PUBLISHED} for the full "
+                        f"run, whose figures the README and docs cite; {RESULTS} for "
+                        "--quick)")
     args = parser.parse_args(argv)
-    out = args.out
+    out = args.out or (RESULTS if args.quick else PUBLISHED)
     if (args.skips or args.retime) and not (out / "summary.json").is_file():
         parser.error(f"no summary.json in {out}: run the benchmark first")
+    if args.skips or args.retime:
+        recorded = json.loads((out / "summary.json").read_text()).get("code", {})
+        if recorded.get("digest") != code_state()["digest"]:
+            parser.error(f"the errors in {out / 'summary.json'} were measured on other code "
+                         "than addon/ and shaders/ hold now: run the whole benchmark")
     if args.skips:
         print(report(skips_only(out_dir=out)))
         return 0

@@ -227,13 +227,16 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
     size = tuple(int(v) for v in size)
     gl = gl or GLRenderer(*size)
     scene = glitter(GPU_TIMING["waves"])
-    names = list(GLINT) + supersampling(GPU_TIMING["ss"])
+    names = [*GLINT, "halton_1", *supersampling(GPU_TIMING["ss"])]
     frames = {name: method_frames(scene, name, size) for name in names}
     draws = {name: gl.prepare(f[0]) for name, f in frames.items()}
     times = timed_runs(gl, draws, runs)
     clock = pick_clock(times)
     ms = {name: len(frames[name]) * float(np.median(times[name][clock])) for name in names}
     wall = {name: len(frames[name]) * float(np.median(times[name]["wall"])) for name in names}
+    for n in (64, 512):  # the Halton supersampler: n identical passes
+        ms[f"halton_{n}"] = n * ms["halton_1"]
+        wall[f"halton_{n}"] = n * wall["halton_1"]
     paired = timed_runs(gl, {name: draws[name] for name in ("point", *OVERHEAD_METHODS)},
                         3 * runs)
     point = np.asarray(paired["point"][clock])
@@ -251,7 +254,8 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
 
 
 CHECK_CASES = (("glitter", "glint_full_elliptical"), ("glitter", "point"),
-               ("moving_light", "glint_full"), ("grazing", "ss_2x2x2"))
+               ("moving_light", "glint_full"), ("grazing", "ss_2x2x2"),
+               ("moving_light", "halton_4"))
 
 
 def check(path, gl: GLRenderer) -> None:
@@ -297,7 +301,7 @@ def main(argv=None) -> int:
     ms = result["ms_per_frame"]
     print(f"{result['device']}: Glint {ms['glint_full_elliptical']:.3f} ms, point "
           f"{ms['point']:.3f} ms, overhead {result['overhead_vs_point']:.2f}, "
-          f"8x8x8 {ms['ss_8x8x8']:.1f} ms -> {args.out / 'gpu_timing.json'}")
+          f"Halton 512 {ms['halton_512']:.1f} ms -> {args.out / 'gpu_timing.json'}")
     return 0
 
 

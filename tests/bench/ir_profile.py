@@ -41,7 +41,7 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 
-from tests.bench.methods import RESULTS, write_text
+from tests.bench.methods import RESULTS, code_state, write_text
 from tests.bench.references import ROOT
 
 SCENE_NAMES = ("calm", "glitter", "moving_light", "grazing")
@@ -178,7 +178,7 @@ def profile(scenes=SCENE_NAMES, size=(1280, 720), out_dir=RESULTS, workers=None)
     with ThreadPoolExecutor(workers or os.cpu_count() or 1) as pool:
         counted = list(pool.map(lambda job: count(*job, size), jobs))
     result = {"size": list(size), "what": {name: what for name, (what, _) in ABLATIONS.items()},
-              "scenes": {}}
+              "scenes": {}, "code": code_state()}
     for scene in scenes:
         counts = {stage: n for (s, stage), n in zip(jobs, counted, strict=True) if s == scene}
         result["scenes"][scene] = {"counts": counts, **shares(counts)}

@@ -15,6 +15,8 @@ configuration sizes each scene for a noise under 2 %: measured 1.8 % (glitter),
 
 from __future__ import annotations
 
+import ast
+import hashlib
 import json
 import os
 import subprocess
@@ -30,6 +32,41 @@ from addon.core.reference import reference
 from addon.core.scenes import SCENES
 
 ROOT = Path(__file__).resolve().parents[2]
+CORE = ROOT / "addon" / "core"
+# computed references, keyed on the job and on the code that computes them (ignored by git)
+CACHE = Path(os.environ.get("GLINT_REFERENCE_CACHE", ROOT / "tests" / "bench" / "results"
+                            / "references"))
+
+
+def core_closure(names) -> list[str]:
+    """The core modules ``names`` import, directly or not, themselves included."""
+    seen, todo = set(), list(names)
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        for node in ast.walk(ast.parse((CORE / f"{name}.py").read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                if node.module:
+                    todo.append(node.module.split(".")[0])
+                else:
+                    todo += [a.name for a in node.names]
+    return sorted(seen)
+
+
+def reference_digest() -> str:
+    """SHA-256 of the code a reference depends on: the brute force and the scenes, and
+    every core module they import."""
+    digest = hashlib.sha256()
+    for name in core_closure(["reference", "scenes"]):
+        digest.update(name.encode() + b"\0" + (CORE / f"{name}.py").read_bytes())
+    return digest.hexdigest()
+
+
+def cache_path(job: Job, digest: str) -> Path:
+    key = hashlib.sha256(json.dumps([asdict(job), digest], sort_keys=True).encode())
+    return CACHE / f"{job.scene}-{job.frame}-{key.hexdigest()[:20]}.npz"
 
 
 @dataclass(frozen=True)
@@ -52,12 +89,39 @@ def frame_reference(job: Job):
     return ref.coverage, ref.stderr, ref.noise, time.perf_counter() - start
 
 
-def compute(jobs, workers=None):
+def compute(jobs, workers=None, cache=True):
+    """Every job's :func:`frame_reference`, in order: from the cache where the same job was
+    computed by the same code (``reference_digest``), the rest on ``workers`` processes
+    (default: the machine's cores), then cached."""
+    digest = reference_digest()
+    paths = [cache_path(job, digest) for job in jobs]
+    todo = [i for i, path in enumerate(paths) if not (cache and path.is_file())]
+    fresh = dict(zip(todo, compute_fresh([jobs[i] for i in todo], workers), strict=True))
+    out = []
+    for i, path in enumerate(paths):
+        if i in fresh:
+            result = fresh[i]
+            if cache:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_name(path.name + ".tmp.npz")
+                np.savez(tmp, coverage=result[0], stderr=result[1], noise=result[2],
+                         seconds=result[3])
+                tmp.replace(path)
+        else:
+            with np.load(path) as f:
+                result = (f["coverage"], f["stderr"], float(f["noise"]), float(f["seconds"]))
+        out.append(result)
+    return out
+
+
+def compute_fresh(jobs, workers=None):
     """Every job's :func:`frame_reference`, in order, on ``workers`` processes (default:
     the machine's cores).  A worker is a fresh ``python -m tests.bench.references``
     (multiprocessing's spawn would re-import the bench, and with it bpy); it takes every
     ``workers``-th job, which balances the scenes' frames, and leaves its results in a
     temporary folder."""
+    if not jobs:
+        return []
     workers = min(len(jobs), workers or os.cpu_count() or 1)
     if workers <= 1:
         return [frame_reference(job) for job in jobs]

@@ -9,6 +9,8 @@ import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
 import pytest
 
 from tests.bake.conftest import ROOT
+from tests.bench import bench
+from tests.bench.methods import code_digest
 
 
 def test_bench_quick_writes_summary_report_and_plots(tmp_path):
@@ -25,9 +27,10 @@ def test_bench_quick_writes_summary_report_and_plots(tmp_path):
     summary = json.loads((results / "summary.json").read_text())
     headline = summary["headline"]
     assert set(headline) == {"overhead_vs_point", "equal_error_speedup", "rel_l2",
-                             "flicker_ratio", "uncut", "fine"}
+                             "flicker_ratio", "flicker_ratio_halton", "uncut", "fine"}
     assert set(headline["uncut"]["rel_l2"]) == set(headline["fine"]["rel_l2"]) == set(
         summary["scenes"])
+    assert summary["code"]["digest"] == code_digest()
     for scene, entry in summary["scenes"].items():
         assert 0 <= entry["reference_noise"] < 1
         glint = entry["methods"]["glint_full_elliptical"]
@@ -37,21 +40,33 @@ def test_bench_quick_writes_summary_report_and_plots(tmp_path):
         assert paired["min"] <= paired["q1"] <= paired["median"] <= paired["q3"] <= paired["max"]
         assert headline["overhead_vs_point"][scene] == paired["median"]
         # what the headline claims, recomputed from the methods: Glint beats point
-        # sampling, and the named supersampler is the cheapest at or below its error
+        # sampling; the Halton samples named bracket Glint's error; the speedup is those
+        # samples at the pass's paired time over Glint's
         methods = entry["methods"]
         assert glint["rel_l2_coverage"] < methods["point"]["rel_l2_coverage"], scene
         speed = headline["equal_error_speedup"][scene]
-        ss = {k: v for k, v in methods.items() if k.startswith("ss_")}
-        matching = [k for k, v in ss.items()
-                    if v["rel_l2_coverage"] <= glint["rel_l2_coverage"]]
-        if "speedup" in speed:
-            chosen = ss[speed["supersampling"]]
-            assert speed["supersampling"] in matching
-            assert all(chosen["ms_per_frame"] <= ss[k]["ms_per_frame"] for k in matching)
-            assert speed["speedup"] == pytest.approx(chosen["ms_per_frame"]
-                                                     / glint["ms_per_frame"])
+        errors = {int(k.split("_")[1]): v["rel_l2_coverage"] for k, v in methods.items()
+                  if k.startswith("halton_")}
+        target = glint["rel_l2_coverage"]
+        if "samples" in speed:
+            lo = max(n for n in errors if n < speed["samples"])
+            hi = min(n for n in errors if n >= speed["samples"])
+            assert errors[lo] > target >= errors[hi]
+            assert all(errors[n] > target for n in errors if n < hi)
+        elif "samples_at_least" in speed:
+            assert all(e > target for e in errors.values())
         else:
-            assert not matching, scene
+            assert errors[min(errors)] <= target
+        ratio = entry["timing"]["pass_ratio"]
+        samples = speed.get("samples", speed.get("samples_at_least",
+                                                 speed.get("samples_at_most")))
+        value = next(v for k, v in speed.items() if k.startswith("speedup"))
+        assert value == pytest.approx(samples * ratio["halton_pass"]["median"]
+                                      / ratio["glint_full_elliptical"]["median"])
+        for name, m in methods.items():  # a method's time is its passes at its draw's ratio
+            draw = bench.draw_label(name)
+            assert m["ms_per_frame"] == pytest.approx(
+                m["passes"] * ratio[draw]["median"] * entry["timing"]["point_ms"]["median"])
     cost = summary["cost_model"]["methods"]
     assert set(cost) == {"point", "glint_uncut", "glint_full_elliptical"}
     assert all(len(e["ms"]) == len(summary["cost_model"]["counts"]) for e in cost.values())
@@ -61,7 +76,6 @@ def test_bench_quick_writes_summary_report_and_plots(tmp_path):
 
 def test_a_rerun_without_results_says_so(tmp_path, capsys):
     """--retime and --skips rework a summary on disk: without one, a one-line error."""
-    from tests.bench import bench
     for flag in ("--retime", "--skips"):
         with pytest.raises(SystemExit) as exit_info:
             bench.main([flag, "--out", str(tmp_path)])

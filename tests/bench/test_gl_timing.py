@@ -45,7 +45,9 @@ def test_the_prepared_gpu_timing_runs_and_is_reported(tmp_path):
                              f"out_dir={str(tmp_path)!r})\n")
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads((tmp_path / "gpu_timing.json").read_text())
-    assert result["waves"] == 64 and len(result["ms_per_frame"]) == len(GLINT) + 16
+    assert result["waves"] == 64 and set(result["ms_per_frame"]) == {
+        *GLINT, "halton_1", "halton_64", "halton_512", "ss_1x1x1", "ss_2x2x2", "ss_4x4x4",
+        "ss_8x8x8"}
     assert all(ms > 0 for ms in result["ms_per_frame"].values())
     assert all(ms > 0 for ms in result["wall_ms_per_frame"].values())
     assert result["clock"] in gl_timing.CLOCKS.values()

@@ -93,17 +93,20 @@ def test_the_benchmark_report_shows_a_profile_beside_its_results(tmp_path):
     """``make bench`` picks up an ir_profile.json in its results folder (here the last full
     run's summary with a made-up profile)."""
     import json
-    from pathlib import Path
 
     from tests.bench import bench
+    from tests.bench.methods import PUBLISHED, code_state
     assert bench.instruction_profile(tmp_path) is None
     counts = {"point": 100.0, "circular": 160.0, "uncut": 170.0, "glint": 200.0}
     counts.update({f"circular_without_{name}": 155.0 for name in ir_profile.ABLATIONS})
     profile = {"size": [64, 36], "scenes": {"calm": {"counts": counts,
-                                                     **ir_profile.shares(counts)}}}
+                                                     **ir_profile.shares(counts)}},
+               "code": {"digest": "of other code"}}
     (tmp_path / "ir_profile.json").write_text(json.dumps(profile))
-    root = Path(__file__).resolve().parents[2]
-    summary = json.loads((root / "docs" / "bench_summary_full.json").read_text())
+    assert bench.instruction_profile(tmp_path) is None  # a profile of other code: left out
+    profile["code"] = code_state()
+    (tmp_path / "ir_profile.json").write_text(json.dumps(profile))
+    summary = json.loads((PUBLISHED / "summary.json").read_text())
     summary["instruction_profile"] = bench.instruction_profile(tmp_path)
     text = bench.report(summary)
     assert "Where Glint's extra work goes, counted" in text

@@ -39,3 +39,74 @@ def test_core_imports_with_blender_modules_blocked():
     out = subprocess.run([sys.executable, "-c", code], cwd=CORE.parents[1],
                          capture_output=True, text=True, check=False)
     assert out.returncode == 0, out.stderr
+
+
+ADDON = CORE.parent
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ADDON.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports_of(path: Path) -> set[str]:
+    """The addon modules a source imports, at its top or inside a function: relative
+    imports resolved, ``from . import x`` naming module x where x is one."""
+    name = module_name(path)
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    known = {module_name(p) for p in ADDON.rglob("*.py")}
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                out.add(sub if sub in known else target)
+        elif isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+    return {m for m in out if m in known and m != name}
+
+
+def import_graph() -> dict:
+    return {module_name(p): imports_of(p) for p in ADDON.rglob("*.py")
+            if "__pycache__" not in p.parts}
+
+
+def cycles(graph) -> list[list[str]]:
+    """Every elementary cycle's smallest form, by depth-first search from each module."""
+    found = set()
+    for start in graph:
+        stack = [(start, [start])]
+        while stack:
+            node, path = stack.pop()
+            for nxt in graph.get(node, ()):
+                if nxt == start:
+                    i = path.index(min(path))
+                    found.add(tuple(path[i:] + path[:i]))
+                elif nxt not in path and nxt > start:
+                    stack.append((nxt, [*path, nxt]))
+    return sorted(list(c) for c in found)
+
+
+def test_the_addons_imports_point_one_way():
+    """core <- render <- glue, and no circle anywhere, late imports inside functions
+    included (a package's ``__init__`` importing its own modules is not a circle: those
+    do not import it back)."""
+    graph = import_graph()
+    for name in list(graph):  # a module's import of its own package: only its __init__
+        graph[name] = {m for m in graph[name] if not name.startswith(m + ".")}
+    assert not cycles(graph)
+    layers = {"addon.core": 0, "addon.render": 1}
+    layer = lambda m: next((v for k, v in layers.items() if m.startswith(k)), 2)  # noqa: E731
+    upward = [(a, b) for a, deps in graph.items() for b in deps if layer(b) > layer(a)]
+    assert not upward
+
+
+def test_the_cycle_finder_finds_a_circle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []

@@ -6,9 +6,9 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from addon.core import Camera, Light, Settings, Waves, render
-from addon.core.environment import reflection_fresnel
 from addon.core.geometry import normalize, pixel_centres, pixel_rays, reflect_dir
-from addon.core.method import MODES, REFINE_CELLS, facet_fresnel, fresnel_schlick
+from addon.core.method import MODES, REFINE_CELLS
+from addon.core.optics import facet_fresnel, fresnel_schlick, reflection_fresnel
 from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES, sun
 

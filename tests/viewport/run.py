@@ -152,8 +152,10 @@ def write_timing(results, folder=ROOT / "tests" / "bench" / "results"):
     speed = {k[len("speed."):]: v for k, v in results.items() if k.startswith("speed.")}
     if not speed:
         return
+    from tests.bench.methods import code_digest
     timing = {"blender": results.get("blender"), "gpu": results.get("gpu"),
-              "size": next(iter(speed.values()))["size"], "redraw_ms": speed}
+              "size": next(iter(speed.values()))["size"], "redraw_ms": speed,
+              "code": {"digest": code_digest()}}
     folder.mkdir(parents=True, exist_ok=True)
     tmp = folder / "viewport_timing.json.tmp"
     tmp.write_text(json.dumps(timing, indent=1))
