@@ -48,11 +48,14 @@ class BakeResult:
 
 
 def parse_frames(text: str, scene=None) -> range:
-    """'A-B' or 'A' (inclusive); None or '' means the scene's frame range."""
+    """'A-B' or 'A' (inclusive); None or '' means the scene's frame range, every
+    ``frame_step``-th frame from ``frame_start`` to ``frame_end``, as Blender renders it."""
     if not text:
         if scene is None:
             raise GlintInputError("no frame range given")
-        return range(scene.frame_start, scene.frame_end + 1)
+        if scene.frame_step < 1:
+            raise GlintInputError(f"scene '{scene.name}': frame step must be at least 1")
+        return range(scene.frame_start, scene.frame_end + 1, scene.frame_step)
     match = re.fullmatch(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+))?\s*", text)
     if not match:
         raise GlintInputError(f"bad frame range {text!r}: use A-B (for example 1-48) or A")
@@ -91,16 +94,17 @@ def frame_inputs(scene, frame_number: int):
     """The renderer Frames of every visible ocean at a frame (the scene is moved there)."""
     scene.frame_set(frame_number)
     view, projection, width, height = glint_scene.camera_matrices(scene)
-    oceans = glint_scene.visible_oceans(scene)
+    oceans = glint_scene.visible_oceans(scene, render=True)
     if not oceans:
-        raise GlintInputError(f"scene '{scene.name}' has no visible Glint ocean; add one with "
-                              "Add > Glint > Add Glint Ocean")
+        raise GlintInputError(f"scene '{scene.name}' has no Glint ocean that renders (hidden "
+                              "from renders, or in a collection excluded from the view "
+                              "layer?); add one with Add > Glint > Add Glint Ocean")
     env = glint_world.environment_map(scene)
     for ocean in oceans:
         if not len(ocean.glint.waves):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
-    lights = glint_scene.interval_lights(oceans, scene, frame_number)
+    lights = glint_scene.interval_lights(oceans, scene, frame_number, render=True)
     return [glint_scene.frame_for(ocean, scene, view, projection, width, height, light,
                                  env=env, render=True)
             for ocean, light in zip(oceans, lights, strict=True)]
@@ -233,6 +237,11 @@ def bake_steps(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: st
     paths = {f: output_path(pattern, f, blend_path) for f in frames}
     for path in paths.values():
         check_output(path)
+    for ocean in glint_scene.visible_oceans(scene, render=True):
+        name = glint_scene.fallback_light(ocean, scene, render=True)
+        if name:
+            report(f"ocean '{ocean.name}' has no light of its own: it reflects '{name}', the "
+                   "scene's first sun or point light that renders")
     for i, f in enumerate(frames):
         path = paths[f]
         inputs = frame_inputs(scene, f)
@@ -249,6 +258,8 @@ def bake_steps(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: st
         attributes = {exr.MARK: __version__, "glint.frame": f, "glint.hash": digest,
                       "glint.backend": backend, "glint.t0": repr(inputs[0].t0),
                       "glint.t1": repr(inputs[0].t1), "glint.oceans": len(inputs),
+                      "glint.shutter": glint_scene.shutter(
+                          glint_scene.visible_oceans(scene, render=True)[0], scene)[2],
                       "glint.scene": scene.name}
         exr.write(path, exr_channels(passes), attributes, half)
         written = time.perf_counter()

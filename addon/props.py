@@ -118,6 +118,11 @@ class GlintOcean(AttachedGroup):
     light: PointerProperty(
         type=bpy.types.Object, name="Light", poll=is_glint_light,
         description="Point (sphere) or sun light to reflect; unset: the scene's first one")
+    use_scene_shutter: BoolProperty(
+        name="Use Scene Motion Blur", default=True,
+        description="With the render's motion blur on, take its shutter and position "
+                    "(Render Properties > Motion Blur); otherwise, and with this off, the "
+                    "ocean's own, so that the glint stays filtered over time")
     shutter: FloatProperty(name="Shutter", description="Shutter interval in frames",
                            default=1.0, min=0.0, max=100.0, soft_max=4.0)
     shutter_position: EnumProperty(
@@ -129,8 +134,10 @@ class GlintOcean(AttachedGroup):
     displacement: FloatProperty(
         name="Displacement", description="Displace the drawn surface by the resolved waves",
         subtype="FACTOR", default=0.0, min=0.0, max=1.0)
-    gravity: FloatProperty(name="Gravity", description="Gravity of the wave dispersion",
-                           unit="ACCELERATION", default=9.81, min=0.01, max=1000.0)
+    gravity: FloatProperty(
+        name="Gravity (m/s\u00b2)", default=9.81, min=0.01, max=1000.0,
+        description="Gravity of the wave dispersion, in metres per second squared whatever "
+                    "the scene's unit scale (wave lengths are in Blender units)")
     antialiasing: EnumProperty(name="Antialiasing", description="How the glint is antialiased",
                                items=ANTIALIASING_ITEMS, default="FULL_ELLIPTICAL")
     refine_cells: IntProperty(

@@ -39,7 +39,7 @@ def ocean_waves(obj) -> Waves:
             raise GlintInputError(f"Ocean '{obj.name}': wave {i + 1} amplitude is negative")
         if lam <= 0:
             raise GlintInputError(f"Ocean '{obj.name}': wave {i + 1} wavelength must be > 0")
-    gravity = _finite(props.gravity, f"Ocean '{obj.name}': gravity")
+    gravity = _finite(props.gravity, f"Ocean '{obj.name}': gravity") / unit_scale(obj)
     if gravity <= 0:
         raise GlintInputError(f"Ocean '{obj.name}': gravity must be > 0")
     if not rows:
@@ -48,19 +48,84 @@ def ocean_waves(obj) -> Waves:
     return Waves.from_lists(a, lam, th, ph, gravity)
 
 
-def find_light(obj, scene):
-    """The ocean's light object, or the scene's first visible sun or point light."""
+def unit_scale(obj) -> float:
+    """Metres per Blender unit of the scene the object is in (``scale_length``): the wave
+    properties are lengths in Blender units, gravity a physical 9.81 m/s^2, so the waves
+    keep their real speed whatever the unit scale."""
+    scenes = getattr(obj, "users_scene", ()) or ()
+    scale = float(scenes[0].unit_settings.scale_length) if len(scenes) else 1.0
+    if not math.isfinite(scale) or scale <= 0.0:
+        raise GlintInputError(f"scene '{scenes[0].name}': unit scale must be positive")
+    return scale
+
+
+def renders(obj, view_layer) -> bool:
+    """Whether a render of ``view_layer`` shows the object: not hidden from renders
+    itself, and reached through a collection path that is neither excluded from the view
+    layer nor hidden from renders (Blender's own rule, the camera icon and the checkbox)."""
+    if obj.hide_render:
+        return False
+
+    def paths(layer_collection):
+        if layer_collection.exclude or layer_collection.collection.hide_render:
+            return False
+        if obj.name in layer_collection.collection.objects:
+            return True
+        return any(paths(child) for child in layer_collection.children)
+
+    return paths(view_layer.layer_collection)
+
+
+def shown(obj, scene, view_layer=None, render=False) -> bool:
+    """Visible in a 3D view of ``view_layer`` (the eye), or in its render (``renders``)."""
+    layer = view_layer or scene.view_layers[0]
+    return renders(obj, layer) if render else obj.visible_get(view_layer=layer)
+
+
+def find_light(obj, scene, view_layer=None, render=False):
+    """The ocean's light object or, when it has none, the scene's first sun or point light
+    that is shown (``shown``): the panel and the bake say which one that is
+    (``fallback_light``)."""
     light = obj.glint.light
     if light is not None:
         if light.type != "LIGHT" or light.data.type not in {"POINT", "SUN"}:
             raise GlintInputError(f"Ocean '{obj.name}': light '{light.name}' is not a point "
                                   "or sun light")
+        if render and not renders(light, view_layer or scene.view_layers[0]):
+            raise GlintInputError(f"Ocean '{obj.name}': its light '{light.name}' is hidden "
+                                  "from renders; show it or choose another light")
         return light
     for candidate in scene.objects:
-        if candidate.type == "LIGHT" and candidate.data.type in {"SUN", "POINT"}:
+        if (candidate.type == "LIGHT" and candidate.data.type in {"SUN", "POINT"}
+                and shown(candidate, scene, view_layer, render)):
             return candidate
     raise GlintInputError(f"Ocean '{obj.name}': no light; add a sun or point light or set "
                           "the ocean's Light")
+
+
+def fallback_light(obj, scene, view_layer=None, render=False) -> str | None:
+    """The name of the light an ocean without one of its own reflects, else None."""
+    if obj.glint.light is not None:
+        return None
+    try:
+        return find_light(obj, scene, view_layer, render).name
+    except GlintInputError:
+        return None
+
+
+def light_radiance_scale(light_obj) -> np.ndarray:
+    """RGB factor of a light's radiance beside its power: its colour, 2^exposure, and its
+    blackbody colour where it uses a temperature (Blender's own ``temperature_color``)."""
+    data = light_obj.data
+    color = np.array(data.color, np.float64)
+    exposure = _finite(float(getattr(data, "exposure", 0.0)),
+                       f"Light '{light_obj.name}': exposure")
+    color = color * 2.0 ** exposure
+    if getattr(data, "use_temperature", False):
+        color = color * np.array(data.temperature_color, np.float64)
+    for c in color:
+        _finite(float(c), f"Light '{light_obj.name}': color")
+    return color
 
 
 def light_state(obj, light_obj):
@@ -68,7 +133,7 @@ def light_state(obj, light_obj):
     to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
     world = np.array(light_obj.matrix_world, dtype=np.float64)
     data = light_obj.data
-    color = np.array(data.color, np.float64)
+    color = light_radiance_scale(light_obj)
     if data.type == "SUN":
         towards = world[:3, 2]  # a sun shines along its local -Z
         direction = to_local[:3, :3] @ towards
@@ -96,25 +161,41 @@ def frame_rate(scene) -> float:
     return scene.render.fps / scene.render.fps_base
 
 
+def shutter(obj, scene) -> tuple[float, str, str]:
+    """(length in frames, position, source) of the ocean's shutter.  With ``use_scene_
+    shutter`` and the scene's motion blur on, the scene's shutter and position (Render
+    Properties > Motion Blur), as Cycles and EEVEE take them; otherwise the ocean's own,
+    so that the glint stays filtered over time when the render has no motion blur."""
+    props, render = obj.glint, scene.render
+    if props.use_scene_shutter and render.use_motion_blur:
+        length, position, source = render.motion_blur_shutter, render.motion_blur_position, \
+            "scene"
+        what = f"scene '{scene.name}': motion blur shutter"
+    else:
+        length, position, source = props.shutter, props.shutter_position, "ocean"
+        what = f"Ocean '{obj.name}': shutter"
+    length = _finite(float(length), what)
+    if length < 0:
+        raise GlintInputError(f"{what} must be >= 0 frames")
+    return length, position, source
+
+
 def shutter_interval(obj, scene, frame=None):
     """(t0, t1, frame_time) in seconds for the ocean's shutter around a frame."""
-    props = obj.glint
     f = scene.frame_current + scene.frame_subframe if frame is None else frame
-    s = _finite(props.shutter, f"Ocean '{obj.name}': shutter")
-    if s < 0:
-        raise GlintInputError(f"Ocean '{obj.name}': shutter must be >= 0 frames")
-    start = {"START": f, "CENTER": f - 0.5 * s, "END": f - s}[props.shutter_position]
+    s, position, _source = shutter(obj, scene)
+    start = {"START": f, "CENTER": f - 0.5 * s, "END": f - s}[position]
     fps = frame_rate(scene)
     return start / fps, (start + s) / fps, f / fps
 
 
-def interval_lights(oceans, scene, frame_number: int) -> list:
+def interval_lights(oceans, scene, frame_number: int, render=False) -> list:
     """Each ocean's Light with its state at both ends of its shutter interval.  The scene
     moves once to each distinct end (oceans that share an interval share the moves: three
     frame changes a frame however many oceans, each one a depsgraph evaluation), then
     back to the frame."""
     fps = frame_rate(scene)
-    light_objs = [find_light(ocean, scene) for ocean in oceans]
+    light_objs = [find_light(ocean, scene, render=render) for ocean in oceans]
     ends = [shutter_interval(ocean, scene, frame=frame_number)[:2]
             for ocean in oceans]
     states = {}
@@ -171,11 +252,11 @@ def ocean_extent(obj):
             float(corners[:, 0].max()), float(corners[:, 1].max()))
 
 
-def visible_oceans(scene, view_layer=None):
-    """The ocean objects visible in ``view_layer`` (default the scene's first)."""
-    layer = view_layer or scene.view_layers[0]
+def visible_oceans(scene, view_layer=None, render=False):
+    """The ocean objects shown in ``view_layer`` (default the scene's first): in its 3D
+    views, or in its render (``render``: a bake, which follows render visibility)."""
     return [obj for obj in scene.objects
-            if obj.glint.is_ocean and obj.visible_get(view_layer=layer)]
+            if obj.glint.is_ocean and shown(obj, scene, view_layer, render)]
 
 
 def frame_for(obj, scene, view_world, projection, width, height, light=None, env=None,

@@ -52,9 +52,21 @@ class GLINT_PT_ocean(ObjectPanel):
         col.prop(props, "refine_cells", text="Cells Viewport")
         col.prop(props, "render_refine_cells", text="Render")
         layout.prop(props, "light")
+        fallback = scene.fallback_light(obj, context.scene, context.view_layer)
+        if fallback:
+            layout.label(text=f"Reflects '{fallback}', the scene's first light", icon="INFO")
+        layout.prop(props, "use_scene_shutter")
+        try:
+            length, position, source = scene.shutter(obj, context.scene)
+        except scene.GlintInputError:
+            source = None
         col = layout.column(align=True)
+        col.active = source != "scene"
         col.prop(props, "shutter")
         col.prop(props, "shutter_position")
+        if source == "scene":
+            layout.label(text=f"Shutter: the scene's motion blur, {length:g} frames, "
+                         f"{position.lower()}", icon="INFO")
         layout.prop(props, "displacement")
         layout.prop(props, "gravity")
         layout.prop(props, "water_color")

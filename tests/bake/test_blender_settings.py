@@ -1,0 +1,127 @@
+"""Glint follows Blender's own settings, read in one place (``addon/scene.py``): the render's
+motion blur, the frame step, render visibility, the unit scale and the light's exposure and
+temperature (the latter against Cycles)."""
+
+import bpy
+import numpy as np
+import pytest
+
+from addon import bake
+from addon import scene as glint_scene
+from addon.core.geometry import sun_radiance
+from tests.addon.conftest import make_ocean_scene
+from tests.bake.cycles_ref import render_cycles
+
+
+@pytest.fixture
+def sea(registered):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    ocean, light, cam = make_ocean_scene(scene, resolution=(64, 36))
+    ocean.glint.spectrum.count = 8
+    bpy.ops.glint.generate_waves()
+    return scene, ocean, light, cam
+
+
+def test_the_scenes_motion_blur_gives_the_shutter(sea):
+    scene, ocean, _, _ = sea
+    fps = scene.render.fps / scene.render.fps_base
+    ocean.glint.shutter, ocean.glint.shutter_position = 1.0, "END"
+    scene.render.use_motion_blur = False  # no motion blur: the ocean's own interval
+    assert glint_scene.shutter(ocean, scene)[2] == "ocean"
+    frame = bake.frame_inputs(scene, 240)[0]
+    assert (frame.t0, frame.t1) == pytest.approx((239 / fps, 240 / fps))
+    scene.render.use_motion_blur = True
+    scene.render.motion_blur_shutter, scene.render.motion_blur_position = 0.5, "CENTER"
+    assert glint_scene.shutter(ocean, scene) == (0.5, "CENTER", "scene")
+    frame = bake.frame_inputs(scene, 240)[0]
+    assert (frame.t0, frame.t1) == pytest.approx((239.75 / fps, 240.25 / fps))
+    ocean.glint.use_scene_shutter = False  # the ocean's own, motion blur or not
+    frame = bake.frame_inputs(scene, 240)[0]
+    assert (frame.t0, frame.t1) == pytest.approx((239 / fps, 240 / fps))
+
+
+def test_a_bake_follows_the_frame_step(sea):
+    scene, _, _, _ = sea
+    scene.frame_start, scene.frame_end, scene.frame_step = 1, 7, 3
+    assert list(bake.parse_frames("", scene)) == [1, 4, 7]
+    assert list(bake.parse_frames("2-4", scene)) == [2, 3, 4]  # a range given: every frame
+
+
+def test_a_bake_follows_render_visibility(sea):
+    scene, ocean, _, _ = sea
+    assert bake.frame_inputs(scene, 240)
+    ocean.hide_render = True
+    with pytest.raises(glint_scene.GlintInputError, match="no Glint ocean that renders"):
+        bake.frame_inputs(scene, 240)
+    ocean.hide_render = False
+    ocean.hide_set(True)  # the eye: the viewport hides it, a render does not
+    assert len(bake.frame_inputs(scene, 240)) == 1
+    assert glint_scene.visible_oceans(scene) == []
+    ocean.hide_set(False)
+    group = bpy.data.collections.new("Sea")
+    scene.collection.children.link(group)
+    group.objects.link(ocean)
+    scene.collection.objects.unlink(ocean)
+    bpy.context.view_layer.layer_collection.children["Sea"].exclude = True
+    with pytest.raises(glint_scene.GlintInputError, match="no Glint ocean that renders"):
+        bake.frame_inputs(scene, 240)
+    bpy.context.view_layer.layer_collection.children["Sea"].exclude = False
+    group.hide_render = True
+    with pytest.raises(glint_scene.GlintInputError, match="no Glint ocean that renders"):
+        bake.frame_inputs(scene, 240)
+
+
+def test_the_fallback_light_renders_and_is_named(sea):
+    """Without a light of its own an ocean reflects the first light that renders, and the
+    bake says which; its own light hidden from renders is an error, not a silent swap."""
+    scene, ocean, sun, _ = sea
+    other = bpy.data.objects.new("Moon", bpy.data.lights.new("Moon", "SUN"))
+    other.rotation_euler = sun.rotation_euler
+    scene.collection.objects.link(other)
+    sun.hide_render = True
+    assert glint_scene.find_light(ocean, scene, render=True).name == "Moon"
+    assert glint_scene.find_light(ocean, scene).name == "Sun"  # the viewport sees the Sun
+    lines = []
+    list(bake.bake_steps(scene, range(240, 241), str(bpy.app.tempdir) + "/fb_####.exr",
+                         report=lines.append))
+    assert any("reflects 'Moon'" in line for line in lines), lines
+    ocean.glint.light = sun
+    with pytest.raises(glint_scene.GlintInputError, match="'Sun' is hidden from renders"):
+        bake.frame_inputs(scene, 240)
+
+
+def test_gravity_is_physical_whatever_the_unit_scale(sea):
+    """Wave lengths are in Blender units; at 1 cm a unit, 9.81 m/s^2 is 981 units/s^2 and
+    the same waves run 10x faster in units per second."""
+    scene = sea[0]
+    one = bake.frame_inputs(scene, 240)[0]
+    scene.unit_settings.scale_length = 0.01
+    scaled = bake.frame_inputs(scene, 240)[0]
+    assert scaled.waves.gravity == pytest.approx(100.0 * one.waves.gravity)
+    np.testing.assert_allclose(scaled.waves.omega, 10.0 * one.waves.omega)
+    assert bake.parameter_hash([scaled], "gpu", False) != bake.parameter_hash([one], "gpu",
+                                                                             False)
+
+
+def test_light_exposure_and_temperature_against_cycles(sea):
+    """A flat mirror's plateau under a sun with exposure 1 and a 2500 K temperature equals
+    Cycles' to float32 in every channel (as the plain flat mirror does, test_cycles.py)."""
+    scene, ocean, sun, _ = sea
+    for wave in ocean.glint.waves:
+        wave.amplitude = 0.0
+    sun.data.angle, sun.data.energy = np.radians(20.0), 3.0
+    sun.data.exposure = 1.0
+    sun.data.use_temperature, sun.data.temperature = True, 2500.0
+    frame = bake.frame_inputs(scene, 240)[0]
+    expected = (sun_radiance(3.0, np.radians(20.0)) * 2.0
+                * np.array(sun.data.temperature_color, np.float64))
+    np.testing.assert_allclose(frame.light.radiance, expected, rtol=1e-6)  # float32 colour
+    assert expected[0] > 10 * expected[2]  # a warm light, not white
+    cyc = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, subframes=1, samples=16,
+                        fresnel=False)
+    lit = cyc[..., 0] > 0.99 * cyc[..., 0].max()
+    assert lit.sum() > 10
+    plateau = np.median(cyc[lit], axis=0)
+    print(f"\nexposure 1, 2500 K: Cycles / Glint - 1 = {plateau / expected - 1}")
+    np.testing.assert_allclose(plateau, expected, rtol=1e-5)
