@@ -4,7 +4,16 @@ Importing this package needs no Blender (``addon.core`` is numpy only);
 ``register`` pulls in the Blender glue.
 """
 
-__version__ = "0.2.1"
+def _manifest_version() -> str:
+    """The version in blender_manifest.toml, the one source Blender's extension system and
+    the bake's headers both read."""
+    import tomllib
+    from pathlib import Path
+    with open(Path(__file__).with_name("blender_manifest.toml"), "rb") as f:
+        return tomllib.load(f)["version"]
+
+
+__version__ = _manifest_version()
 
 
 def _classes():

@@ -47,25 +47,42 @@ class BakeResult:
     cancelled: bool = False
 
 
-def parse_frames(text: str, scene=None) -> range:
-    """'A-B' or 'A' (inclusive); None or '' means the scene's frame range, every
+FRAME_ITEM = re.compile(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+)\s*(?::\s*(\d+)\s*)?)?")
+
+
+def parse_frames(text: str, scene=None) -> list[int]:
+    """The frames of a range expression, in order: items 'A', 'A-B' or 'A..B' (inclusive),
+    each optionally ':S' for every S-th frame, joined by commas ('1-10,20,30-40:5'), the
+    form Open Job Description and Deadline use.  Negative frames need the option's '=':
+    ``--frames=-3--1``.  None or '' means the scene's frame range, every
     ``frame_step``-th frame from ``frame_start`` to ``frame_end``, as Blender renders it."""
     if not text:
         if scene is None:
             raise GlintInputError("no frame range given")
         if scene.frame_step < 1:
             raise GlintInputError(f"scene '{scene.name}': frame step must be at least 1")
-        return range(scene.frame_start, scene.frame_end + 1, scene.frame_step)
-    match = re.fullmatch(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+))?\s*", text)
-    if not match:
-        raise GlintInputError(f"bad frame range {text!r}: use A-B (for example 1-48) or A")
-    first = int(match.group(1))
-    last = int(match.group(2)) if match.group(2) is not None else first
-    if last < first:
-        raise GlintInputError(f"bad frame range {text!r}: the last frame comes before the first")
-    if last - first > 1_000_000:
-        raise GlintInputError(f"bad frame range {text!r}: more than a million frames")
-    return range(first, last + 1)
+        return list(range(scene.frame_start, scene.frame_end + 1, scene.frame_step))
+    frames: list[int] = []
+    seen: set[int] = set()
+    for item in text.split(","):
+        match = FRAME_ITEM.fullmatch(item)
+        if not match:
+            raise GlintInputError(f"bad frame range {text!r}: use A-B (for example 1-48), "
+                                  "A, A-B:STEP, or a comma list of them")
+        first = int(match.group(1))
+        last = int(match.group(2)) if match.group(2) is not None else first
+        step = int(match.group(3)) if match.group(3) is not None else 1
+        if last < first:
+            raise GlintInputError(f"bad frame range {text!r}: the last frame comes before "
+                                  "the first")
+        if step < 1:
+            raise GlintInputError(f"bad frame range {text!r}: a step must be at least 1")
+        if len(seen) + (last - first) // step > 1_000_000:
+            raise GlintInputError(f"bad frame range {text!r}: more than a million frames")
+        new = [f for f in range(first, last + 1, step) if f not in seen]
+        seen.update(new)
+        frames += new
+    return frames
 
 
 def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
@@ -218,7 +235,7 @@ def _writable(folder: Path) -> bool:
     return os.access(folder, os.W_OK | os.X_OK)
 
 
-def bake_steps(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
+def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
                force: bool = False, half: bool = False, report=print,
                blend_path: str | None = None, result: BakeResult | None = None):
     """Bake frame by frame, yielding after each one (the UI operator steps this)."""
@@ -269,7 +286,7 @@ def bake_steps(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: st
         yield f
 
 
-def bake(scene, frames: range, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
+def bake(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
          force: bool = False, half: bool = False, report=print,
          blend_path: str | None = None) -> BakeResult:
     """Bake ``frames`` to EXRs; ``report`` gets one line per frame."""

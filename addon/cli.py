@@ -27,7 +27,9 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
     bake = sub.add_parser("bake", help="bake per-frame EXRs of a .blend's Glint oceans")
     bake.add_argument("blend", nargs="?", default=None,
                       help="the .blend file to open (default: the one Blender has open)")
-    bake.add_argument("--frames", default="", help="A-B or A (default: the scene's range)")
+    bake.add_argument("--frames", default="",
+                      help="A-B, A, A-B:STEP or a comma list of them; negative frames as "
+                           "--frames=-3--1 (default: the scene's range and step)")
     bake.add_argument("--out", default=None,
                       help="output pattern; '#' is the padded frame, '//' the .blend's folder "
                            "(default //glint/glint_####.exr)")
@@ -42,6 +44,26 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
                       help="override every ocean's render cells per lit pixel (Full "
                            "Elliptical; 1 to 16, 1: none)")
     bake.add_argument("--debug", action="store_true", help="show tracebacks")
+    job = sub.add_parser("job-bundle", help="write an Open Job Description job bundle that "
+                         "bakes a .blend in chunks of frames (openjd run, deadline bundle "
+                         "submit)")
+    job.add_argument("blend", help="the .blend file to bake")
+    job.add_argument("--out", required=True, help="the bundle's folder (created)")
+    job.add_argument("--frames", default="", help="as for bake (default: the scene's range "
+                     "and step)")
+    job.add_argument("--chunk", type=int, default=10, help="frames a task bakes (default 10)")
+    job.add_argument("--host", choices=("blender", "python"), default="blender",
+                     help="blender: a worker runs 'blender -b -c glint bake' (Blender 4.2+ with "
+                          "the extension installed); python: this Python with the bpy module "
+                          "runs this checkout's 'addon' package")
+    job.add_argument("--output-dir", default=None,
+                     help="where the EXRs go (default: 'glint' beside the .blend)")
+    job.add_argument("--output-name", default="glint_####.exr",
+                     help="the EXRs' name; '#' is the padded frame (default glint_####.exr)")
+    job.add_argument("--scene", default=None, help="scene name (default: the file's active)")
+    job.add_argument("--force", action="store_true", help="write into a folder that is not "
+                     "empty")
+    job.add_argument("--debug", action="store_true", help="show tracebacks")
     return top
 
 
@@ -95,6 +117,12 @@ def _bake(args, bpy) -> int:
     scene = bpy.data.scenes.get(args.scene) if args.scene else bpy.context.scene
     if scene is None:
         raise GlintInputError(f"{args.blend}: no scene named {args.scene!r}")
+    window = bpy.context.window
+    if scene != bpy.context.scene and window is not None:
+        window.scene = scene  # evaluated, as Blender's own -S makes a scene active
+    if scene != bpy.context.scene:
+        raise GlintInputError(f"scene {scene.name!r} cannot be made the active one here; "
+                              "make it active in the .blend, or bake inside Blender with -S")
     frames = bake.parse_frames(args.frames, scene)
     for obj in scene.objects:
         if obj.glint.is_ocean and args.antialiasing:
@@ -108,11 +136,22 @@ def _bake(args, bpy) -> int:
     return EXIT_OK
 
 
+def run_job_bundle(args) -> int:
+    from . import farm
+    folder = farm.job_bundle(args.blend, args.out, args.frames, args.chunk, args.host,
+                             args.output_dir, args.output_name, args.scene, force=args.force)
+    print(f"glint: job bundle in {folder}: openjd run {folder / 'template.yaml'} "
+          f"--job-param file://{folder / 'job_parameters.json'}", flush=True)
+    return EXIT_OK
+
+
 def main(argv=None, prog="python -m addon") -> int:
     args = parser(prog).parse_args(argv)
     try:
         if args.command == "bake":
             return run_bake(args)
+        if args.command == "job-bundle":
+            return run_job_bundle(args)
     except GlintInputError as err:
         print(f"glint: error: {err}", file=sys.stderr)
         return EXIT_USAGE

@@ -218,7 +218,11 @@ def test_output_path_rules(tmp_path):
     with pytest.raises(GlintInputError, match="never been saved"):
         output_path("//f_####.exr", 1, "")
     assert list(parse_frames("3-5")) == [3, 4, 5] and list(parse_frames("8")) == [8]
-    for bad in ("5-3", "a-b", "1-", "1e3"):
+    # the range expressions of Open Job Description and Deadline, and negative frames
+    assert parse_frames("1-10:3,20,4") == [1, 4, 7, 10, 20]
+    assert parse_frames("-3--1") == [-3, -2, -1] and parse_frames("-2..1") == [-2, -1, 0, 1]
+    assert parse_frames("5-5") == [5]
+    for bad in ("5-3", "a-b", "1-", "1e3", "1-4:0", "1,,2", "0-2000000"):
         with pytest.raises(GlintInputError, match="bad frame range"):
             parse_frames(bad)
 
@@ -319,3 +323,26 @@ def test_oceans_sharing_a_shutter_share_the_scenes_moves(registered):
     with pytest.raises(GlintInputError, match="radius"):
         frame_inputs(scene, 24)
     assert (scene.frame_current, scene.frame_subframe) == (24, 0.0)  # not left mid-shutter
+
+
+def test_a_scene_that_is_not_the_active_one_is_evaluated_and_baked(tmp_path):
+    """--scene names a scene the file does not show: it is made active, so its objects
+    are evaluated; the frame equals the one baked with that scene active."""
+    import bpy
+    build_blend(tmp_path / "sea.blend")
+    sea = bpy.context.scene
+    sea.name = "Sea"
+    for obj in sea.objects:  # animated, so that only an evaluated scene finds them right
+        obj.keyframe_insert("location", frame=1)
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "sea.blend"))
+    front = bpy.data.scenes.new("Titles")
+    bpy.context.window.scene = front
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "two.blend"))
+    for name, blend in (("one", tmp_path / "sea.blend"), ("two", tmp_path / "two.blend")):
+        out = run_cli("bake", blend, "--scene", "Sea", "--frames", "2",
+                      "--out", tmp_path / f"{name}_####.exr")
+        assert out.returncode == 0, out.stderr
+    one, _ = exr.read_channels(tmp_path / "one_0002.exr")
+    two, _ = exr.read_channels(tmp_path / "two_0002.exr")
+    assert one["glint.coverage"].sum() > 0.05
+    np.testing.assert_array_equal(two["glint.coverage"], one["glint.coverage"])
