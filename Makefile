@@ -47,7 +47,8 @@ test-matrix: setup $(LTS_VENV)/.installed
 	$(PY) -m pytest -q -m "not slow"
 	$(LTS_VENV)/bin/python -m pytest -q -m "not slow" -p no:cacheprovider
 
-# Error against time, Glint against supersampling (tests/bench/results/).
+# Error against time, Glint against the strongest supersampler: the published figures
+# (docs/benchmark/; --quick into tests/bench/results/).
 bench: setup
 	$(PY) -m tests.bench.bench
 

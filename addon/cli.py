@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
+from . import scene as glint_scene
 from .scene import GlintInputError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
@@ -77,23 +77,6 @@ def cell_count(text: str) -> int:
     return cells
 
 
-def open_blend(path: str):
-    import bpy
-    blend = Path(path)
-    if not blend.is_file():
-        raise GlintInputError(f"{path}: no such .blend file")
-    try:
-        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
-    except RuntimeError as err:
-        raise GlintInputError(
-            f"{path}: cannot read it as a .blend file ({_first_line(err)})") from err
-
-
-def _first_line(err) -> str:
-    text = str(err).strip().splitlines()
-    return text[-1] if text else type(err).__name__
-
-
 def run_bake(args) -> int:
     import bpy
 
@@ -111,7 +94,7 @@ def run_bake(args) -> int:
 def _bake(args, bpy) -> int:
     from . import bake
     if args.blend is not None:
-        open_blend(args.blend)
+        glint_scene.open_blend(args.blend)
     elif not bpy.data.filepath:
         raise GlintInputError("no .blend file given: bake FILE.blend --frames A-B ...")
     scene = bpy.data.scenes.get(args.scene) if args.scene else bpy.context.scene

@@ -134,13 +134,14 @@ def job_bundle(blend: str, out: str, frames=None, chunk: int = 10, host: str = "
     'glint' beside the .blend."""
     import bpy
 
-    from . import bake, cli
+    from . import bake
+    from .scene import open_blend
     if not 1 <= int(chunk) <= MAX_CHUNK:
         raise GlintInputError(f"chunk size {chunk} must be a whole number from 1 to "
                               f"{MAX_CHUNK} frames")
     if host not in HOSTS:
         raise GlintInputError(f"unknown host {host!r}: use one of {', '.join(HOSTS)}")
-    cli.open_blend(blend)
+    open_blend(blend)
     scene = bpy.data.scenes.get(scene_name) if scene_name else bpy.context.scene
     if scene is None:
         raise GlintInputError(f"{blend}: no scene named {scene_name!r}")

@@ -259,11 +259,32 @@ def visible_oceans(scene, view_layer=None, render=False):
             if obj.glint.is_ocean and shown(obj, scene, view_layer, render)]
 
 
+def check_scale(obj) -> None:
+    """The waves live in the ocean's local space, which must be the world's up to a
+    rotation, a move and one scale: a non-uniform or negative scale would stretch the
+    normals (Cycles takes them through the inverse transpose), so it is refused."""
+    m = np.array(obj.matrix_world, np.float64)[:3, :3]
+    for value in m.ravel():
+        _finite(float(value), f"Ocean '{obj.name}': transform")
+    scales = np.linalg.norm(m, axis=0)
+    if scales.min() <= 0.0:
+        raise GlintInputError(f"Ocean '{obj.name}': its scale is zero")
+    uniform = scales.max() - scales.min() <= 1e-6 * scales.max()
+    similar = np.allclose(m.T @ m, scales.mean() ** 2 * np.eye(3), rtol=0.0,
+                          atol=1e-6 * scales.max() ** 2)
+    if not (uniform and similar) or np.linalg.det(m) < 0.0:
+        shown = ", ".join(f"{v:g}" for v in scales)
+        raise GlintInputError(f"Ocean '{obj.name}': its scale ({shown}) is not uniform, or "
+                              "is mirrored or sheared; give it one positive scale and set "
+                              "the waves' lengths and heights instead")
+
+
 def frame_for(obj, scene, view_world, projection, width, height, light=None, env=None,
               display="GLINT", render=False) -> Frame:
     """The renderer's Frame for an ocean seen through a view (world-space matrices);
     ``light`` defaults to the ocean's light as it is now; ``env`` is the World's map
     (None: the glint alone); ``render``: a bake's settings, not a 3D view's."""
+    check_scale(obj)
     waves = ocean_waves(obj)
     light = light or ocean_light(obj, scene)
     t0, t1, frame_time = shutter_interval(obj, scene)
@@ -276,10 +297,32 @@ def frame_for(obj, scene, view_world, projection, width, height, light=None, env
                  ocean_extent(obj), obj.glint.displacement, env, water_color(obj), display)
 
 
+def open_blend(path: str):
+    """Open a .blend for a bake or a job bundle: one clear error when it is missing or is
+    not a .blend."""
+    from pathlib import Path
+
+    import bpy
+    blend = Path(path)
+    if not blend.is_file():
+        raise GlintInputError(f"{path}: no such .blend file")
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
+    except RuntimeError as err:
+        raise GlintInputError(
+            f"{path}: cannot read it as a .blend file ({_first_line(err)})") from err
+
+
+def _first_line(err) -> str:
+    text = str(err).strip().splitlines()
+    return text[-1] if text else type(err).__name__
+
+
 def problems(obj, scene) -> list[str]:
     """Every reason the ocean would not draw or bake, for the panel."""
     found = []
-    for check in (lambda: ocean_waves(obj), lambda: find_light(obj, scene),
+    for check in (lambda: check_scale(obj), lambda: ocean_waves(obj),
+                  lambda: find_light(obj, scene),
                   lambda: shutter_interval(obj, scene), lambda: water_color(obj)):
         try:
             check()

@@ -62,7 +62,8 @@ def draw(panel_cls, context):
 @pytest.fixture
 def context(empty_file):
     ocean, _, _ = make_ocean_scene(empty_file)
-    return type("Ctx", (), {"object": ocean, "scene": empty_file})()
+    return type("Ctx", (), {"object": ocean, "scene": empty_file,
+                            "view_layer": empty_file.view_layers[0]})()
 
 
 def test_ocean_panel_shows_the_scripting_api(context):

@@ -125,3 +125,22 @@ def test_light_exposure_and_temperature_against_cycles(sea):
     plateau = np.median(cyc[lit], axis=0)
     print(f"\nexposure 1, 2500 K: Cycles / Glint - 1 = {plateau / expected - 1}")
     np.testing.assert_allclose(plateau, expected, rtol=1e-5)
+
+
+@pytest.mark.parametrize("scale", [(10.0, 10.0, 1.0), (1.0, 1.0, 0.2), (-2.0, 2.0, 2.0)])
+def test_a_scale_glint_cannot_draw_is_refused_by_name(sea, scale):
+    """A non-uniform or mirrored scale would reflect the wrong energy (a flat sea at
+    (10, 10, 1) gave 0.17x Cycles'): refused in the bake and named in the panel."""
+    scene, ocean, _, _ = sea
+    ocean.scale = scale
+    with pytest.raises(glint_scene.GlintInputError, match="'Ocean': its scale"):
+        bake.frame_inputs(scene, 240)
+    assert any("its scale" in p for p in glint_scene.problems(ocean, scene))
+
+
+def test_a_uniform_scale_and_a_rotation_draw(sea):
+    scene, ocean, _, _ = sea
+    ocean.scale = (3.0, 3.0, 3.0)
+    ocean.rotation_euler = (0.0, 0.0, 0.7)
+    assert len(bake.frame_inputs(scene, 240)) == 1
+    assert not [p for p in glint_scene.problems(ocean, scene) if "scale" in p]

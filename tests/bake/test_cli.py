@@ -144,7 +144,7 @@ def broken(tmp_path_factory):
 
 @pytest.mark.parametrize("case,message", [
     ("missing", "no such .blend"), ("garbage", "cannot read it as a .blend"),
-    ("camera", "no camera"), ("ocean", "no visible Glint ocean"), ("light", "no light"),
+    ("camera", "no camera"), ("ocean", "no Glint ocean that renders"), ("light", "no light"),
     ("waves", "has no waves"), ("frames", "bad frame range"), ("output", "cannot"),
     ("backend", "invalid choice"), ("cells", "not a whole number from 1 to 16"),
 ])
