@@ -22,6 +22,33 @@ class GlintInputError(ValueError):
     """A problem with the user's data, phrased for the user."""
 
 
+def _finite_matrix(matrix, what) -> np.ndarray:
+    """A 4x4 transform as float64, every entry finite and its 3x3 part invertible."""
+    m = np.array(matrix, np.float64)
+    if not np.all(np.isfinite(m)):
+        raise GlintInputError(f"{what} is not finite (a NaN or infinite location, "
+                              "rotation or scale)")
+    norms = np.linalg.norm(m[:3, :3], axis=0)
+    if norms.min() <= 0.0 or abs(np.linalg.det(m[:3, :3])) <= 1e-12 * norms.prod() \
+            or norms.max() > 1e15:
+        raise GlintInputError(f"{what} cannot be inverted (a scale of 0, or one past 1e15)")
+    return m
+
+
+MAX_ANGLE = 1e5  # radians: beyond, float32 holds an angle to worse than half a degree
+
+
+def check_rotation(obj, what) -> None:
+    """An object's own Euler rotation: finite and within ``MAX_ANGLE`` of zero (a script's
+    1e30 is a valid-looking matrix of no meaning)."""
+    if obj.rotation_mode in {"QUATERNION", "AXIS_ANGLE"}:
+        return
+    for angle in (*obj.rotation_euler, *obj.delta_rotation_euler):
+        if not math.isfinite(angle) or abs(angle) > MAX_ANGLE:
+            raise GlintInputError(f"{what}: rotation {angle!r} is not a finite angle within "
+                                  f"{MAX_ANGLE:g} radians")
+
+
 def _finite(value, what):
     if not math.isfinite(value):
         raise GlintInputError(f"{what} is not a finite number")
@@ -130,20 +157,23 @@ def light_radiance_scale(light_obj) -> np.ndarray:
 
 def light_state(obj, light_obj):
     """(position or sun direction, size, radiance) in the ocean's local frame."""
-    to_local = np.linalg.inv(np.array(obj.matrix_world, dtype=np.float64))
-    world = np.array(light_obj.matrix_world, dtype=np.float64)
+    check_scale(obj)
+    to_local = np.linalg.inv(_finite_matrix(obj.matrix_world, f"Ocean '{obj.name}': transform"))
+    check_rotation(light_obj, f"Light '{light_obj.name}'")
+    world = _finite_matrix(light_obj.matrix_world, f"Light '{light_obj.name}': transform")
     data = light_obj.data
+    energy = _finite(float(data.energy), f"Light '{light_obj.name}': power")
     color = light_radiance_scale(light_obj)
     if data.type == "SUN":
         towards = world[:3, 2]  # a sun shines along its local -Z
         direction = to_local[:3, :3] @ towards
         size = _finite(float(data.angle), f"Light '{light_obj.name}': angle")
-        radiance = sun_radiance(float(data.energy), max(size, 1e-6)) * color
+        radiance = sun_radiance(energy, max(size, 1e-6)) * color
         return direction / np.linalg.norm(direction), size, radiance
     position = (to_local @ world[:, 3])[:3]
     radius = _finite(float(data.shadow_soft_size), f"Light '{light_obj.name}': radius")
     scale = float(np.cbrt(abs(np.linalg.det(to_local[:3, :3]))))
-    radiance = point_light_radiance(float(data.energy), max(radius, 1e-6)) * color
+    radiance = point_light_radiance(energy, max(radius, 1e-6)) * color
     return position, radius * scale, radiance
 
 
@@ -158,7 +188,11 @@ def ocean_light(obj, scene, light_obj=None, end_state=None, start_state=None) ->
 
 
 def frame_rate(scene) -> float:
-    return scene.render.fps / scene.render.fps_base
+    fps = _finite(float(scene.render.fps), f"scene '{scene.name}': frame rate")
+    base = _finite(float(scene.render.fps_base), f"scene '{scene.name}': frame rate base")
+    if fps <= 0 or base <= 0:
+        raise GlintInputError(f"scene '{scene.name}': the frame rate must be positive")
+    return fps / base
 
 
 def shutter(obj, scene) -> tuple[float, str, str]:
@@ -263,9 +297,8 @@ def check_scale(obj) -> None:
     """The waves live in the ocean's local space, which must be the world's up to a
     rotation, a move and one scale: a non-uniform or negative scale would stretch the
     normals (Cycles takes them through the inverse transpose), so it is refused."""
-    m = np.array(obj.matrix_world, np.float64)[:3, :3]
-    for value in m.ravel():
-        _finite(float(value), f"Ocean '{obj.name}': transform")
+    check_rotation(obj, f"Ocean '{obj.name}'")
+    m = _finite_matrix(obj.matrix_world, f"Ocean '{obj.name}': transform")[:3, :3]
     scales = np.linalg.norm(m, axis=0)
     if scales.min() <= 0.0:
         raise GlintInputError(f"Ocean '{obj.name}': its scale is zero")
@@ -345,9 +378,17 @@ def camera_matrices(scene, depsgraph=None):
     width = max(1, int(scene.render.resolution_x * pct))
     height = max(1, int(scene.render.resolution_y * pct))
     import bpy  # only here: the rest of this module is plain data access
+    if cam.type == "CAMERA":
+        for name in ("lens", "ortho_scale", "sensor_width", "sensor_height", "shift_x",
+                     "shift_y", "clip_start", "clip_end"):
+            _finite(float(getattr(cam.data, name)), f"Camera '{cam.name}': {name}")
+    check_rotation(cam, f"Camera '{cam.name}'")
+    world = _finite_matrix(cam.matrix_world, f"Camera '{cam.name}': transform")
     depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
     projection = np.array(cam.calc_matrix_camera(depsgraph, x=width, y=height,
                                                  scale_x=scene.render.pixel_aspect_x,
                                                  scale_y=scene.render.pixel_aspect_y))
-    view = np.linalg.inv(np.array(cam.matrix_world, np.float64))
+    if not np.all(np.isfinite(projection)):
+        raise GlintInputError(f"Camera '{cam.name}': its projection is not finite")
+    view = np.linalg.inv(world)
     return view, projection, width, height
