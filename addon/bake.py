@@ -86,25 +86,32 @@ def parse_frames(text: str, scene=None) -> list[int]:
 
 
 def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
-    """Blender's output-path rules: '//' is the .blend's folder, a run of '#' the padded
-    frame (appended as '####' when there is none), '.exr' added when missing."""
+    """Blender's output-path rules: '//' is the .blend's folder, the last run of '#' in
+    the file name the padded frame; without one, the frame (4 digits) goes at the end of
+    the name, before '.exr', which is added when missing.  Another extension is refused:
+    Glint writes multilayer OpenEXR only."""
     if pattern.startswith("//"):
         if not blend_path:
             raise GlintInputError(f"output {pattern!r} is relative to the .blend ('//'), but "
                                   "the file has never been saved; save it or use an absolute "
                                   "path")
         pattern = str(Path(blend_path).parent / pattern[2:])
-    runs = list(re.finditer(r"#+", pattern))
+    folder, name = os.path.split(pattern)
+    stem, ext = os.path.splitext(name)
+    if ext and ext.lower() != ".exr" and not ext[1:].isdigit() and "#" not in ext:
+        raise GlintInputError(f"output {pattern!r}: Glint writes multilayer OpenEXR (.exr), "
+                              f"not {ext}")
+    if ext.lower() != ".exr":
+        stem, ext = name, ".exr"
+    runs = list(re.finditer(r"#+", stem))
+    sign = "-" if frame < 0 else ""
     if runs:
         run = runs[-1]
-        sign = "-" if frame < 0 else ""
-        pattern = (pattern[:run.start()] + sign + str(abs(frame)).zfill(len(run.group()))
-                   + pattern[run.end():])
+        stem = (stem[:run.start()] + sign + str(abs(frame)).zfill(len(run.group()))
+                + stem[run.end():])
     else:
-        pattern += str(frame).zfill(4)
-    if not pattern.lower().endswith(".exr"):
-        pattern += ".exr"
-    return Path(pattern)
+        stem += sign + str(abs(frame)).zfill(4)
+    return Path(folder) / (stem + ext)
 
 
 def frame_inputs(scene, frame_number: int):
@@ -259,6 +266,7 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
         if name:
             report(f"ocean '{ocean.name}' has no light of its own: it reflects '{name}', the "
                    "scene's first sun or point light that renders")
+    spent = []  # seconds of each frame rendered, for the ETA
     for i, f in enumerate(frames):
         path = paths[f]
         inputs = frame_inputs(scene, f)
@@ -281,8 +289,11 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
         exr.write(path, exr_channels(passes), attributes, half)
         written = time.perf_counter()
         result.written.append(path)
+        spent.append(written - start)
+        left = (len(frames) - i - 1) * sum(spent) / len(spent)
         report(f"frame {f} ({i + 1}/{len(frames)}): render {rendered - start:.2f} s, "
-               f"write {written - rendered:.2f} s -> {path}")
+               f"write {written - rendered:.2f} s, ETA {int(left) // 60}:{int(left) % 60:02d} "
+               f"-> {path}")
         yield f
 
 

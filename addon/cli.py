@@ -14,6 +14,26 @@ from .scene import GlintInputError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
+BAKE_EPILOG = """\
+channels of each EXR (rows top first):
+  R, G, B, A            the glint in Cycles' units, premultiplied; A: the ocean's coverage
+  glint.coverage        share of pixel area x shutter whose reflection hits the light
+  glint.variance        the reflection lobe's variance (rad^2)
+  Z                     depth
+  env.R, env.G, env.B   the World reflected, Fresnel included
+  water.R, .G, .B       the water body's colour
+  combined.R, .G, .B, .A  glint + env + water: the water as the viewport shows it
+
+backends:
+  gpu    the add-on's GLSL through Blender's gpu module (a GPU, or Mesa's llvmpipe)
+  numpy  the numpy core: the executable specification, slower, no GPU needed
+
+exit status:
+  0  every frame written or already up to date
+  1  an unexpected failure (rerun with --debug for the traceback), or interrupted
+  2  bad input, one line on stderr: nothing is written for it
+"""
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
@@ -24,7 +44,9 @@ class _Parser(argparse.ArgumentParser):
 def parser(prog="python -m addon") -> argparse.ArgumentParser:
     top = _Parser(prog=prog, description="Glint: antialiased ocean glints for Blender")
     sub = top.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    bake = sub.add_parser("bake", help="bake per-frame EXRs of a .blend's Glint oceans")
+    bake = sub.add_parser(
+        "bake", help="bake per-frame EXRs of a .blend's Glint oceans",
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog=BAKE_EPILOG)
     bake.add_argument("blend", nargs="?", default=None,
                       help="the .blend file to open (default: the one Blender has open)")
     bake.add_argument("--frames", default="",

@@ -4,6 +4,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import OpenEXR
@@ -24,7 +25,8 @@ def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
     assert out.returncode == 0, out.stderr
     assert "Traceback" not in out.stdout + out.stderr
     lines = [li for li in out.stdout.splitlines() if li.startswith("frame ")]
-    assert len(lines) == 2 and all("render" in li and "write" in li for li in lines)
+    assert len(lines) == 2 and all("render" in li and "write" in li and "ETA" in li
+                                   for li in lines)
     for frame in (2, 3):
         path = tmp_path / f"f_{frame:04d}.exr"
         channels, header = exr.read_channels(path)
@@ -215,6 +217,13 @@ def test_output_path_rules(tmp_path):
     assert output_path("/x/f_##", 123, blend).name == "f_123.exr"
     assert output_path("/x/f_", 5, blend).name == "f_0005.exr"
     assert output_path("/x/f_####.exr", -3, blend).name == "f_-0003.exr"
+    # no '#': the frame goes before the extension, not after it
+    assert output_path("/x/single.exr", 1, blend).name == "single0001.exr"
+    assert output_path("/x/single.EXR", 12, blend).name == "single0012.EXR"
+    assert output_path("/x/v1.5/f_##", 3, blend) == Path("/x/v1.5/f_03.exr")
+    for other in ("/x/f_####.png", "/x/f.jpg"):
+        with pytest.raises(GlintInputError, match="multilayer OpenEXR"):
+            output_path(other, 1, blend)
     with pytest.raises(GlintInputError, match="never been saved"):
         output_path("//f_####.exr", 1, "")
     assert list(parse_frames("3-5")) == [3, 4, 5] and list(parse_frames("8")) == [8]
@@ -346,3 +355,13 @@ def test_a_scene_that_is_not_the_active_one_is_evaluated_and_baked(tmp_path):
     two, _ = exr.read_channels(tmp_path / "two_0002.exr")
     assert one["glint.coverage"].sum() > 0.05
     np.testing.assert_array_equal(two["glint.coverage"], one["glint.coverage"])
+
+
+def test_help_lists_the_channels_the_backends_and_the_exit_codes():
+    out = run_cli("bake", "--help")
+    assert out.returncode == 0
+    for channel in CHANNELS - {"env.G", "env.B", "water.G", "water.B", "combined.G",
+                               "combined.B", "combined.A", "G", "B", "A"}:
+        assert channel.split(".")[0] in out.stdout, channel
+    assert "glint.coverage" in out.stdout and "numpy" in out.stdout and "gpu" in out.stdout
+    assert "exit status" in out.stdout and "  2  bad input" in out.stdout
