@@ -222,6 +222,24 @@ def exr_channels(passes: dict) -> dict:
     return channels
 
 
+def _writer_alive(temporary: Path) -> bool:
+    """Whether the process that is writing a temporary (``.NAME.PID.tmp``, ``exr.write``)
+    still runs on this machine: another bake's file in flight is never removed."""
+    try:
+        pid = int(temporary.name.rsplit(".", 2)[-2])
+    except ValueError:
+        return False
+    if pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # another user's process
+    return True
+
+
 def check_output(path: Path) -> None:
     """Refuse files Glint did not write and folders that cannot be written."""
     if path.exists() and not exr.is_glints(path):
@@ -235,7 +253,8 @@ def check_output(path: Path) -> None:
     if not path.parent.is_dir() or not _writable(path.parent):
         raise GlintInputError(f"cannot write to {path.parent}; choose another output")
     for stale in path.parent.glob(f".{path.name}.*.tmp"):  # left by a killed bake
-        stale.unlink(missing_ok=True)
+        if not _writer_alive(stale):
+            stale.unlink(missing_ok=True)
 
 
 def _writable(folder: Path) -> bool:

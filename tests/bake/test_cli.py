@@ -365,3 +365,26 @@ def test_help_lists_the_channels_the_backends_and_the_exit_codes():
         assert channel.split(".")[0] in out.stdout, channel
     assert "glint.coverage" in out.stdout and "numpy" in out.stdout and "gpu" in out.stdout
     assert "exit status" in out.stdout and "  2  bad input" in out.stdout
+
+
+def test_a_stale_temporary_goes_and_another_bakes_in_flight_one_stays(tmp_path):
+    """The cleanup before a frame removes temporaries of processes that are gone, never
+    one that another bake is writing (two bakes to one output)."""
+    import os
+
+    from addon.bake import check_output
+    path = tmp_path / "f_0001.exr"
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        stale = tmp_path / f".f_0001.exr.{gone}.tmp"
+        live = tmp_path / f".f_0001.exr.{sleeper.pid}.tmp"
+        mine = tmp_path / f".f_0001.exr.{os.getpid()}.tmp"
+        for p in (stale, live, mine):
+            p.write_bytes(b"partial")
+        check_output(path)
+        assert not stale.exists() and not mine.exists() and live.exists()
+    finally:
+        sleeper.kill()
+        sleeper.wait()
