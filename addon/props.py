@@ -27,8 +27,8 @@ from bpy.props import (
 
 from .core.method import MODES, REFINE_CELLS
 
-# A bake's cells per lit pixel: below 8x8x8 supersampling's error on every benchmark
-# scene, for 2-23 % more frame time than the viewport's 4 (README, Performance).
+# A bake's cells per lit pixel: more than a viewport's 4, since a bake can afford the
+# sharper, truer glint (the benchmark's glint_fine row: docs/benchmark/report.md).
 RENDER_REFINE_CELLS = 8
 
 ANTIALIASING_ITEMS = [

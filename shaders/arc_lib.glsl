@@ -24,8 +24,8 @@ vec3 rotate_about(vec3 v, vec3 axis, float angle)
 }
 
 /* arc.relative_to_light: rotate_about by the angle from light1 to light0, its cosine and
- * sine read off the dot and cross products, not through an atan and back (moving light,
- * 640x360: 3 % of the circular method's instructions).  Both are divided by the
+ * sine read off the dot and cross products, not through an atan, a cosine and a sine
+ * and back.  Both are divided by the
  * vectors' lengths' product: llvmpipe's normalize is not exact, and an unnormalised
  * cosine scaled r1 off the sphere (the twins then differed by up to 0.037 in coverage).
  * Where the cross product vanishes it is the identity, or a half turn about

@@ -3,8 +3,8 @@
 /* The FLAG_* bits, REFINE_FROM, REFINE_FULL, COVARIANCE_EPS, FAINT and SUPPORT_K come
  * from Python (render.source.constants), where the numpy twin reads them. */
 /* The waves' phases are folded at the shutter's end (renderer.uniforms: t_b = 0), so the
- * loops evaluate them at time 0 and read no omega (8-12 % of a frame on llvmpipe, point
- * sampling's and Glint's alike; the start comes from the turn, wave_turn). */
+ * loops evaluate them at time 0 and read no omega (each float a wave reads costs: the
+ * start comes from the turn, wave_turn). */
 #define SHUTTER_END 0.0
 
 bool has_flag(int flag)
@@ -56,8 +56,7 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   variance = 0.0;
   vec3 l_a, l_b;
   float alpha_a = light_cone(point, u_times.z, l_a);
-  /* a light that stays put has one cone: its second is not computed (calm sea, a
-   * sphere light: 1.5 % of Glint's instructions, 3 % of point sampling's) */
+  /* a light that stays put has one cone: its second is not computed */
   float alpha_b = alpha_a;
   l_b = l_a;
   if (has_flag(FLAG_LIGHT_MOVES)) {
@@ -147,7 +146,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   float k_sharp = cull ? sharp_wavenumber(ray.dpdx, ray.dpdy, u_band.x) : -1.0;
   float k_cut = cull ? cut_wavenumber(ray.dpdx, ray.dpdy, u_band.y) : 1e38;
   /* compared squared with k . k: the loop reads no |k| (one gather a wave fewer on
-   * llvmpipe, 3 % of the open sea's frame); clamped so that the squares stay finite */
+   * llvmpipe); clamped so that the squares stay finite */
   float k_sharp2 = k_sharp < 0.0 ? -1.0 : min(k_sharp, 1e19) * min(k_sharp, 1e19);
   float k_cut2 = min(k_cut, 1e19) * min(k_cut, 1e19);
   int i = 0;
@@ -205,10 +204,8 @@ float refine_weight(float coverage)
  * pays for a loop's later passes only if it or a neighbour needs them (llvmpipe's 8
  * pixels, a GPU's warp), but llvmpipe runs the body of an if, and a loop's first pass,
  * for every lane: the cells after the whole pixel's shading, in a loop of their own,
- * cost a whole pass everywhere (calm sea, 1280x720: 100 ms against 79 ms this way).
- * A do-while, not a for: a for's test at the top of the loop masks the whole body,
- * pass 0 too (the loop alone, no pixel cut, cost the calm, open and moving seas
- * 19 / 24 / 28 ms as a for, 7 / 5 / 3 ms as a do-while, at 1280x720). */
+ * would cost a whole pass everywhere.  A do-while, not a for: a for's test at the top
+ * of the loop masks the whole body, pass 0 too. */
 vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 {
   Lobe cell_lobe;
@@ -244,7 +241,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 /* The pixel's coverage, RDF variance and Fresnel factor (method.shade_points), refined
  * where lit with FLAG_REFINE, and with FLAG_ENV the environment's and the water body's
  * radiance from the whole pixel's lobe.  Without FLAG_REFINE a specialised shader runs
- * no loop (a loop alone, even at one pass, costs the calm sea about 7 ms of 64). */
+ * no loop (a loop alone, even at one pass, costs a tenth of a calm sea's frame). */
 vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
 {
   Lobe lobe;

@@ -295,8 +295,8 @@ def shade_cell(waves: Waves, rays, light: Light, t0, t1, settings: Settings, tab
 def refine_weight(coverage):
     """How far a pixel's coverage is replaced by its cells' mean: 0 up to ``REFINE_FROM``,
     1 from ``REFINE_FULL`` on, linear between (no hard switch: the image and the twins
-    stay continuous).  Below 1e-4 the cells change the error by under 0.5 % on every bench
-    scene but would run on a quarter to a half more of its 8-pixel blocks (320x180)."""
+    stay continuous).  Fainter pixels hold too little light for their cells to change the
+    error, and cutting them would run the cells on many more blocks of pixels."""
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
 
 
@@ -305,17 +305,15 @@ def refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table, fr
     """The pixels' coverage with the lit ones cut into ``settings.refine_cells`` cells along
     the footprint's long axis (``rdf.refine_axis``), each shaded as a pixel of its own
     through its centre, with the pixel's footprint squeezed (``rdf.cell_footprint``).  A
-    cell's own footprint differs from it only by the perspective across a pixel: taking
-    the pixel's moved the error against the converged references by under 1.1 % (calm
-    0.1757 -> 0.1738, the other scenes within 0.2 %, 320x180, frames 0 and 4), and the
-    GLSL twin unprojects 2 points a cell, not 6 (2.7 % of the calm sea's instructions).
+    cell's own footprint differs from it only by the perspective across a pixel, so the
+    pixel's is taken: the GLSL twin then unprojects 2 points a cell, not 6.
 
     Beyond the paper.  The aliasing band's Gaussian is exact only for many waves; a few
-    waves near the Nyquist limit (a pixel holding part of one period) are where it fails
-    (measured at 320x180: the cells take 57 % off the calm sea's error and 58 % off the
-    moving light's, 15-22 % off the open sea's and the grazing sun's).  A cell is n times
-    narrower along the axis, so those waves move back into its point-sampled band.  Only
-    pixels the whole pixel's lobe lights (``refine_weight`` > 0) are cut."""
+    waves near the Nyquist limit (a pixel holding part of one period) are where it fails.
+    A cell is n times narrower along the axis, so those waves move back into its
+    point-sampled band.  Only pixels the whole pixel's lobe lights (``refine_weight`` > 0)
+    are cut.  What the cells take off the error, per scene: docs/benchmark/report.md
+    (where the error comes from)."""
     weight = refine_weight(coverage)
     lit = np.nonzero(weight > 0.0)[0]
     if not len(lit):

@@ -41,9 +41,8 @@ SWITCHES = {
 # What the drawing device does with a branch.  Mesa's llvmpipe and the other CPU
 # rasterisers run both sides of every branch under a mask, so a per-pixel early-out
 # (Settings.early_out: the unreachable-lobe and faint-lookup tests) only adds its test
-# there: counted under callgrind at 640x360, compiling them out takes 2.7 % (open sea) to
-# 4.8 % (calm sea) off a frame's instructions, and the image moves by under 1e-5 in
-# coverage.  A GPU skips a branch that no thread of a warp takes, and keeps them.  The
+# there, and the image moves by under 1e-5 in coverage without them (docs/performance.md,
+# skips).  A GPU skips a branch that no thread of a warp takes, and keeps them.  The
 # renderer sets this from the GL renderer's name (``masks_branches``); None until then,
 # which keeps the early-outs.
 DEVICE = {"masks_branches": None}
@@ -122,8 +121,8 @@ def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
 
     The turn is one number, not (cos d, sin d): the GLSL rotates by it rationally
     (``wave_turn``), and a culled wave loop reads each float of a wave lane by lane on
-    llvmpipe (``tests/bench/ir_profile.py``: the turn's two reads were 134 M of the open
-    sea's 1,138 M instructions in the circular method).  d is reduced to [-pi, pi] in
+    llvmpipe, so every float read costs (``tests/bench/ir_profile.py`` counts it).  d is
+    reduced to [-pi, pi] in
     float64 first, and the half-angle tangent held within 1e18, whose square float32
     still holds (at |t| = 1e18, near d = pi, it gives cos d = -1 and sin d = 2e-18)."""
     n = max(len(waves), 1)

@@ -68,8 +68,8 @@ def wave_slots(wave_count: int, flags=None) -> int:
     """Entries of the waves' uniform block: the maximum for the generic shader (``flags``
     None); the count where it is compiled in; for a culled loop, which reads its count at
     run time, the next power of two from 8, so that a changing count (a slider dragged)
-    reuses one shader an octave instead of compiling one a count (250-380 ms each on
-    llvmpipe); 0 (the texture) for more waves than fit."""
+    reuses one shader an octave instead of compiling one a count (a compile takes a
+    visible moment); 0 (the texture) for more waves than fit."""
     n = max(int(wave_count), 1)
     if n > WAVE_SLOTS_MAX:
         return 0
@@ -105,9 +105,8 @@ def specialization(flags=None, wave_count=None) -> str:
 
     A culled loop keeps its count in the uniform block: with a known trip count the
     compiler unrolls it, and an unrolled loop's early exits are only masks, so every
-    pixel pays for every wave (llvmpipe, 1280x720, grazing scene: 110 ms a frame
-    unrolled against 75 ms as a loop; point sampling, which never leaves early, runs
-    12 % faster unrolled)."""
+    pixel would pay for every wave; point sampling, which never leaves early, keeps its
+    count compiled in and runs faster unrolled."""
     if flags is None:
         return GENERIC
     count = "int(u_params.size_count.z)" if culls(flags) else str(int(wave_count))
