@@ -29,7 +29,7 @@ import numpy as np
 from . import __version__, exr
 from . import scene as glint_scene
 from . import world as glint_world
-from .core.geometry import Camera, pixel_rays
+from .core.geometry import Camera, pixel_centres, plane_hit, ray_frame
 from .core.method import render as numpy_render
 from .core.table import TABLE_VERSION
 from .render.source import shader_dir
@@ -170,6 +170,18 @@ def parameter_hash(frames, backend: str, half: bool) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
+def plane_depth(cam: Camera, view) -> np.ndarray:
+    """Each pixel centre's depth along the camera's axis to the ocean's plane z = 0 (its
+    local frame; ``view`` maps it to the camera): Blender's Z pass.  Two unprojections a
+    pixel, not the six of a full ray with its footprint."""
+    px, py = pixel_centres(cam)
+    near, d = ray_frame(cam, px, py)[:2]
+    tau, _valid = plane_hit(near, d)
+    hit = near + tau[..., None] * d
+    hit = np.concatenate([hit, np.ones((*hit.shape[:-1], 1))], -1)
+    return -(hit @ np.asarray(view, np.float64).T)[..., 2]
+
+
 def render_frame(frames, backend: str) -> dict:
     """The composited passes of every ocean in a frame (bottom-first arrays)."""
     if backend == "gpu":
@@ -185,21 +197,16 @@ def render_frame(frames, backend: str) -> dict:
             out = numpy_render(frame.waves, cam, frame.light, frame.t0, frame.t1,
                                frame.settings, frame.frame_time, extent=frame.extent,
                                env=frame.env, water_color=frame.water_color)
-        rays = pixel_rays(cam)
-        hit = np.concatenate([rays.hit, np.ones((*rays.hit.shape[:-1], 1))], -1)
-        depth = -(hit @ frame.view.T)[..., 2]
-        out["Z"] = np.where(out["alpha"] > 0, depth, BACKGROUND_Z)
+        out["Z"] = np.where(out["alpha"] > 0, plane_depth(cam, frame.view), BACKGROUND_Z)
         if total is None:
             total = out
             continue
-        total["glint"] = total["glint"] + out["glint"]
-        if "env" in out:  # the water surfaces are opaque: the nearest one shows
-            nearer = (out["Z"] < total["Z"])[..., None]
-            for name in ("env", "water"):
-                total[name] = np.where(nearer, out[name], total[name])
-        total["coverage"] = np.minimum(total["coverage"] + out["coverage"], 1.0)
-        total["alpha"] = np.maximum(total["alpha"], out["alpha"])
-        total["variance"] = np.maximum(total["variance"], out["variance"])
+        # the water surfaces are opaque: in every pass the nearest ocean shows
+        nearer = out["Z"] < total["Z"]
+        for name, value in out.items():
+            if name != "Z":
+                mask = nearer[..., None] if value.ndim == 3 else nearer
+                total[name] = np.where(mask, value, total[name])
         total["Z"] = np.minimum(total["Z"], out["Z"])
     if "env" in total:
         total["combined"] = total["glint"] + total["env"] + total["water"]

@@ -144,3 +144,21 @@ def test_a_uniform_scale_and_a_rotation_draw(sea):
     ocean.rotation_euler = (0.0, 0.0, 0.7)
     assert len(bake.frame_inputs(scene, 240)) == 1
     assert not [p for p in glint_scene.problems(ocean, scene) if "scale" in p]
+
+
+def test_the_nearest_ocean_wins_in_every_pass(sea):
+    """A second ocean 2 m below the first is hidden by it: where the first covers a pixel,
+    every pass is the first's alone (its glint no longer adds the farther one's)."""
+    scene, ocean, _, _ = sea
+    alone = bake.render_frame(bake.frame_inputs(scene, 240), "gpu")
+    lower = ocean.copy()
+    lower.data = ocean.data.copy()
+    lower.location = (0.0, 0.0, -2.0)
+    scene.collection.objects.link(lower)
+    both = bake.render_frame(bake.frame_inputs(scene, 240), "gpu")
+    lower_alone = bake.render_frame([f for f in bake.frame_inputs(scene, 240)
+                                     if f.extent is not None][1:], "gpu")
+    covered = alone["alpha"] > 0
+    assert covered.mean() > 0.3 and lower_alone["glint"][covered].sum() > 0.01
+    for name in ("glint", "coverage", "variance", "Z"):
+        np.testing.assert_array_equal(both[name][covered], alone[name][covered], err_msg=name)
