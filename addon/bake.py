@@ -37,6 +37,7 @@ from .scene import GlintInputError
 
 DEFAULT_PATTERN = "//glint/glint_####.exr"
 BACKENDS = ("gpu", "numpy")
+PASSES = ("glint", "env", "water", "combined", "depth")  # groups of channels (--passes)
 BACKGROUND_Z = 1e10  # what Blender's own Z pass holds where nothing is hit
 
 
@@ -152,7 +153,7 @@ def code_digest() -> str:
     return files_digest(sorted(package.rglob("*.py")) + sorted(shader_dir().glob("*.glsl")))
 
 
-def parameter_hash(frames, backend: str, half: bool) -> str:
+def parameter_hash(frames, backend: str, half: bool, passes=None) -> str:
     """A hash of every input that affects the image, and of the code (``code_digest``)."""
     def plain(value):
         if isinstance(value, np.ndarray):  # a World map is megabytes: its digest stands in
@@ -166,7 +167,8 @@ def parameter_hash(frames, backend: str, half: bool) -> str:
             return value.item()
         return value
     payload = {"version": __version__, "code": code_digest(), "table": TABLE_VERSION,
-               "backend": backend, "half": half, "frames": [plain(f) for f in frames]}
+               "backend": backend, "half": half, "frames": [plain(f) for f in frames],
+               "passes": list(passes or PASSES)}
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 
@@ -213,18 +215,23 @@ def render_frame(frames, backend: str) -> dict:
     return total
 
 
-def exr_channels(passes: dict) -> dict:
+def exr_channels(passes: dict, wanted=None) -> dict:
     """R, G, B, A: the glint alone (composites made before the water passes keep working);
-    env.*, water.* and combined.* beside it."""
+    env.*, water.* and combined.* beside it; only the groups ``wanted`` (``PASSES``)."""
+    wanted = PASSES if wanted is None else wanted
     glint = passes["glint"]
-    channels = {"R": glint[..., 0], "G": glint[..., 1], "B": glint[..., 2],
-                "A": passes["alpha"], "glint.coverage": passes["coverage"],
-                "glint.variance": passes["variance"], "Z": passes["Z"]}
+    channels = {}
+    if "glint" in wanted:
+        channels.update({"R": glint[..., 0], "G": glint[..., 1], "B": glint[..., 2],
+                         "A": passes["alpha"], "glint.coverage": passes["coverage"],
+                         "glint.variance": passes["variance"]})
+    if "depth" in wanted:
+        channels["Z"] = passes["Z"]
     for name in ("env", "water", "combined"):
-        if name in passes:
+        if name in passes and name in wanted:
             for i, c in enumerate("RGB"):
                 channels[f"{name}.{c}"] = passes[name][..., i]
-    if "combined" in passes:
+    if "combined" in passes and "combined" in wanted:
         channels["combined.A"] = passes["alpha"]
     return channels
 
@@ -268,10 +275,44 @@ def _writable(folder: Path) -> bool:
     return os.access(folder, os.W_OK | os.X_OK)
 
 
+def parse_passes(text) -> tuple[str, ...]:
+    """A comma list of ``PASSES`` (None or '': all of them), in ``PASSES``' order."""
+    if not text:
+        return PASSES
+    names = {n.strip() for n in str(text).split(",") if n.strip()}
+    unknown = names - set(PASSES)
+    if unknown or not names:
+        raise GlintInputError(f"bad passes {text!r}: choose from {', '.join(PASSES)}")
+    return tuple(p for p in PASSES if p in names)
+
+
+def source_name(blend_path) -> str:
+    """The .blend's file name, as a header records it ('' for a file never saved)."""
+    return Path(blend_path).name if blend_path else ""
+
+
+def check_shot(path: Path, header, blend_path: str, scene, force: bool) -> None:
+    """A Glint frame of another .blend or another scene is another shot's: kept, with a
+    message naming it, unless ``force``.  The .blend is known by its file name, so that a
+    farm's workers, which see the same file at other paths, agree."""
+    if header is None or force:
+        return
+    source, shot = header.get("glint.source"), header.get("glint.scene")
+    if (source is not None and source != source_name(blend_path)) or (
+            shot is not None and shot != scene.name):
+        where = source or "an unsaved file"
+        raise GlintInputError(f"{path} is a Glint frame of another shot ({where}, scene "
+                              f"'{shot}'); choose another output or give --force to "
+                              "replace it")
+
+
 def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
                force: bool = False, half: bool = False, report=print,
-               blend_path: str | None = None, result: BakeResult | None = None):
-    """Bake frame by frame, yielding after each one (the UI operator steps this)."""
+               blend_path: str | None = None, result: BakeResult | None = None,
+               passes=PASSES):
+    """Bake frame by frame, yielding after each one (the UI operator steps this);
+    ``passes`` names the groups of channels written (``PASSES``)."""
+    passes = parse_passes(",".join(passes) if not isinstance(passes, str) else passes)
     if backend not in BACKENDS:
         raise GlintInputError(f"unknown backend {backend!r}; use one of {', '.join(BACKENDS)}")
     exr.require()  # before any work: a platform without the wheel learns it at once
@@ -287,6 +328,8 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
     paths = {f: output_path(pattern, f, blend_path) for f in frames}
     for path in paths.values():
         check_output(path)
+        check_shot(path, exr.read_header(path) if path.exists() else None, blend_path, scene,
+                   force)
     for ocean in glint_scene.visible_oceans(scene, render=True):
         name = glint_scene.fallback_light(ocean, scene, render=True)
         if name:
@@ -296,7 +339,7 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
     for i, f in enumerate(frames):
         path = paths[f]
         inputs = frame_inputs(scene, f)
-        digest = parameter_hash(inputs, backend, half)
+        digest = parameter_hash(inputs, backend, half, passes)
         header = exr.read_header(path) if path.exists() else None
         if header is not None and header.get("glint.hash") == digest and not force:
             result.skipped.append(path)
@@ -304,15 +347,16 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
             yield f
             continue
         start = time.perf_counter()
-        passes = render_frame(inputs, backend)
+        rendered_passes = render_frame(inputs, backend)
         rendered = time.perf_counter()
         attributes = {exr.MARK: __version__, "glint.frame": f, "glint.hash": digest,
                       "glint.backend": backend, "glint.t0": repr(inputs[0].t0),
                       "glint.t1": repr(inputs[0].t1), "glint.oceans": len(inputs),
                       "glint.shutter": glint_scene.shutter(
                           glint_scene.visible_oceans(scene, render=True)[0], scene)[2],
-                      "glint.scene": scene.name}
-        exr.write(path, exr_channels(passes), attributes, half)
+                      "glint.scene": scene.name, "glint.source": source_name(blend_path),
+                      "glint.passes": ",".join(passes)}
+        exr.write(path, exr_channels(rendered_passes, passes), attributes, half)
         written = time.perf_counter()
         result.written.append(path)
         spent.append(written - start)
@@ -325,10 +369,10 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
 
 def bake(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
          force: bool = False, half: bool = False, report=print,
-         blend_path: str | None = None) -> BakeResult:
+         blend_path: str | None = None, passes=PASSES) -> BakeResult:
     """Bake ``frames`` to EXRs; ``report`` gets one line per frame."""
     result = BakeResult()
     for _ in bake_steps(scene, frames, pattern, backend, force, half, report, blend_path,
-                        result):
+                        result, passes):
         pass
     return result

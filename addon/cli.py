@@ -58,6 +58,9 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
     bake.add_argument("--backend", choices=("gpu", "numpy"), default="gpu")
     bake.add_argument("--force", action="store_true", help="redo frames that are up to date")
     bake.add_argument("--half", action="store_true", help="write half floats (default float)")
+    bake.add_argument("--passes", default="",
+                      help="comma list of the channel groups to write: glint (R, G, B, A, "
+                           "glint.*), env, water, combined, depth (Z); default all")
     bake.add_argument("--scene", default=None, help="scene name (default: the file's active)")
     bake.add_argument("--antialiasing", default=None,
                       choices=("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL"),
@@ -129,13 +132,15 @@ def _bake(args, bpy) -> int:
         raise GlintInputError(f"scene {scene.name!r} cannot be made the active one here; "
                               "make it active in the .blend, or bake inside Blender with -S")
     frames = bake.parse_frames(args.frames, scene)
+    passes = bake.parse_passes(args.passes)
     for obj in scene.objects:
         if obj.glint.is_ocean and args.antialiasing:
             obj.glint.antialiasing = args.antialiasing
         if obj.glint.is_ocean and args.refine_cells:
             obj.glint.render_refine_cells = args.refine_cells
     result = bake.bake(scene, frames, args.out or bake.DEFAULT_PATTERN, args.backend,
-                       args.force, args.half, report=lambda line: print(line, flush=True))
+                       args.force, args.half, report=lambda line: print(line, flush=True),
+                       passes=passes)
     print(f"glint: {len(result.written)} written, {len(result.skipped)} up to date",
           flush=True)
     return EXIT_OK

@@ -388,3 +388,33 @@ def test_a_stale_temporary_goes_and_another_bakes_in_flight_one_stays(tmp_path):
     finally:
         sleeper.kill()
         sleeper.wait()
+
+
+def test_only_the_passes_asked_for_are_written(blend, tmp_path):
+    out = run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "p_####.exr",
+                  "--passes", "depth,glint")
+    assert out.returncode == 0, out.stderr
+    channels, header = exr.read_channels(tmp_path / "p_0001.exr")
+    assert set(channels) == {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z"}
+    assert header["glint.passes"] == "glint,depth"
+    again = run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "p_####.exr")
+    assert "up to date, skipped" not in again.stdout  # all passes asked: not the same frame
+    assert set(exr.read_channels(tmp_path / "p_0001.exr")[0]) == CHANNELS
+    bad = run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "q_####.exr",
+                  "--passes", "glint,sky")
+    assert bad.returncode == 2 and "bad passes" in bad.stderr
+
+
+def test_a_frame_of_another_shot_is_kept_unless_forced(blend, tmp_path):
+    import shutil
+    other = tmp_path / "other.blend"
+    shutil.copy(blend, other)
+    assert run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "s_####.exr").returncode == 0
+    before = (tmp_path / "s_0001.exr").read_bytes()
+    out = run_cli("bake", other, "--frames", "1", "--out", tmp_path / "s_####.exr")
+    assert out.returncode == 2 and "another shot (sea.blend, scene 'Scene')" in out.stderr
+    assert (tmp_path / "s_0001.exr").read_bytes() == before
+    forced = run_cli("bake", other, "--frames", "1", "--out", tmp_path / "s_####.exr",
+                     "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert exr.read_header(tmp_path / "s_0001.exr")["glint.source"] == "other.blend"
