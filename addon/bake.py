@@ -19,7 +19,7 @@ import json
 import os
 import re
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -115,8 +115,10 @@ def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
     return Path(folder) / (stem + ext)
 
 
-def frame_inputs(scene, frame_number: int):
-    """The renderer Frames of every visible ocean at a frame (the scene is moved there)."""
+def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None):
+    """The renderer Frames of every ocean that renders at a frame (the scene is moved
+    there); ``antialiasing`` and ``refine_cells`` override every ocean's own (None: its
+    own), without touching the oceans."""
     scene.frame_set(frame_number)
     view, projection, width, height = glint_scene.camera_matrices(scene)
     oceans = glint_scene.visible_oceans(scene, render=True)
@@ -130,9 +132,14 @@ def frame_inputs(scene, frame_number: int):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
     lights = glint_scene.interval_lights(oceans, scene, frame_number, render=True)
-    return [glint_scene.frame_for(ocean, scene, view, projection, width, height, light,
-                                 env=env, render=True)
-            for ocean, light in zip(oceans, lights, strict=True)]
+    frames = [glint_scene.frame_for(ocean, scene, view, projection, width, height, light,
+                                   env=env, render=True)
+              for ocean, light in zip(oceans, lights, strict=True)]
+    if antialiasing is None and refine_cells is None:
+        return frames
+    return [replace(f, settings=glint_scene.overridden_settings(f.settings, antialiasing,
+                                                                refine_cells))
+            for f in frames]
 
 
 def files_digest(paths) -> str:
@@ -309,7 +316,7 @@ def check_shot(path: Path, header, blend_path: str, scene, force: bool) -> None:
 def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
                force: bool = False, half: bool = False, report=print,
                blend_path: str | None = None, result: BakeResult | None = None,
-               passes=PASSES):
+               passes=PASSES, antialiasing=None, refine_cells=None):
     """Bake frame by frame, yielding after each one (the UI operator steps this);
     ``passes`` names the groups of channels written (``PASSES``)."""
     passes = parse_passes(",".join(passes) if not isinstance(passes, str) else passes)
@@ -338,7 +345,7 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
     spent = []  # seconds of each frame rendered, for the ETA
     for i, f in enumerate(frames):
         path = paths[f]
-        inputs = frame_inputs(scene, f)
+        inputs = frame_inputs(scene, f, antialiasing, refine_cells)
         digest = parameter_hash(inputs, backend, half, passes)
         header = exr.read_header(path) if path.exists() else None
         if header is not None and header.get("glint.hash") == digest and not force:
@@ -369,10 +376,11 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
 
 def bake(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
          force: bool = False, half: bool = False, report=print,
-         blend_path: str | None = None, passes=PASSES) -> BakeResult:
+         blend_path: str | None = None, passes=PASSES, antialiasing=None,
+         refine_cells=None) -> BakeResult:
     """Bake ``frames`` to EXRs; ``report`` gets one line per frame."""
     result = BakeResult()
     for _ in bake_steps(scene, frames, pattern, backend, force, half, report, blend_path,
-                        result, passes):
+                        result, passes, antialiasing, refine_cells):
         pass
     return result

@@ -133,14 +133,10 @@ def _bake(args, bpy) -> int:
                               "make it active in the .blend, or bake inside Blender with -S")
     frames = bake.parse_frames(args.frames, scene)
     passes = bake.parse_passes(args.passes)
-    for obj in scene.objects:
-        if obj.glint.is_ocean and args.antialiasing:
-            obj.glint.antialiasing = args.antialiasing
-        if obj.glint.is_ocean and args.refine_cells:
-            obj.glint.render_refine_cells = args.refine_cells
     result = bake.bake(scene, frames, args.out or bake.DEFAULT_PATTERN, args.backend,
                        args.force, args.half, report=lambda line: print(line, flush=True),
-                       passes=passes)
+                       passes=passes, antialiasing=args.antialiasing,
+                       refine_cells=args.refine_cells)
     print(f"glint: {len(result.written)} written, {len(result.skipped)} up to date",
           flush=True)
     return EXIT_OK

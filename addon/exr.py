@@ -49,18 +49,23 @@ def require():
     return OpenEXR
 
 
+FULL_FLOAT = {"Z"}  # depth stays 32-bit in a half-float file, as Blender writes it
+
+
 def write(path: Path, channels: dict, attributes: dict, half: bool = False) -> None:
-    """Write (H, W) bottom-first arrays as a top-first, ZIP-compressed scanline EXR.
+    """Write (H, W) bottom-first arrays as a top-first, ZIP-compressed scanline EXR
+    (``half``: 16-bit floats but for ``FULL_FLOAT``).
 
     The file appears under its name only when complete: it is written to a
     temporary name in the same folder and renamed, so a kill at any instant
     leaves either the old file, the new one, or a ``.tmp`` that is not an EXR.
     """
     OpenEXR = require()
-    dtype = np.float16 if half else np.float32
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     header.update({key: str(value) for key, value in attributes.items()})
-    data = {name: np.ascontiguousarray(np.asarray(arr)[::-1], dtype=dtype)
+    data = {name: np.ascontiguousarray(
+                np.asarray(arr)[::-1],
+                dtype=np.float16 if half and name not in FULL_FLOAT else np.float32)
             for name, arr in channels.items()}
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:

@@ -6,6 +6,7 @@ import bpy
 from bpy.app.handlers import persistent
 from bpy.props import EnumProperty, FloatProperty
 
+from .core.method import MODES
 from .core.spectrum import SpectrumSettings, generate_waves
 
 
@@ -155,13 +156,31 @@ class GLINT_OT_bake(bpy.types.Operator):
     bl_options = {"REGISTER"}
 
     frames: bpy.props.StringProperty(
-        name="Frames", description="A-B or A; empty: the scene's frame range", default="")
+        name="Frames", default="",
+        description="A-B, A, A-B:STEP or a comma list of them; empty: the scene's frame "
+                    "range and step")
     filepath: bpy.props.StringProperty(
         name="Output", description="'#' is the padded frame, '//' the .blend's folder",
         default="//glint/glint_####.exr", subtype="FILE_PATH")
     backend: EnumProperty(name="Backend", items=[
         ("gpu", "GPU", "The GLSL, offscreen"), ("numpy", "numpy", "The numpy core")])
     force: bpy.props.BoolProperty(name="Force", description="Redo frames that are up to date")
+    half: bpy.props.BoolProperty(name="Half Float", description="Write half floats")
+    passes: EnumProperty(
+        name="Passes", options={"ENUM_FLAG"}, description="The channel groups written",
+        items=[("glint", "Glint", "R, G, B, A and glint.*"), ("env", "Environment", "env.*"),
+               ("water", "Water", "water.*"), ("combined", "Combined", "combined.*"),
+               ("depth", "Depth", "Z")],
+        default={"glint", "env", "water", "combined", "depth"})
+    antialiasing: EnumProperty(
+        name="Antialiasing", description="Override every ocean's mode (for comparisons)",
+        items=[("OCEAN", "Each Ocean's", "Every ocean's own mode"),
+               *[(m, m.replace("_", " ").title(), "") for m in MODES]], default="OCEAN")
+    refine_cells: bpy.props.IntProperty(
+        name="Cells", min=0, max=16, default=0,
+        description="Override every ocean's render cells per lit pixel (0: each ocean's own)")
+    scene: bpy.props.StringProperty(
+        name="Scene", description="The scene to bake, made the active one; empty: this one")
 
     _timer = None
     _steps = None
@@ -170,10 +189,19 @@ class GLINT_OT_bake(bpy.types.Operator):
 
     def _start(self, context):
         from . import bake
-        frames = bake.parse_frames(self.frames, context.scene)
+        from .scene import GlintInputError
+        scene = bpy.data.scenes.get(self.scene) if self.scene else context.scene
+        if scene is None:
+            raise GlintInputError(f"no scene named {self.scene!r}")
+        if scene != context.scene and context.window is not None:
+            context.window.scene = scene  # made active, so that it is evaluated
+        frames = bake.parse_frames(self.frames, scene)
         self._total = len(frames)
-        self._steps = bake.bake_steps(context.scene, frames, self.filepath, self.backend,
-                                      self.force, report=lambda line: self.report({"INFO"}, line))
+        self._steps = bake.bake_steps(
+            scene, frames, self.filepath, self.backend, self.force, self.half,
+            report=lambda line: self.report({"INFO"}, line), passes=sorted(self.passes),
+            antialiasing=None if self.antialiasing == "OCEAN" else self.antialiasing,
+            refine_cells=self.refine_cells or None)
 
     def execute(self, context):  # scripts and background: all frames now
         from .scene import GlintInputError

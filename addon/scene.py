@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 
 from .core.geometry import Light, point_light_radiance, sun_radiance
-from .core.method import Settings
+from .core.method import MODES, Settings
 from .core.waves import Waves
 from .render.frame import Frame
 
@@ -276,6 +276,19 @@ def ocean_settings(obj, render=False) -> Settings:
     """The method's settings of an ocean: a bake's (``render``) or a 3D view's cells."""
     mode = obj.glint.antialiasing
     cells = obj.glint.render_refine_cells if render else obj.glint.refine_cells
+    return Settings(mode=mode, refine=cells if mode == "FULL_ELLIPTICAL" else None)
+
+
+def overridden_settings(settings: Settings, antialiasing=None, refine_cells=None) -> Settings:
+    """An ocean's settings with a bake's overrides (None: the ocean's own): the mode, and
+    the cells per lit pixel, which only FULL_ELLIPTICAL cuts."""
+    mode = antialiasing or settings.mode
+    if mode not in MODES:
+        raise GlintInputError(f"unknown antialiasing mode {mode!r}; use one of "
+                              f"{', '.join(MODES)}")
+    cells = settings.refine_cells if refine_cells is None else int(refine_cells)
+    if not 1 <= cells <= 16:
+        raise GlintInputError(f"cells per lit pixel must be 1 to 16, not {cells}")
     return Settings(mode=mode, refine=cells if mode == "FULL_ELLIPTICAL" else None)
 
 

@@ -162,3 +162,24 @@ def test_the_nearest_ocean_wins_in_every_pass(sea):
     assert covered.mean() > 0.3 and lower_alone["glint"][covered].sum() > 0.01
     for name in ("glint", "coverage", "variance", "Z"):
         np.testing.assert_array_equal(both[name][covered], alone[name][covered], err_msg=name)
+
+
+def test_the_operator_offers_the_command_lines_options(sea, tmp_path):
+    """bpy.ops.glint.bake takes half floats, the passes, the antialiasing and cell
+    overrides (the oceans keep their own) and the scene, as the command line does."""
+    from addon import exr
+    scene, ocean, _, _ = sea
+    ocean.glint.antialiasing = "FULL_ELLIPTICAL"
+    pattern = str(tmp_path / "op_####.exr")
+    result = bpy.ops.glint.bake(frames="240", filepath=pattern, half=True,
+                                passes={"glint", "depth"}, antialiasing="OFF", refine_cells=2,
+                                scene=scene.name)
+    assert result == {"FINISHED"}
+    channels, header = exr.read_channels(tmp_path / "op_0240.exr")
+    assert set(channels) == {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z"}
+    assert header["glint.passes"] == "glint,depth"
+    assert ocean.glint.antialiasing == "FULL_ELLIPTICAL"  # an override, not an edit
+    frames = bake.frame_inputs(scene, 240, "OFF", 2)
+    assert frames[0].settings.mode == "OFF"
+    assert bake.frame_inputs(scene, 240, None, 2)[0].settings.refine_cells == 2
+    assert channels["R"].dtype == np.float16 and channels["Z"].dtype == np.float32

@@ -131,6 +131,8 @@ def test_half_floats_on_request(blend, tmp_path):
                    ).returncode == 0
     channels, _ = exr.read_channels(tmp_path / "h_0001.exr")
     assert channels["R"].dtype == np.float16
+    # depth stays 32-bit, as Blender writes it: the background's 1e10 is no half's inf
+    assert channels["Z"].dtype == np.float32 and np.isfinite(channels["Z"]).all()
 
 
 @pytest.fixture(scope="module")
