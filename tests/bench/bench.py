@@ -475,6 +475,9 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
     jobs = [references.Job(name, f, size, *cfg["ref"].get(name, REF_DEFAULT))
             for size in (cfg["error"], cfg["half"])
             for name in cfg["scenes"] for f in range(cfg["frames"])]
+    digest = references.reference_digest()
+    summary["references_cached"] = sum(references.cache_path(j, digest).is_file() for j in jobs)
+    summary["references"] = len(jobs)
     stage = time.perf_counter()
     computed = dict(zip([(j.scene, j.frame, j.size) for j in jobs],
                         references.compute(jobs, cfg["workers"]), strict=True))
@@ -814,7 +817,11 @@ def report(summary) -> str:
                       f"{st.get('far') or 'default'} "
                       f"({summary['scenes'][scene]['reference_seconds']:.0f} s)"
                       for scene, st in strata.items())
-                  + f"; {summary.get('reference_wall_seconds', 0):.0f} s wall in all."]
+                  + f"; {summary.get('reference_wall_seconds', 0):.0f} s wall in this run"
+                  + (f", {summary['references_cached']} of the {summary['references']} "
+                     "frames' references (the half size's included) from the cache, "
+                     "computed by the same code" if summary.get("references_cached") else "")
+                  + " (seconds per scene: of one core, when computed)."]
     runs = sorted({e["overhead"]["point_ms"]["runs"] for e in summary["scenes"].values()
                    if "overhead" in e})
     if runs:
