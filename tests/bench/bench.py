@@ -31,7 +31,7 @@ import time
 from dataclasses import replace as copy
 from pathlib import Path
 
-import bpy  # noqa: F401  (the wheel provides gpu once bpy is imported)
+import bpy  # the wheel provides gpu once bpy is imported
 import gpu
 import numpy as np
 
@@ -62,6 +62,7 @@ CONFIGS = {
                   halton=(1, 2, 4, 8, 16, 32, 64), timing=(320, 180),
                   ref=dict.fromkeys(SCENES, (48, 24, 6)),
                   runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
+                  bake_frames=2,
                   cost_counts=(8, 32), workers=1),
     # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
     # scene, split as tests/bench/references.py explains: measured noise 0.5, 1.8, 1.3
@@ -71,7 +72,7 @@ CONFIGS = {
     # frame 0.  The errors are also given with the noise removed.
     "full": dict(error=(320, 180), half=(160, 90), frames=8, ss=(1, 2, 4, 8),
                  halton=HALTON_COUNTS, timing=(1280, 720), runs=5,
-                 scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15,
+                 scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15, bake_frames=6,
                  cost_counts=(8, 16, 32, 64), workers=2,
                  ref={"calm": (64, 32, 6), "glitter": (312, 156, 26),
                       "moving_light": (116, 58, 10), "grazing": (250, 125, 21)}),
@@ -456,6 +457,51 @@ def table_cache_entry(shape) -> dict:
             "ms_compute": 1000.0 * (time.perf_counter() - start)}
 
 
+def bake_throughput_entry(size=(1280, 720), waves=32, frames=4) -> dict:
+    """Bake frames a second: a scene of ``waves`` waves under a Sky Texture World, every
+    pass, float, the GPU backend, start-up (the table, the World's capture) excluded by a
+    first frame that is not timed; each frame's seconds split into the scene's inputs
+    (moving the scene, the lights at the shutter's ends), the render and the EXR write."""
+    import tempfile
+
+    import addon
+    from addon import bake, exr
+    from addon.props import GlintOcean
+    from tests.addon.conftest import make_ocean_scene
+    if not GlintOcean.is_registered:
+        addon.register()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    ocean, _sun, _cam = make_ocean_scene(scene, resolution=size)
+    ocean.glint.spectrum.count = waves
+    bpy.ops.glint.generate_waves()
+    world = bpy.data.worlds.new("Sky")
+    if world.node_tree is None:
+        world.use_nodes = True
+    sky = world.node_tree.nodes.new("ShaderNodeTexSky")
+    world.node_tree.links.new(sky.outputs["Color"],
+                              world.node_tree.nodes["Background"].inputs["Color"])
+    scene.world = world
+    seconds = {"inputs": [], "render": [], "write": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, f in enumerate(range(1, frames + 2)):
+            t0 = time.perf_counter()
+            inputs = bake.frame_inputs(scene, f)
+            t1 = time.perf_counter()
+            passes = bake.render_frame(inputs, "gpu")
+            t2 = time.perf_counter()
+            exr.write(Path(tmp) / f"t_{f:04d}.exr", bake.exr_channels(passes),
+                      {exr.MARK: "bench"})
+            t3 = time.perf_counter()
+            if i:  # the first frame holds the start-up
+                for key, value in zip(seconds, (t1 - t0, t2 - t1, t3 - t2), strict=True):
+                    seconds[key].append(value)
+        mb = sum(p.stat().st_size for p in Path(tmp).glob("*.exr")) / frames / 1e6
+    per_frame = {k: float(np.median(v)) for k, v in seconds.items()}
+    return {"size": list(size), "waves": waves, "frames": frames, "seconds": per_frame,
+            "frames_per_second": 1.0 / sum(per_frame.values()), "megabytes_per_frame": mb}
+
+
 def run(config_name: str, out_dir=RESULTS) -> dict:
     cfg = CONFIGS[config_name]
     device = ensure_gpu()
@@ -552,6 +598,8 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
     stage = time.perf_counter()
     summary["cost_model"] = cost_model_entry(cfg["timing"], cfg["runs"], cfg["cost_counts"])
     print(f"cost model {time.perf_counter() - stage:.0f} s", flush=True)
+    summary["bake_throughput"] = bake_throughput_entry(cfg["timing"], frames=cfg["bake_frames"])
+    print(f"bake: {summary['bake_throughput']['frames_per_second']:.2f} frames/s", flush=True)
     summary["memory"] = {"table_bytes": renderer.RESOURCES.table_bytes,
                          "env_map_bytes": renderer.RESOURCES.env_bytes,
                          "framebuffer_bytes_at_timing_size": 2 * 16 * cfg["timing"][0]
@@ -864,6 +912,16 @@ def report(summary) -> str:
             f"{name} {f:.1f}x and {w:.1f}x" for name, (f, w) in ratios.items())
             + ". With many waves the overhead tends to the second ratio, with few to the "
             "first."]
+    bt = summary.get("bake_throughput")
+    if bt:
+        s = bt["seconds"]
+        lines += ["", f"Bake throughput ({bt['size'][0]}x{bt['size'][1]}, {bt['waves']} waves, "
+                  "a Sky Texture World, every pass, float, the gpu backend, the median of "
+                  f"{bt['frames']} frames after a first that holds the start-up): "
+                  f"{bt['frames_per_second']:.2f} frames a second; a frame's "
+                  f"{sum(s.values()):.2f} s are {s['inputs']:.2f} s of the scene's inputs, "
+                  f"{s['render']:.2f} s of render and read-back and {s['write']:.2f} s of "
+                  f"writing {bt['megabytes_per_frame']:.1f} MB of ZIP-compressed EXR."]
     if summary.get("viewport_timing"):
         lines += viewport_timing_lines(summary["viewport_timing"])
     profile = summary.get("instruction_profile")
