@@ -1,4 +1,5 @@
-/* Twin of addon/core/arc.py: the non-aliasing band's exact arc integral. */
+/* Twin of addon/core/arc.py: the non-aliasing band's exact arc integral.  Needs:
+ * ZERO_ARC (from Python). */
 
 vec3 perpendicular(vec3 v)
 {

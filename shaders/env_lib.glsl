@@ -7,7 +7,8 @@
  * sampler's own filter, wrapping in u and clamped to the level's row centres in v,
  * the arithmetic of the core's hand-made one (float weights on llvmpipe; a GPU's
  * 8-bit weights move a lookup by at most 1/512 of a texel step).
- * u_env_info = (levels, sigma0, yaw, 0). */
+ * u_env_info = (levels, sigma0, yaw, 0).  Needs: u_env, u_env_info, u_water, u_sky,
+ * u_radiance, MAX_TAPS (from Python), optics_lib and arc_lib. */
 
 
 vec2 env_uv(vec3 direction, float yaw)

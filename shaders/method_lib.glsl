@@ -1,4 +1,6 @@
-/* Twin of addon/core/method.py (and light_cone from geometry.py): one pixel. */
+/* Twin of addon/core/method.py (and light_cone from geometry.py): one pixel.  Needs:
+ * every library before it (source.LIBS) and the uniform block's u_times, u_light_a,
+ * u_light_b, u_band, u_radiance, u_grid. */
 
 /* The FLAG_* bits, REFINE_FROM, REFINE_FULL, COVARIANCE_EPS, FAINT and SUPPORT_K come
  * from Python (render.source.constants), where the numpy twin reads them. */

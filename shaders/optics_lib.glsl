@@ -1,4 +1,5 @@
-/* Twin of addon/core/optics.py: Schlick's Fresnel of water (WATER_F0 from Python). */
+/* Twin of addon/core/optics.py: Schlick's Fresnel of water.  Needs: WATER_F0 (from
+ * Python). */
 
 float fresnel_schlick(float cos_theta)
 {

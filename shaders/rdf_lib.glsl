@@ -1,6 +1,7 @@
 /* Twin of addon/core/rdf.py: band split, slope covariances, the affine map
  * into reflection space and the elliptical reduction.  Symmetric 2x2 matrices
- * are mat2; GLSL's built-in smoothstep is the core's smoothstep. */
+ * are mat2; GLSL's built-in smoothstep is the core's smoothstep.  Needs: ROUND (from
+ * Python), the wave suffix of waves_lib. */
 
 float screen_frequency(vec2 k, vec3 dpdx, vec3 dpdy)
 {

@@ -2,7 +2,9 @@
  * benchmark's baseline.  The pass's 3-D Halton point (x, y, shutter fraction) comes in
  * u_sample.xyz; each pixel turns it by its own toroidal shift, so that every sample of
  * every pixel has its own position and its own time.  u_sample.w is the shutter's
- * length in seconds: the waves' phases are folded at its end (pack_waves, t_b = 0). */
+ * length in seconds: the waves' phases are folded at its end (pack_waves, t_b = 0).
+ * Needs: HASH_SCALE (from Python), geometry_lib, waves_lib, optics_lib, env_lib and
+ * method_lib's light_cone. */
 
 uvec3 pcg3d(uvec3 v)
 {

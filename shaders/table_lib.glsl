@@ -6,7 +6,7 @@
  * the twins agree to rounding.  GPUs round the weights to 8 bits: emulated in
  * numpy, that moves a pixel's coverage by at most 1.3e-4 on the benchmark's
  * scenes (tests/core/test_table.py).  The one filtered fetch replaces eight
- * texelFetch and their weights. */
+ * texelFetch and their weights.  Needs: u_table, SUPPORT_K (from Python). */
 
 
 float table_lookup(float x_h, float x_u, float s)

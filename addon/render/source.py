@@ -14,8 +14,9 @@ from pathlib import Path
 
 from ..core import arc, display, environment, method, optics, rdf, supersample, table
 
-LIBS = ("waves_lib.glsl", "optics_lib.glsl", "rdf_lib.glsl", "arc_lib.glsl", "table_lib.glsl",
-        "env_lib.glsl", "method_lib.glsl", "supersample_lib.glsl")
+LIBS = ("waves_lib.glsl", "geometry_lib.glsl", "optics_lib.glsl", "rdf_lib.glsl",
+        "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl", "method_lib.glsl",
+        "supersample_lib.glsl")
 VIEWPORT_LIBS = ("display_lib.glsl",)  # the viewport variant's own
 # The per-draw parameters travel in one std140 uniform block (304 bytes, past
 # the 128 bytes of push constants every backend guarantees).  The macros keep
