@@ -1,11 +1,8 @@
+"""Fixtures every test folder shares (helpers: tests/support/)."""
+
 import os
-import sys
-from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -24,3 +21,38 @@ def fresh_table_cache_under_ci(tmp_path_factory):
         os.environ.pop("GLINT_CACHE_DIR", None)
     else:
         os.environ["GLINT_CACHE_DIR"] = previous
+
+
+@pytest.fixture(scope="session")
+def gpu_ready():
+    """The gpu module, brought up by the add-on's own helper (llvmpipe here)."""
+    from addon.render.context import ensure_gpu
+    return ensure_gpu()
+
+
+@pytest.fixture
+def registered():
+    """The add-on freshly registered for one test, and the previous state restored."""
+    import addon
+    from addon.props import GlintOcean
+    was = GlintOcean.is_registered
+    if was:
+        addon.unregister()
+    addon.register()
+    yield addon
+    addon.unregister()
+    if was:
+        addon.register()
+
+
+@pytest.fixture
+def empty_file(registered):
+    import bpy  # pinned (requirements.txt): its absence fails, it never skips
+    bpy.ops.wm.read_homefile(use_empty=True)
+    yield bpy.context.scene
+
+
+@pytest.fixture(scope="session")
+def blend(tmp_path_factory):
+    from tests.support.blender import build_blend
+    return build_blend(tmp_path_factory.mktemp("blend") / "sea.blend")

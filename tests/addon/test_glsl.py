@@ -28,7 +28,7 @@ from addon.core.scenes import SCENES
 from addon.render import renderer
 from addon.render.frame import device_settings
 from addon.render.source import shader_dir
-from tests.addon.conftest import make_ocean_scene
+from tests.support.blender import make_ocean_scene, sky_world
 
 SIZE = (96, 54)
 POINT_MODES = {"OFF", "TEMPORAL"}
@@ -265,16 +265,6 @@ def test_blender_scene_through_both_twins(gpu_ready, empty_file):
     assert cpu_out["coverage"].sum() > 0.5  # the camera sees the glitter path
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
     np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])
-
-
-def sky_world(color=(0.3, 0.45, 0.7), strength=1.0):
-    world = bpy.data.worlds.new("Sky")
-    if world.node_tree is None:  # Blender 4.x; 5.x gives every new World its nodes
-        world.use_nodes = True
-    bg = world.node_tree.nodes["Background"]
-    bg.inputs["Color"].default_value = (*color, 1.0)
-    bg.inputs["Strength"].default_value = strength
-    return world
 
 
 @pytest.mark.parametrize("srgb", [False, True])

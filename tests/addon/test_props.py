@@ -8,7 +8,7 @@ import pytest
 
 from addon import scene as glint_scene
 from addon.core.spectrum import SpectrumSettings, generate_waves
-from tests.addon.conftest import make_ocean_scene
+from tests.support.blender import make_ocean_scene
 
 
 def test_add_ocean_at_the_cursor(empty_file):

@@ -9,7 +9,7 @@ import bpy
 import pytest
 
 from addon import ui
-from tests.addon.conftest import make_ocean_scene
+from tests.support.blender import make_ocean_scene
 
 
 class Layout:

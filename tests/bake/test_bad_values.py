@@ -9,8 +9,7 @@ import pytest
 
 from addon import bake
 from addon import scene as glint_scene
-from tests.addon.conftest import make_ocean_scene
-from tests.bake.conftest import run_cli
+from tests.support.blender import make_ocean_scene, run_cli
 
 NAN = math.nan
 

@@ -9,8 +9,8 @@ import pytest
 from addon import bake
 from addon import scene as glint_scene
 from addon.core.geometry import sun_radiance
-from tests.addon.conftest import make_ocean_scene
 from tests.bake.cycles_ref import render_cycles
+from tests.support.blender import make_ocean_scene
 
 
 @pytest.fixture

@@ -13,11 +13,7 @@ import pytest
 from addon import __version__, cli, exr
 from addon.bake import output_path, parse_frames
 from addon.scene import GlintInputError
-from tests.bake.conftest import ROOT, build_blend, run_cli
-
-CHANNELS = {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z",
-            "env.R", "env.G", "env.B", "water.R", "water.G", "water.B",
-            "combined.R", "combined.G", "combined.B", "combined.A"}
+from tests.support.blender import CHANNELS, ROOT, build_blend, run_cli
 
 
 def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):

@@ -29,8 +29,8 @@ from addon import bake
 from addon.core import Camera
 from addon.core.geometry import point_light_radiance, sun_radiance
 from addon.core.reference import reference, relative_l2
-from tests.addon.conftest import make_ocean_scene
 from tests.bake.cycles_ref import render_cycles
+from tests.support.blender import make_ocean_scene
 
 
 @pytest.fixture

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from addon import exr, farm
-from tests.bake.conftest import ROOT, build_blend, run_cli
-from tests.bake.test_cli import CHANNELS
+from tests.support.blender import CHANNELS, ROOT, build_blend, run_cli
 
 OPENJD = [sys.executable, "-c", "import sys; from openjd.cli import main; sys.exit(main())"]
 

@@ -5,7 +5,7 @@ import subprocess
 import sys
 import textwrap
 
-from tests.bake.conftest import ROOT
+from tests.support.blender import ROOT
 
 SCRIPT = textwrap.dedent("""
     import sys
@@ -14,7 +14,7 @@ SCRIPT = textwrap.dedent("""
     import numpy as np
     import addon
     from addon import cli, draw, exr, view_transform
-    from tests.addon.conftest import make_ocean_scene
+    from tests.support.blender import make_ocean_scene
     from tests.bake.test_world import sky_texture_world
     assert not exr.available()
     addon.register()

@@ -23,8 +23,8 @@ from addon.core import environment
 from addon.core.reference import relative_l2
 from addon.render import renderer
 from addon.scene import GlintInputError
-from tests.addon.conftest import make_ocean_scene
 from tests.bake.cycles_ref import render_cycles
+from tests.support.blender import make_ocean_scene
 
 
 def sky_texture_world():

@@ -810,7 +810,8 @@ def headline_table(summary) -> str:
     return "\n".join(lines) + "\n"
 
 
-def report(summary) -> str:
+def _main_table(summary) -> list[str]:
+    """The first table: each scene's errors, equal-error samples and speedup."""
     h = summary["headline"]
     lines = [f"# Glint benchmark ({summary['config']})", "",
              f"Device: {summary['device']}. Errors at {summary['error_size'][0]}x"
@@ -838,6 +839,12 @@ def report(summary) -> str:
                      f"{h['overhead_vs_point'][scene]:.2f}{quartiles} | "
                      f"{h['flicker_ratio'][scene]:.2f} / "
                      f"{h['flicker_ratio_halton'][scene]:.2f} |")
+    return lines
+
+
+def _baseline_text(summary) -> list[str]:
+    """How the baseline and the speedup are measured."""
+    lines = []
     largest = max(int(k.split("_")[1]) for k in next(iter(summary["scenes"].values()))[
         "methods"] if k.startswith("halton_"))
     lines += ["", "The baseline is the strongest plain supersampler (`addon/core/supersample.py`):"
@@ -855,6 +862,12 @@ def report(summary) -> str:
               "taken out; 1 is right, below 1 smoother than the truth, above 1 more "
               f"flicker. Halton at {largest} samples is the control: a ratio below 1 there "
               "too would be the reference's, not the method's."]
+    return lines
+
+
+def _reference_text(summary) -> list[str]:
+    """The references: their strata and time."""
+    lines = []
     strata = {scene: e["reference_strata"] for scene, e in summary["scenes"].items()
               if "reference_strata" in e}
     if strata:
@@ -870,12 +883,25 @@ def report(summary) -> str:
                      "frames' references (the half size's included) from the cache, "
                      "computed by the same code" if summary.get("references_cached") else "")
                   + " (seconds per scene: of one core, when computed)."]
+    return lines
+
+
+def _overhead_text(summary) -> list[str]:
+    """How the overhead is paired."""
+    lines = []
     runs = sorted({e["overhead"]["point_ms"]["runs"] for e in summary["scenes"].values()
                    if "overhead" in e})
     if runs:
         lines += ["", "Overhead: the median of the per-run ratios of Glint's draw to point "
                   "sampling's, point and the Glint variants drawn one after another in each "
                   f"of {'/'.join(map(str, runs))} runs (quartiles in brackets)."]
+    return lines
+
+
+def _cells_text(summary) -> list[str]:
+    """The method without its cells and with twice as many."""
+    h = summary["headline"]
+    lines = []
     uncut = h.get("uncut", {}).get("overhead_vs_point", {})
     fine = h.get("fine", {}).get("overhead_vs_point", {})
     if uncut:
@@ -893,6 +919,12 @@ def report(summary) -> str:
                   + ", ".join(f"{fine[s]:.2f}" for s in fine) + " times point sampling "
                   "for an error of " + ", ".join(f"{h['fine']['rel_l2'][s]:.3f}" for s in fine)
                   + versus + "."]
+    return lines
+
+
+def _cost_table(summary) -> list[str]:
+    """The cost model's table."""
+    lines = []
     cost = summary.get("cost_model")
     if cost:
         counts = cost["counts"]
@@ -912,6 +944,12 @@ def report(summary) -> str:
             f"{name} {f:.1f}x and {w:.1f}x" for name, (f, w) in ratios.items())
             + ". With many waves the overhead tends to the second ratio, with few to the "
             "first."]
+    return lines
+
+
+def _bake_text(summary) -> list[str]:
+    """Bake throughput."""
+    lines = []
     bt = summary.get("bake_throughput")
     if bt:
         s = bt["seconds"]
@@ -922,8 +960,20 @@ def report(summary) -> str:
                   f"{sum(s.values()):.2f} s are {s['inputs']:.2f} s of the scene's inputs, "
                   f"{s['render']:.2f} s of render and read-back and {s['write']:.2f} s of "
                   f"writing {bt['megabytes_per_frame']:.1f} MB of ZIP-compressed EXR."]
+    return lines
+
+
+def _viewport_text(summary) -> list[str]:
+    """Redraws in a real window."""
+    lines = []
     if summary.get("viewport_timing"):
         lines += viewport_timing_lines(summary["viewport_timing"])
+    return lines
+
+
+def _profile_table(summary) -> list[str]:
+    """The instruction profile."""
+    lines = []
     profile = summary.get("instruction_profile")
     if profile:
         lines += ["", "Where Glint's extra work goes, counted (`make bench-profile`, "
@@ -932,6 +982,12 @@ def report(summary) -> str:
                   "on llvmpipe, repeating to a millionth; each piece's share of Glint's "
                   "instructions over point sampling's, from the method without it:", "",
                   *ir_profile.table(profile)]
+    return lines
+
+
+def _error_sources_table(summary) -> list[str]:
+    """Where the error comes from."""
+    lines = []
     sources = {s: e["error_sources"] for s, e in summary["scenes"].items()
                if "error_sources" in e}
     if sources:
@@ -951,7 +1007,12 @@ def report(summary) -> str:
                   "within a frame (one great-circle arc per shutter) the difference of the "
                   "last two errors; what is left is the Gaussian within the cells, against "
                   "the reference's own noise (first table)."]
-    lines += ["", f"Environment pass (an analytic sky; reference: the Halton supersampler at "
+    return lines
+
+
+def _environment_table(summary) -> list[str]:
+    """The environment pass."""
+    lines = ["", f"Environment pass (an analytic sky; reference: the Halton supersampler at "
               f"{ENV_REFERENCE} samples; times paired at the error size):", "",
               "| scene | point | paper (circular lobe) | Glint (full elliptical) | Halton "
               "samples at Glint's error | equal-error speedup | env cost (ms) | Glint ms "
@@ -967,6 +1028,12 @@ def report(summary) -> str:
                      f"{speedup_text(eq) if 'speedup' in eq else '-'} | "
                      f"{e['env_cost_ms']:.1f} | {g['ms_per_frame']:.1f} / "
                      f"{e['glint_ms_without_env']:.1f} |")
+    return lines
+
+
+def _skips_table(summary) -> list[str]:
+    """The skips."""
+    lines = []
     skips = summary.get("skips")
     if skips:
         lines += ["", f"Skips on the {skips['scene']} scene (each switched off alone, `all`: "
@@ -1008,12 +1075,27 @@ def report(summary) -> str:
                   f"draw against {u['ms_without']:.2f} ms without. Table: the cached default "
                   f"loads in {t['ms_load_cached_default']:.1f} ms; computing a {shape} one "
                   f"takes {t['ms_compute']:.0f} ms."]
-    lines += ["", "![error against time](error_vs_time.png)", "",
+    return lines
+
+
+def _figures(summary) -> list[str]:
+    """The plot and the strips."""
+    lines = ["", "![error against time](error_vs_time.png)", "",
               "Per method and scene: see summary.json (relative L2 of coverage and beauty, "
               "HDR-FLIP of the first frame, flicker ratio, ms per frame, passes).", ""]
     for scene in summary["scenes"]:
         lines.append(f"![{scene}: reference, point, largest supersampling, Glint]"
                      f"(strip_{scene}.png)")
+    return lines
+
+
+def report(summary) -> str:
+    """The benchmark's report (report.md), one section a function."""
+    lines = []
+    for section in (_main_table, _baseline_text, _reference_text, _overhead_text, _cells_text,
+                    _cost_table, _bake_text, _viewport_text, _profile_table,
+                    _error_sources_table, _environment_table, _skips_table, _figures):
+        lines += section(summary)
     return "\n".join(lines) + "\n"
 
 

@@ -8,9 +8,9 @@ import sys
 import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
 import pytest
 
-from tests.bake.conftest import ROOT
 from tests.bench import bench
 from tests.bench.methods import code_digest
+from tests.support.blender import ROOT
 
 
 def test_bench_quick_writes_summary_report_and_plots(tmp_path):

@@ -14,11 +14,10 @@ import numpy as np
 
 from addon.core import Settings, render
 from addon.render import renderer
-from tests.addon.conftest import gpu_ready  # noqa: F401
 from tests.stress.grid import cases
 
 
-def test_glsl_grid(gpu_ready):  # noqa: F811
+def test_glsl_grid(gpu_ready):
     diffs = []
     for i, case in enumerate(cases()):
         if i % 11:

@@ -1,0 +1,81 @@
+"""Helpers the test folders share: scenes built with the add-on, small .blend files, and
+the real command line.  Fixtures are in tests/conftest.py."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import bpy  # pinned (requirements.txt): its absence fails, it never skips
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+# every channel of a bake's EXR (addon.bake.exr_channels)
+CHANNELS = {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z",
+            "env.R", "env.G", "env.B", "water.R", "water.G", "water.B",
+            "combined.R", "combined.G", "combined.B", "combined.A"}
+
+
+def make_ocean_scene(scene, size=400.0, sun_elevation=6.0, resolution=(96, 54)):
+    """An ocean at the origin, a low sun and a camera looking along +X, as the core's glitter."""
+    bpy.ops.glint.add_ocean(size=size)
+    ocean = bpy.context.active_object
+    sun_data = bpy.data.lights.new("Sun", "SUN")
+    sun_data.angle = np.radians(1.2)
+    sun_data.energy = 3.0
+    sun = bpy.data.objects.new("Sun", sun_data)
+    e = np.radians(sun_elevation)
+    # a sun shines along its local -Z: point +Z at (cos e, 0, sin e)
+    sun.rotation_euler = (0.0, float(np.pi / 2 - e), 0.0)
+    scene.collection.objects.link(sun)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    cam.location = (0.0, 0.0, 8.0)
+    cam.rotation_euler = (float(np.radians(84.3)), 0.0, float(-np.pi / 2))
+    scene.collection.objects.link(cam)
+    scene.camera = cam
+    scene.render.resolution_x, scene.render.resolution_y = resolution
+    scene.render.resolution_percentage = 100
+    scene.frame_set(240)
+    return ocean, sun, cam
+
+
+def sky_world(color=(0.3, 0.45, 0.7), strength=1.0):
+    world = bpy.data.worlds.new("Sky")
+    if world.node_tree is None:  # Blender 4.x; 5.x gives every new World its nodes
+        world.use_nodes = True
+    bg = world.node_tree.nodes["Background"]
+    bg.inputs["Color"].default_value = (*color, 1.0)
+    bg.inputs["Strength"].default_value = strength
+    return world
+
+
+def run_cli(*args, timeout=300, **kwargs):
+    """``python -m addon ...`` from the repository, as a user runs it."""
+    return subprocess.run([sys.executable, "-m", "addon", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=timeout, check=False,
+                          env=dict(os.environ), **kwargs)
+
+
+def build_blend(path, *, camera=True, ocean=True, light=True, waves=True, size=(64, 36)):
+    """A small glitter scene with the named parts left out, saved to ``path``."""
+    import addon
+    from addon.props import GlintOcean
+    if not GlintOcean.is_registered:
+        addon.register()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    ocean_obj, sun, cam = make_ocean_scene(scene, resolution=size)
+    ocean_obj.glint.spectrum.count = 12
+    bpy.ops.glint.generate_waves()
+    scene.world = sky_world()
+    scene.frame_start, scene.frame_end = 1, 4
+    if not waves:
+        ocean_obj.glint.waves.clear()
+    if not camera:
+        bpy.data.objects.remove(cam)
+    if not light:
+        bpy.data.objects.remove(sun)
+    if not ocean:
+        bpy.data.objects.remove(ocean_obj)
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    return Path(path)
