@@ -217,8 +217,23 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     return coverage, variance, skipped.astype(np.int8)
 
 
-def shade_cell(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
-               frame_time=None, origin=(0.0, 0.0)):
+@dataclass(frozen=True)
+class Shot:
+    """What every pixel of a frame shares: the sea (in the loop's order), the light over
+    the shutter interval [t0, t1], the method's settings and its table, the time point
+    sampling uses (None: t1) and the local origin the phases are folded at."""
+
+    waves: Waves
+    light: Light
+    t0: float
+    t1: float
+    settings: Settings
+    table: object
+    frame_time: float | None = None
+    origin: tuple = (0.0, 0.0)
+
+
+def shade_cell(shot: Shot, rays):
     """Coverage, RDF variance and Fresnel factor for flattened rays (P, 3) that each stand
     for a pixel or a cell of one (their footprints dpdx, dpdy), what the early-out skipped
     (``skipped``: ``SKIPPED_*``) and, under ``"lobe"``, what the environment pass reuses.
@@ -227,10 +242,12 @@ def shade_cell(waves: Waves, rays, light: Light, t0, t1, settings: Settings, tab
     covariance (``rdf.aliasing_suffix``), as the GLSL's loop stops there; the wholly
     point-sampled ones (up to ``rdf.sharp_wavenumber``) take weight 1 without their
     screen frequency, as the GLSL's first loop does."""
+    waves, light, settings, table = shot.waves, shot.light, shot.settings, shot.table
+    origin = shot.origin
     n_pix = rays.hit.shape[0]
     coverage = np.zeros(n_pix)
     variance = np.zeros(n_pix)
-    times, fractions = sample_times(t0, t1, settings, frame_time)
+    times, fractions = sample_times(shot.t0, shot.t1, settings, shot.frame_time)
     t_ref = float(times[-1])
     k, omega, amp = waves.k, waves.omega, waves.amplitude
     phase0 = fold_phases(waves, origin, t_ref)
@@ -300,8 +317,7 @@ def refine_weight(coverage):
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
 
 
-def refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table, frame_time,
-                 origin, coverage):
+def refine_cells(shot: Shot, rays, pixels, camera, coverage):
     """The pixels' coverage with the lit ones cut into ``settings.refine_cells`` cells along
     the footprint's long axis (``rdf.refine_axis``), each shaded as a pixel of its own
     through its centre, with the pixel's footprint squeezed (``rdf.cell_footprint``).  A
@@ -318,38 +334,36 @@ def refine_cells(waves, rays, pixels, camera, light, t0, t1, settings, table, fr
     lit = np.nonzero(weight > 0.0)[0]
     if not len(lit):
         return coverage
-    n = settings.refine_cells
+    n = shot.settings.refine_cells
     axis = rdf.refine_axis(rays.dpdx[lit], rays.dpdy[lit])
-    cell_settings = replace(settings, refine=1)
+    cell_shot = replace(shot, settings=replace(shot.settings, refine=1))
     total = np.zeros(len(lit))
     footprint = rdf.cell_footprint(rays.dpdx[lit], rays.dpdy[lit], axis, n)
     for cell in range(n):
         shift = rdf.cell_offset(cell, n) * axis
         sub = pixel_ray(camera, pixels[lit, 0] + shift[:, 0], pixels[lit, 1] + shift[:, 1],
                         *footprint)
-        total += shade_cell(waves, sub, light, t0, t1, cell_settings, table, frame_time,
-                            origin)["coverage"]
+        total += shade_cell(cell_shot, sub)["coverage"]
     out = coverage.copy()
     out[lit] += weight[lit] * (total / n - coverage[lit])
     return out
 
 
-def shade_points(waves: Waves, rays, light: Light, t0, t1, settings: Settings, table,
-                 frame_time=None, origin=(0.0, 0.0), env=None, water_color=(0.0, 0.0, 0.0),
-                 camera=None, pixels=None):
+def shade_points(shot: Shot, rays, env=None, water_color=(0.0, 0.0, 0.0), camera=None,
+                 pixels=None):
     """Coverage, RDF variance and Fresnel factor for flattened pixel rays (P, 3) through
     ``pixels`` (P, 2) of ``camera`` (``shade_cell``, then ``refine_cells`` where
     ``settings.refine_cells`` > 1), what the early-out skipped (``skipped``), and with a
     prefiltered World ``env`` the environment's and the water body's radiance (P, 3),
     both from the whole pixel's lobe."""
-    out = shade_cell(waves, rays, light, t0, t1, settings, table, frame_time, origin)
+    settings, light = shot.settings, shot.light
+    out = shade_cell(shot, rays)
     reflections, jacobians, slope_cov, fractions, incident = out.pop("lobe")
     if settings.refine_cells > 1:
         if camera is None or pixels is None:
             raise ValueError("refinement needs the camera and the pixels' positions")
         # only lit pixels change, and a lit pixel is a valid one
-        out["coverage"] = refine_cells(waves, rays, pixels, camera, light, t0, t1, settings,
-                                       table, frame_time, origin, out["coverage"])
+        out["coverage"] = refine_cells(shot, rays, pixels, camera, out["coverage"])
     if env is not None:
         segments = len(reflections) - 1
         valid = rays.valid
@@ -405,11 +419,11 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         ("env", "water") if env is not None else ())
     out = {name: np.zeros((valid.shape[0], 3) if name in ("env", "water") else valid.shape[0],
                           np.int8 if name == "skipped" else np.float64) for name in names}
+    shot = Shot(waves, light, t0, t1, settings, table, frame_time, origin)
     for lo in range(0, valid.shape[0], chunk):
         part = slice(lo, lo + chunk)
         sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])
-        shaded = shade_points(waves, sub, light, t0, t1, settings, table, frame_time, origin,
-                              env, water_color, camera, pixels[part])
+        shaded = shade_points(shot, sub, env, water_color, camera, pixels[part])
         for name in names:
             out[name][part] = shaded[name]
     result = {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}
