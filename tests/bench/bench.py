@@ -467,7 +467,7 @@ def bake_throughput_entry(size=(1280, 720), waves=32, frames=4) -> dict:
     import addon
     from addon import bake, exr
     from addon.props import GlintOcean
-    from tests.addon.conftest import make_ocean_scene
+    from tests.support.blender import make_ocean_scene
     if not GlintOcean.is_registered:
         addon.register()
     bpy.ops.wm.read_homefile(use_empty=True)
