@@ -29,11 +29,11 @@ def _light_key(obj, scene, light_obj):
             glint_scene.shutter_interval(obj, scene))
 
 
-def viewport_light(obj, scene):
+def viewport_light(obj, scene, view_layer=None):
     """The ocean's light integrated over its shutter, as a bake takes it, for a light
     that can move; None (the light as it is now) for one that cannot, and while a
     timer evaluates the scene at the shutter's ends (a draw cannot change the frame)."""
-    light_obj = glint_scene.find_light(obj, scene)
+    light_obj = glint_scene.find_light(obj, scene, view_layer)
     if not glint_scene.may_move(light_obj):
         return None
     key = _light_key(obj, scene, light_obj)
@@ -83,7 +83,8 @@ def draw_oceans(scene, view_world, projection, width, height, view_layer=None, l
     for obj in glint_scene.visible_oceans(scene, view_layer):
         try:
             frame = glint_scene.frame_for(obj, scene, view_world, projection, width, height,
-                              light=viewport_light(obj, scene), env=env, display=display)
+                                          light=viewport_light(obj, scene, view_layer),
+                                          env=env, display=display, view_layer=view_layer)
             renderer.draw(frame, "viewport_srgb" if srgb_target else "viewport", lut=lut,
                           under=framebuffer)
         except (ValueError, ReferenceError) as err:

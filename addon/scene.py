@@ -55,7 +55,9 @@ def _finite(value, what):
     return value
 
 
-def ocean_waves(obj) -> Waves:
+def ocean_waves(obj, scene=None) -> Waves:
+    """The ocean's waves, in Blender units of ``scene`` (default: the first scene the
+    object is in; a draw and a bake pass their own)."""
     props = obj.glint
     rows = [(w.amplitude, w.wavelength, w.direction, w.phase) for w in props.waves]
     for i, (a, lam, th, ph) in enumerate(rows):
@@ -66,7 +68,7 @@ def ocean_waves(obj) -> Waves:
             raise GlintInputError(f"Ocean '{obj.name}': wave {i + 1} amplitude is negative")
         if lam <= 0:
             raise GlintInputError(f"Ocean '{obj.name}': wave {i + 1} wavelength must be > 0")
-    gravity = _finite(props.gravity, f"Ocean '{obj.name}': gravity") / unit_scale(obj)
+    gravity = _finite(props.gravity, f"Ocean '{obj.name}': gravity") / unit_scale(obj, scene)
     if gravity <= 0:
         raise GlintInputError(f"Ocean '{obj.name}': gravity must be > 0")
     if not rows:
@@ -75,14 +77,16 @@ def ocean_waves(obj) -> Waves:
     return Waves.from_lists(a, lam, th, ph, gravity)
 
 
-def unit_scale(obj) -> float:
-    """Metres per Blender unit of the scene the object is in (``scale_length``): the wave
-    properties are lengths in Blender units, gravity a physical 9.81 m/s^2, so the waves
-    keep their real speed whatever the unit scale."""
-    scenes = getattr(obj, "users_scene", ()) or ()
-    scale = float(scenes[0].unit_settings.scale_length) if len(scenes) else 1.0
+def unit_scale(obj, scene=None) -> float:
+    """Metres per Blender unit (``scale_length``) of ``scene``, or of the first scene the
+    object is in: the wave properties are lengths in Blender units, gravity a physical
+    9.81 m/s^2, so the waves keep their real speed whatever the unit scale."""
+    if scene is None:
+        scenes = getattr(obj, "users_scene", ()) or ()
+        scene = scenes[0] if len(scenes) else None
+    scale = 1.0 if scene is None else float(scene.unit_settings.scale_length)
     if not math.isfinite(scale) or scale <= 0.0:
-        raise GlintInputError(f"scene '{scenes[0].name}': unit scale must be positive")
+        raise GlintInputError(f"scene '{scene.name}': unit scale must be positive")
     return scale
 
 
@@ -326,13 +330,14 @@ def check_scale(obj) -> None:
 
 
 def frame_for(obj, scene, view_world, projection, width, height, light=None, env=None,
-              display="GLINT", render=False) -> Frame:
+              display="GLINT", render=False, view_layer=None) -> Frame:
     """The renderer's Frame for an ocean seen through a view (world-space matrices);
-    ``light`` defaults to the ocean's light as it is now; ``env`` is the World's map
-    (None: the glint alone); ``render``: a bake's settings, not a 3D view's."""
+    ``light`` defaults to the ocean's light as it is now (its fallback found as
+    ``view_layer`` shows it); ``env`` is the World's map (None: the glint alone);
+    ``render``: a bake's settings and render visibility, not a 3D view's."""
     check_scale(obj)
-    waves = ocean_waves(obj)
-    light = light or ocean_light(obj, scene)
+    waves = ocean_waves(obj, scene)
+    light = light or ocean_light(obj, scene, find_light(obj, scene, view_layer, render))
     t0, t1, frame_time = shutter_interval(obj, scene)
     world = np.array(obj.matrix_world, np.float64)
     view_local = np.asarray(view_world, np.float64) @ world
@@ -367,7 +372,7 @@ def _first_line(err) -> str:
 def problems(obj, scene) -> list[str]:
     """Every reason the ocean would not draw or bake, for the panel."""
     found = []
-    for check in (lambda: check_scale(obj), lambda: ocean_waves(obj),
+    for check in (lambda: check_scale(obj), lambda: ocean_waves(obj, scene),
                   lambda: find_light(obj, scene),
                   lambda: shutter_interval(obj, scene), lambda: water_color(obj)):
         try:

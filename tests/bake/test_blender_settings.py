@@ -94,7 +94,7 @@ def test_the_fallback_light_renders_and_is_named(sea):
 def test_gravity_is_physical_whatever_the_unit_scale(sea):
     """Wave lengths are in Blender units; at 1 cm a unit, 9.81 m/s^2 is 981 units/s^2 and
     the same waves run 10x faster in units per second."""
-    scene = sea[0]
+    scene, ocean = sea[0], sea[1]
     one = bake.frame_inputs(scene, 240)[0]
     scene.unit_settings.scale_length = 0.01
     scaled = bake.frame_inputs(scene, 240)[0]
@@ -102,6 +102,13 @@ def test_gravity_is_physical_whatever_the_unit_scale(sea):
     np.testing.assert_allclose(scaled.waves.omega, 10.0 * one.waves.omega)
     assert bake.parameter_hash([scaled], "gpu", False) != bake.parameter_hash([one], "gpu",
                                                                              False)
+    # an ocean linked into a second scene of another unit scale takes the scene baked
+    other = bpy.data.scenes.new("Metres")
+    other.collection.objects.link(ocean)
+    other.unit_settings.scale_length = 1.0
+    assert glint_scene.ocean_waves(ocean, other).gravity == pytest.approx(one.waves.gravity)
+    assert glint_scene.ocean_waves(ocean, scene).gravity == pytest.approx(
+        scaled.waves.gravity)
 
 
 def test_light_exposure_and_temperature_against_cycles(sea):
