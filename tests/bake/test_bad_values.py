@@ -9,7 +9,7 @@ import pytest
 
 from addon import bake
 from addon import scene as glint_scene
-from tests.support.blender import make_ocean_scene, run_cli
+from tests.support.blender import run_cli, wavy_sea
 
 NAN = math.nan
 
@@ -39,12 +39,7 @@ CASES = {  # what a script can write, and the name the error must carry
 
 @pytest.fixture
 def sea(registered):
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    ocean, light, cam = make_ocean_scene(scene, resolution=(32, 18))
-    ocean.glint.spectrum.count = 4
-    bpy.ops.glint.generate_waves()
-    return scene, ocean, light, cam
+    return wavy_sea((32, 18), 4)
 
 
 @pytest.mark.parametrize("case", list(CASES))

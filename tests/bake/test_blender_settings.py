@@ -10,17 +10,12 @@ from addon import bake
 from addon import scene as glint_scene
 from addon.core.geometry import sun_radiance
 from tests.bake.cycles_ref import render_cycles
-from tests.support.blender import make_ocean_scene
+from tests.support.blender import wavy_sea
 
 
 @pytest.fixture
 def sea(registered):
-    bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    ocean, light, cam = make_ocean_scene(scene, resolution=(64, 36))
-    ocean.glint.spectrum.count = 8
-    bpy.ops.glint.generate_waves()
-    return scene, ocean, light, cam
+    return wavy_sea((64, 36), 8)
 
 
 def test_the_scenes_motion_blur_gives_the_shutter(sea):

@@ -39,6 +39,17 @@ def make_ocean_scene(scene, size=400.0, sun_elevation=6.0, resolution=(96, 54)):
     return ocean, sun, cam
 
 
+def wavy_sea(resolution, waves):
+    """A fresh file holding ``make_ocean_scene`` with ``waves`` generated waves: (scene,
+    ocean, light, camera).  The add-on must be registered."""
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    ocean, light, cam = make_ocean_scene(scene, resolution=resolution)
+    ocean.glint.spectrum.count = waves
+    bpy.ops.glint.generate_waves()
+    return scene, ocean, light, cam
+
+
 def sky_world(color=(0.3, 0.45, 0.7), strength=1.0):
     world = bpy.data.worlds.new("Sky")
     if world.node_tree is None:  # Blender 4.x; 5.x gives every new World its nodes
