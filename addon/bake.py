@@ -19,6 +19,7 @@ import json
 import os
 import re
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
@@ -29,7 +30,8 @@ import numpy as np
 from . import __version__, exr
 from . import scene as glint_scene
 from . import world as glint_world
-from .core.geometry import Camera, pixel_centres, plane_hit, ray_frame
+from .core import table as line_table
+from .core.geometry import Camera, plane_depth, window_projection
 from .core.method import render as numpy_render
 from .core.table import TABLE_VERSION
 from .render.source import shader_dir
@@ -39,6 +41,16 @@ DEFAULT_PATTERN = "//glint/glint_####.exr"
 BACKENDS = ("gpu", "numpy")
 PASSES = ("glint", "env", "water", "combined", "depth")  # groups of channels (--passes)
 BACKGROUND_Z = 1e10  # what Blender's own Z pass holds where nothing is hit
+# Each group's channels in a file, as Blender's multilayer EXR names them
+# (<view layer>.<pass>.<channel>), so that the compositor's Image node shows these passes.
+LAYOUT = {
+    "combined": (("Combined", "RGBA", "combined"),),
+    "glint": (("Glint", "RGBA", "glint"), ("GlintCoverage", "X", "coverage"),
+              ("GlintVariance", "X", "variance")),
+    "env": (("Env", "RGB", "env"),),
+    "water": (("Water", "RGB", "water"),),
+    "depth": (("Depth", "Z", "Z"),),
+}
 
 
 @dataclass
@@ -46,6 +58,9 @@ class BakeResult:
     written: list = field(default_factory=list)
     skipped: list = field(default_factory=list)
     cancelled: bool = False
+    # per frame rendered: seconds of its inputs, render and write, the write's beside the
+    # next frame's render (the benchmark's profile of a frame)
+    seconds: list = field(default_factory=list)
 
 
 FRAME_ITEM = re.compile(r"\s*(-?\d+)\s*(?:(?:-|\.\.)\s*(-?\d+)\s*(?::\s*(\d+)\s*)?)?")
@@ -117,10 +132,16 @@ def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
 
 def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None):
     """The renderer Frames of every ocean that renders at a frame (the scene is moved
-    there); ``antialiasing`` and ``refine_cells`` override every ocean's own (None: its
-    own), without touching the oceans."""
+    there), inside the render border when there is one (``image_window``);
+    ``antialiasing`` and ``refine_cells`` override every ocean's own (None: its own),
+    without touching the oceans."""
     scene.frame_set(frame_number)
     view, projection, width, height = glint_scene.camera_matrices(scene)
+    border = glint_scene.render_border(scene, width, height)
+    if border is not None:
+        (x0, y0, x1, y1), _crop = border
+        projection = window_projection(projection, width, height, x0, y0, x1, y1)
+        width, height = x1 - x0, y1 - y0
     oceans = glint_scene.visible_oceans(scene, render=True)
     if not oceans:
         raise GlintInputError(f"scene '{scene.name}' has no Glint ocean that renders (hidden "
@@ -142,6 +163,33 @@ def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None)
             for f in frames]
 
 
+def image_window(scene):
+    """(width, height, window) of the image a bake writes: the render size and the border
+    ((x0, y0, x1, y1) where the rendered pixels go), or the border's size and None when
+    the image is cropped to it, as Cycles writes it."""
+    _view, _projection, width, height = glint_scene.camera_matrices(scene)
+    border = glint_scene.render_border(scene, width, height)
+    if border is None:
+        return width, height, None
+    (x0, y0, x1, y1), crop = border
+    return (x1 - x0, y1 - y0, None) if crop else (width, height, (x0, y0, x1, y1))
+
+
+def placed(passes: dict, width: int, height: int, window) -> dict:
+    """The passes of a render border inside a full frame: transparent black around it, and
+    the background depth (Cycles leaves the pixels outside its border empty)."""
+    if window is None:
+        return passes
+    x0, y0, x1, y1 = window
+    full = {}
+    for name, value in passes.items():
+        canvas = np.full((height, width, *value.shape[2:]),
+                         BACKGROUND_Z if name == "Z" else 0.0, value.dtype)
+        canvas[y0:y1, x0:x1] = value
+        full[name] = canvas
+    return full
+
+
 def files_digest(paths) -> str:
     """sha256 of the files' names and contents, in the order given."""
     digest = hashlib.sha256()
@@ -160,7 +208,8 @@ def code_digest() -> str:
     return files_digest(sorted(package.rglob("*.py")) + sorted(shader_dir().glob("*.glsl")))
 
 
-def parameter_hash(frames, backend: str, half: bool, passes=None) -> str:
+def parameter_hash(frames, backend: str, half: bool, passes=None, codec="ZIP",
+                   window=None) -> str:
     """A hash of every input that affects the image, and of the code (``code_digest``)."""
     def plain(value):
         if isinstance(value, np.ndarray):  # a World map is megabytes: its digest stands in
@@ -175,20 +224,9 @@ def parameter_hash(frames, backend: str, half: bool, passes=None) -> str:
         return value
     payload = {"version": __version__, "code": code_digest(), "table": TABLE_VERSION,
                "backend": backend, "half": half, "frames": [plain(f) for f in frames],
-               "passes": list(passes or PASSES)}
+               "passes": list(passes or PASSES), "codec": codec,
+               "window": list(window) if window else None}
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
-
-
-def plane_depth(cam: Camera, view) -> np.ndarray:
-    """Each pixel centre's depth along the camera's axis to the ocean's plane z = 0 (its
-    local frame; ``view`` maps it to the camera): Blender's Z pass.  Two unprojections a
-    pixel, not the six of a full ray with its footprint."""
-    px, py = pixel_centres(cam)
-    near, d = ray_frame(cam, px, py)[:2]
-    tau, _valid = plane_hit(near, d)
-    hit = near + tau[..., None] * d
-    hit = np.concatenate([hit, np.ones((*hit.shape[:-1], 1))], -1)
-    return -(hit @ np.asarray(view, np.float64).T)[..., 2]
 
 
 def render_frame(frames, backend: str) -> dict:
@@ -206,7 +244,7 @@ def render_frame(frames, backend: str) -> dict:
             out = numpy_render(frame.waves, cam, frame.light, frame.t0, frame.t1,
                                frame.settings, frame.frame_time, extent=frame.extent,
                                env=frame.env, water_color=frame.water_color)
-        out["Z"] = np.where(out["alpha"] > 0, plane_depth(cam, frame.view), BACKGROUND_Z)
+        out["Z"] = np.where(out["alpha"] > 0, plane_depth(cam), BACKGROUND_Z)
         if total is None:
             total = out
             continue
@@ -217,29 +255,29 @@ def render_frame(frames, backend: str) -> dict:
                 mask = nearer[..., None] if value.ndim == 3 else nearer
                 total[name] = np.where(mask, value, total[name])
         total["Z"] = np.minimum(total["Z"], out["Z"])
-    if "env" in total:
-        total["combined"] = total["glint"] + total["env"] + total["water"]
+    total["combined"] = (total["glint"] + total["env"] + total["water"] if "env" in total
+                         else total["glint"])
     return total
 
 
-def exr_channels(passes: dict, wanted=None) -> dict:
-    """R, G, B, A: the glint alone (composites made before the water passes keep working);
-    env.*, water.* and combined.* beside it; only the groups ``wanted`` (``PASSES``)."""
+def exr_channels(passes: dict, wanted=None, layer: str = "ViewLayer") -> dict:
+    """The channels of the groups ``wanted`` (``PASSES``), named as Blender names a
+    multilayer file's (``LAYOUT``) under the view layer's name: Combined is everything
+    Glint draws (the glint, the World reflected and the water) with the ocean's coverage
+    as alpha, as Blender's Combined is its whole render."""
     wanted = PASSES if wanted is None else wanted
-    glint = passes["glint"]
     channels = {}
-    if "glint" in wanted:
-        channels.update({"R": glint[..., 0], "G": glint[..., 1], "B": glint[..., 2],
-                         "A": passes["alpha"], "glint.coverage": passes["coverage"],
-                         "glint.variance": passes["variance"]})
-    if "depth" in wanted:
-        channels["Z"] = passes["Z"]
-    for name in ("env", "water", "combined"):
-        if name in passes and name in wanted:
-            for i, c in enumerate("RGB"):
-                channels[f"{name}.{c}"] = passes[name][..., i]
-    if "combined" in passes and "combined" in wanted:
-        channels["combined.A"] = passes["alpha"]
+    for group in PASSES:
+        if group not in wanted:
+            continue
+        for name, letters, source in LAYOUT[group]:
+            if source not in passes:
+                continue  # no World: no env and water passes
+            value = passes[source]
+            for i, letter in enumerate(letters):
+                channels[f"{layer}.{name}.{letter}"] = (
+                    passes["alpha"] if letter == "A" else value[..., i] if value.ndim == 3
+                    else value)
     return channels
 
 
@@ -279,7 +317,16 @@ def check_output(path: Path) -> None:
 
 
 def _writable(folder: Path) -> bool:
-    return os.access(folder, os.W_OK | os.X_OK)
+    """Whether a file can be made in the folder: tried, for permission bits say nothing of
+    /proc, a read-only mount or another user's quota."""
+    import tempfile
+    try:
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".glint-probe-")
+    except OSError:
+        return False
+    os.close(fd)
+    os.unlink(probe)
+    return True
 
 
 def parse_passes(text) -> tuple[str, ...]:
@@ -313,74 +360,146 @@ def check_shot(path: Path, header, blend_path: str, scene, force: bool) -> None:
                               "replace it")
 
 
-def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
-               force: bool = False, half: bool = False, report=print,
-               blend_path: str | None = None, result: BakeResult | None = None,
-               passes=PASSES, antialiasing=None, refine_cells=None):
-    """Bake frame by frame, yielding after each one (the UI operator steps this);
-    ``passes`` names the groups of channels written (``PASSES``)."""
-    passes = parse_passes(",".join(passes) if not isinstance(passes, str) else passes)
-    if backend not in BACKENDS:
-        raise GlintInputError(f"unknown backend {backend!r}; use one of {', '.join(BACKENDS)}")
-    exr.require()  # before any work: a platform without the wheel learns it at once
+def start_up(scene, backend: str, report) -> None:
+    """The first seconds, each said before it is done: the GPU backend, the World's
+    capture (once per World) and the line-integral table (computed once per machine)."""
     if backend == "gpu":
         from .render.context import ensure_gpu
+        report("start-up: the GPU backend")
         try:
-            ensure_gpu()
+            name = ensure_gpu()
         except Exception as err:  # no GPU, and no Mesa either
             raise GlintInputError(f"the gpu backend is unavailable here ({err}); use "
                                   "--backend numpy") from err
+        report(f"start-up: rendering on {name}")
+    if scene.world is not None and not glint_world.is_cached(scene):
+        size = int(scene.glint.environment_resolution)
+        report(f"start-up: capturing the World '{scene.world.name}' for its reflection "
+               f"({2 * size} x {size}, once per World)")
+    shape = line_table.DEFAULT_SHAPE
+    if not line_table.is_cached(shape):
+        report("start-up: computing the line-integral table (once on this machine, then "
+               f"kept in {line_table.cache_dir()})")
+    line_table.load_table(shape)
+
+
+class Writer:
+    """Each frame's EXR written on a thread while the next frame renders: one file at a
+    time, so one frame's channels wait in memory at most.  ``finish`` waits for the file in
+    flight and raises its error, if any."""
+
+    def __init__(self):
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="glint-exr")
+        self._pending = None
+
+    def submit(self, done, *args) -> None:
+        """Write ``exr.write(*args)`` after the file in flight; ``done(seconds)`` is called
+        from ``finish`` (on bpy's thread) once it is complete."""
+        self.finish()
+
+        def timed():
+            start = time.perf_counter()
+            exr.write(*args)
+            return time.perf_counter() - start
+        self._pending = (self._pool.submit(timed), done)
+
+    def finish(self) -> None:
+        if self._pending is not None:
+            future, done = self._pending
+            self._pending = None
+            done(future.result())
+
+    def close(self) -> None:
+        """Wait for the file in flight (a cancelled bake keeps its finished frames) and
+        stop the thread; an error of that write is raised unless one is already on its
+        way."""
+        try:
+            self.finish()
+        finally:
+            self._pool.shutdown(wait=True)
+
+
+def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
+               force: bool = False, half: bool = False, report=print,
+               blend_path: str | None = None, result: BakeResult | None = None,
+               passes=PASSES, antialiasing=None, refine_cells=None, codec: str = "ZIP"):
+    """Bake frame by frame, yielding after each one is rendered (the UI operator steps
+    this); its file is written while the next one renders (``Writer``).  ``passes`` names
+    the groups of channels written (``PASSES``), ``codec`` the EXR compression
+    (``exr.CODECS``)."""
+    passes = parse_passes(",".join(passes) if not isinstance(passes, str) else passes)
+    if backend not in BACKENDS:
+        raise GlintInputError(f"unknown backend {backend!r}; use one of {', '.join(BACKENDS)}")
+    if codec not in exr.CODECS:
+        raise GlintInputError(f"unknown EXR codec {codec!r}; use one of "
+                              f"{', '.join(exr.CODECS)}")
+    exr.require()  # before any work: a platform without the wheel learns it at once
     blend_path = blend_path if blend_path is not None else bpy.data.filepath
     result = result if result is not None else BakeResult()
     paths = {f: output_path(pattern, f, blend_path) for f in frames}
-    for path in paths.values():
+    headers = {}
+    for f, path in paths.items():
         check_output(path)
-        check_shot(path, exr.read_header(path) if path.exists() else None, blend_path, scene,
-                   force)
-    for ocean in glint_scene.visible_oceans(scene, render=True):
+        headers[f] = exr.read_header(path) if path.exists() else None
+        check_shot(path, headers[f], blend_path, scene, force)
+    oceans = glint_scene.visible_oceans(scene, render=True)
+    for ocean in oceans:
         name = glint_scene.fallback_light(ocean, scene, render=True)
         if name:
             report(f"ocean '{ocean.name}' has no light of its own: it reflects '{name}', the "
                    "scene's first sun or point light that renders")
-    spent = []  # seconds of each frame rendered, for the ETA
-    for i, f in enumerate(frames):
-        path = paths[f]
-        inputs = frame_inputs(scene, f, antialiasing, refine_cells)
-        digest = parameter_hash(inputs, backend, half, passes)
-        header = exr.read_header(path) if path.exists() else None
-        if header is not None and header.get("glint.hash") == digest and not force:
-            result.skipped.append(path)
-            report(f"frame {f} ({i + 1}/{len(frames)}): up to date, skipped {path}")
+    shutter_source = glint_scene.shutter(oceans[0], scene)[2] if oceans else ""
+    layer = scene.view_layers[0].name  # the view layer whose visibility the bake follows
+    start_up(scene, backend, report)
+    writer = Writer()
+    began = time.perf_counter()
+    try:
+        for i, f in enumerate(frames):
+            path = paths[f]
+            start = time.perf_counter()
+            inputs = frame_inputs(scene, f, antialiasing, refine_cells)
+            width, height, window = image_window(scene)
+            digest = parameter_hash(inputs, backend, half, passes, codec, window)
+            header = headers[f]
+            if header is not None and header.get("glint.hash") == digest and not force:
+                result.skipped.append(path)
+                report(f"frame {f} ({i + 1}/{len(frames)}): up to date, skipped {path}")
+                yield f
+                continue
+            prepared = time.perf_counter()
+            rendered_passes = placed(render_frame(inputs, backend), width, height, window)
+            rendered = time.perf_counter()
+            attributes = {exr.MARK: __version__, "glint.frame": f, "glint.hash": digest,
+                          "glint.backend": backend, "glint.t0": repr(inputs[0].t0),
+                          "glint.t1": repr(inputs[0].t1), "glint.oceans": len(inputs),
+                          "glint.shutter": shutter_source, "glint.scene": scene.name,
+                          "glint.source": source_name(blend_path),
+                          "glint.passes": ",".join(passes), "glint.codec": codec}
+
+            def done(write_seconds, f=f, i=i, path=path, render_seconds=rendered - prepared,
+                     input_seconds=prepared - start):
+                result.written.append(path)
+                result.seconds.append({"inputs": input_seconds, "render": render_seconds,
+                                       "write": write_seconds})
+                finished = i + 1
+                left = (len(frames) - finished) * (time.perf_counter() - began) / finished
+                report(f"frame {f} ({finished}/{len(frames)}): render {render_seconds:.2f} s, "
+                       f"write {write_seconds:.2f} s, ETA {int(left) // 60}:"
+                       f"{int(left) % 60:02d} -> {path}")
+            writer.submit(done, path, exr_channels(rendered_passes, passes, layer), attributes,
+                          half, codec)
             yield f
-            continue
-        start = time.perf_counter()
-        rendered_passes = render_frame(inputs, backend)
-        rendered = time.perf_counter()
-        attributes = {exr.MARK: __version__, "glint.frame": f, "glint.hash": digest,
-                      "glint.backend": backend, "glint.t0": repr(inputs[0].t0),
-                      "glint.t1": repr(inputs[0].t1), "glint.oceans": len(inputs),
-                      "glint.shutter": glint_scene.shutter(
-                          glint_scene.visible_oceans(scene, render=True)[0], scene)[2],
-                      "glint.scene": scene.name, "glint.source": source_name(blend_path),
-                      "glint.passes": ",".join(passes)}
-        exr.write(path, exr_channels(rendered_passes, passes), attributes, half)
-        written = time.perf_counter()
-        result.written.append(path)
-        spent.append(written - start)
-        left = (len(frames) - i - 1) * sum(spent) / len(spent)
-        report(f"frame {f} ({i + 1}/{len(frames)}): render {rendered - start:.2f} s, "
-               f"write {written - rendered:.2f} s, ETA {int(left) // 60}:{int(left) % 60:02d} "
-               f"-> {path}")
-        yield f
+    finally:
+        writer.close()
 
 
 def bake(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
          force: bool = False, half: bool = False, report=print,
          blend_path: str | None = None, passes=PASSES, antialiasing=None,
-         refine_cells=None) -> BakeResult:
-    """Bake ``frames`` to EXRs; ``report`` gets one line per frame."""
+         refine_cells=None, codec: str = "ZIP") -> BakeResult:
+    """Bake ``frames`` to EXRs; ``report`` gets the start-up's lines and one per frame."""
     result = BakeResult()
     for _ in bake_steps(scene, frames, pattern, backend, force, half, report, blend_path,
-                        result, passes, antialiasing, refine_cells):
+                        result, passes, antialiasing, refine_cells, codec):
         pass
     return result

@@ -10,19 +10,21 @@ import argparse
 import sys
 
 from . import scene as glint_scene
+from .exr import CODECS
 from .scene import GlintInputError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 BAKE_EPILOG = """\
-channels of each EXR (rows top first):
-  R, G, B, A            the glint in Cycles' units, premultiplied; A: the ocean's coverage
-  glint.coverage        share of pixel area x shutter whose reflection hits the light
-  glint.variance        the reflection lobe's variance (rad^2)
-  Z                     depth
-  env.R, env.G, env.B   the World reflected, Fresnel included
-  water.R, .G, .B       the water body's colour
-  combined.R, .G, .B, .A  glint + env + water: the water as the viewport shows it
+channels of each EXR, a multilayer file as Blender writes one (LAYER.PASS.CHANNEL, LAYER
+the scene's first view layer, as the compositor's Image node shows them; rows top first):
+  Combined.R, G, B, A   everything Glint draws: glint + Env + Water; A: the ocean's coverage
+  Glint.R, G, B, A      the glint alone, in Cycles' units, premultiplied
+  GlintCoverage.X       share of pixel area x shutter whose reflection hits the light
+  GlintVariance.X       the reflection lobe's variance (rad^2)
+  Env.R, G, B           the World reflected, Fresnel included
+  Water.R, G, B         the water body's colour
+  Depth.Z               depth along the camera's axis (1e10 where there is no ocean)
 
 backends:
   gpu    the add-on's GLSL through Blender's gpu module (a GPU, or Mesa's llvmpipe)
@@ -59,8 +61,13 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
     bake.add_argument("--force", action="store_true", help="redo frames that are up to date")
     bake.add_argument("--half", action="store_true", help="write half floats (default float)")
     bake.add_argument("--passes", default="",
-                      help="comma list of the channel groups to write: glint (R, G, B, A, "
-                           "glint.*), env, water, combined, depth (Z); default all")
+                      help="comma list of the channel groups to write: combined, glint "
+                           "(Glint*), env, water, depth; default all")
+    bake.add_argument("--codec", default="ZIP", type=str.upper, metavar="CODEC",
+                      choices=tuple(CODECS),
+                      help="EXR compression, Blender's names: " + "; ".join(
+                          f"{name} {what}" for name, (_, what) in CODECS.items())
+                      + " (default ZIP)")
     bake.add_argument("--scene", default=None, help="scene name (default: the file's active)")
     bake.add_argument("--antialiasing", default=None,
                       choices=("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL"),
@@ -136,7 +143,7 @@ def _bake(args, bpy) -> int:
     result = bake.bake(scene, frames, args.out or bake.DEFAULT_PATTERN, args.backend,
                        args.force, args.half, report=lambda line: print(line, flush=True),
                        passes=passes, antialiasing=args.antialiasing,
-                       refine_cells=args.refine_cells)
+                       refine_cells=args.refine_cells, codec=args.codec)
     print(f"glint: {len(result.written)} written, {len(result.skipped)} up to date",
           flush=True)
     return EXIT_OK

@@ -76,10 +76,11 @@ def main(argv=None) -> int:
             continue
         water, glint = [], []
         for path in (point_path, glint_path):
-            channels, _ = exr.read_channels(path)
-            over = pass_rgb(channels, "combined.") + (1.0 - channels["A"][..., None]) * background
+            _layer, channels = exr.one_layer(exr.read_channels(path)[0])
+            over = (pass_rgb(channels, "Combined.")
+                    + (1.0 - channels["Combined.A"][..., None]) * background)
             water.append(tone_map(over, args.exposure, reinhard=True))
-            glint.append(tone_map(pass_rgb(channels, ""), args.glint_exposure))
+            glint.append(tone_map(pass_rgb(channels, "Glint."), args.glint_exposure))
         rows.append(side_by_side(water))
         glint_rows.append(side_by_side(glint))
     if not rows:

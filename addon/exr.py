@@ -49,23 +49,49 @@ def require():
     return OpenEXR
 
 
-FULL_FLOAT = {"Z"}  # depth stays 32-bit in a half-float file, as Blender writes it
+FULL_FLOAT = "Depth.Z"  # depth stays 32-bit in a half-float file (any layer), as Blender's
+
+# Blender's EXR codecs (ImageFormatSettings.exr_codec), by its names: (OpenEXR's name,
+# what it keeps).  ZIP is Blender's default; docs/performance.md measures each one.
+CODECS = {
+    "ZIP": ("ZIP_COMPRESSION", "lossless, 16 scanlines a block (Blender's default)"),
+    "ZIPS": ("ZIPS_COMPRESSION", "lossless, one scanline a block"),
+    "PIZ": ("PIZ_COMPRESSION", "lossless wavelet, best on grainy images"),
+    "RLE": ("RLE_COMPRESSION", "lossless run lengths: fastest, larger files"),
+    "NONE": ("NO_COMPRESSION", "uncompressed"),
+    "PXR24": ("PXR24_COMPRESSION", "lossy: 32-bit floats rounded to 24 bits"),
+    "B44": ("B44_COMPRESSION", "lossy, on half floats only"),
+    "B44A": ("B44A_COMPRESSION", "lossy, on half floats only; flat areas smaller"),
+    "DWAA": ("DWAA_COMPRESSION", "lossy DCT, 32 scanlines a block"),
+    "DWAB": ("DWAB_COMPRESSION", "lossy DCT, 256 scanlines a block"),
+}
 
 
-def write(path: Path, channels: dict, attributes: dict, half: bool = False) -> None:
-    """Write (H, W) bottom-first arrays as a top-first, ZIP-compressed scanline EXR
-    (``half``: 16-bit floats but for ``FULL_FLOAT``).
+class ExrWriteError(GlintInputError):
+    """A frame could not be written (a full disk, a folder that takes no files)."""
+
+
+def write(path: Path, channels: dict, attributes: dict, half: bool = False,
+          codec: str = "ZIP") -> None:
+    """Write (H, W) bottom-first arrays as a top-first scanline EXR compressed with
+    ``codec`` (``CODECS``; ``half``: 16-bit floats but for ``FULL_FLOAT``), on as many
+    threads as the machine has cores.  Safe to call from another thread than bpy's.
 
     The file appears under its name only when complete: it is written to a
     temporary name in the same folder and renamed, so a kill at any instant
     leaves either the old file, the new one, or a ``.tmp`` that is not an EXR.
     """
     OpenEXR = require()
-    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    if codec not in CODECS:
+        raise GlintInputError(f"unknown EXR codec {codec!r}; use one of {', '.join(CODECS)}")
+    if OpenEXR.global_thread_count() < (os.cpu_count() or 1):
+        OpenEXR.set_global_thread_count(os.cpu_count() or 1)
+    header = {"compression": getattr(OpenEXR, CODECS[codec][0]),
+              "type": OpenEXR.scanlineimage}
     header.update({key: str(value) for key, value in attributes.items()})
     data = {name: np.ascontiguousarray(
                 np.asarray(arr)[::-1],
-                dtype=np.float16 if half and name not in FULL_FLOAT else np.float32)
+                dtype=np.float16 if half and not name.endswith(FULL_FLOAT) else np.float32)
             for name, arr in channels.items()}
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -74,6 +100,10 @@ def write(path: Path, channels: dict, attributes: dict, half: bool = False) -> N
         with open(tmp, "rb") as handle:
             os.fsync(handle.fileno())
         os.replace(tmp, path)
+    except (OSError, RuntimeError) as err:
+        reason = err.strerror if isinstance(err, OSError) and err.strerror else str(err)
+        reason = reason.replace(str(tmp), str(path)).rstrip(". ")
+        raise ExrWriteError(f"cannot write {path}: {reason}; nothing was left there") from err
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -107,3 +137,12 @@ def read_channels(path: Path) -> tuple[dict, dict]:
 def is_glints(path: Path) -> bool:
     header = read_header(path)
     return header is not None and MARK in header
+
+
+def one_layer(channels: dict) -> tuple[str, dict]:
+    """(the layer, its channels as 'Pass.C') of a multilayer file's channels that all lie
+    in one layer (LAYER.PASS.C, Blender's naming, which a bake writes)."""
+    layers = {name.split(".", 1)[0] for name in channels}
+    if len(layers) != 1 or any(name.count(".") != 2 for name in channels):
+        raise ValueError(f"not one layer of LAYER.PASS.CHANNEL names: {sorted(channels)}")
+    return layers.pop(), {name.split(".", 1)[1]: value for name, value in channels.items()}

@@ -8,6 +8,7 @@ from bpy.props import EnumProperty, FloatProperty
 
 from .core.method import MODES
 from .core.spectrum import SpectrumSettings, generate_waves
+from .exr import CODECS as EXR_CODECS
 
 
 def active_ocean(context):
@@ -168,10 +169,16 @@ class GLINT_OT_bake(bpy.types.Operator):
     half: bpy.props.BoolProperty(name="Half Float", description="Write half floats")
     passes: EnumProperty(
         name="Passes", options={"ENUM_FLAG"}, description="The channel groups written",
-        items=[("glint", "Glint", "R, G, B, A and glint.*"), ("env", "Environment", "env.*"),
-               ("water", "Water", "water.*"), ("combined", "Combined", "combined.*"),
-               ("depth", "Depth", "Z")],
+        items=[("combined", "Combined", "Everything Glint draws, with the ocean's coverage "
+                "as alpha"),
+               ("glint", "Glint", "The light's glint, its coverage and variance"),
+               ("env", "Environment", "The World reflected"),
+               ("water", "Water", "The water's own colour"), ("depth", "Depth", "Z")],
         default={"glint", "env", "water", "combined", "depth"})
+    codec: EnumProperty(
+        name="Codec", description="EXR compression, as Blender's output settings name it",
+        items=[(name, name.title() if len(name) > 4 else name, what)
+               for name, (_openexr, what) in EXR_CODECS.items()], default="ZIP")
     antialiasing: EnumProperty(
         name="Antialiasing", description="Override every ocean's mode (for comparisons)",
         items=[("OCEAN", "Each Ocean's", "Every ocean's own mode"),
@@ -201,12 +208,33 @@ class GLINT_OT_bake(bpy.types.Operator):
             scene, frames, self.filepath, self.backend, self.force, self.half,
             report=lambda line: self.report({"INFO"}, line), passes=sorted(self.passes),
             antialiasing=None if self.antialiasing == "OCEAN" else self.antialiasing,
-            refine_cells=self.refine_cells or None)
+            refine_cells=self.refine_cells or None, codec=self.codec)
 
-    def execute(self, context):  # scripts and background: all frames now
+    def draw(self, context):
+        """The dialog of ``invoke``: the operator's options, the last ones used."""
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(self, "frames")
+        layout.prop(self, "filepath")
+        layout.prop_search(self, "scene", bpy.data, "scenes")
+        layout.prop(self, "passes")
+        layout.prop(self, "codec")
+        layout.prop(self, "half")
+        layout.prop(self, "antialiasing")
+        layout.prop(self, "refine_cells")
+        layout.prop(self, "backend")
+        layout.prop(self, "force")
+
+    def execute(self, context):
+        """Scripts and background Blender: every frame now.  From the dialog
+        (``invoke``), a modal bake that keeps the window responsive."""
         from .scene import GlintInputError
+        modal = self._dialog and context.window is not None
+        self._dialog = False
         try:
             self._start(context)
+            if modal:
+                return self._run_modal(context)
             for _ in self._steps:
                 pass
         except GlintInputError as err:
@@ -214,13 +242,13 @@ class GLINT_OT_bake(bpy.types.Operator):
             return {"CANCELLED"}
         return {"FINISHED"}
 
+    _dialog = False
+
     def invoke(self, context, _event):
-        from .scene import GlintInputError
-        try:
-            self._start(context)
-        except GlintInputError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
+        self._dialog = True
+        return context.window_manager.invoke_props_dialog(self, width=420)
+
+    def _run_modal(self, context):
         wm = context.window_manager
         wm.progress_begin(0, max(self._total, 1))
         self._timer = wm.event_timer_add(0.01, window=context.window)
@@ -257,7 +285,13 @@ class GLINT_OT_bake(bpy.types.Operator):
             self._timer = None
         wm.progress_end()
         _BAKING.discard(self)
-        self._steps = None
+        steps, self._steps = self._steps, None
+        if steps is not None:
+            from .scene import GlintInputError
+            try:
+                steps.close()  # waits for the frame being written
+            except GlintInputError as err:
+                self.report({"ERROR"}, str(err))
 
 
 _BAKING: set = set()  # running UI bakes; a file load cancels them

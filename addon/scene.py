@@ -410,3 +410,24 @@ def camera_matrices(scene, depsgraph=None):
         raise GlintInputError(f"Camera '{cam.name}': its projection is not finite")
     view = np.linalg.inv(world)
     return view, projection, width, height
+
+
+def render_border(scene, width: int, height: int):
+    """The render border as Cycles takes it: (x0, y0, x1, y1) pixels from the bottom left,
+    the ends exclusive (each edge ``int(border * size)``, as Blender rounds), and whether
+    the image is cropped to it; None when the border is off or holds the whole frame."""
+    render = scene.render
+    if not render.use_border:
+        return None
+    edges = [float(getattr(render, f"border_{n}")) for n in ("min_x", "min_y", "max_x",
+                                                             "max_y")]
+    for value, name in zip(edges, ("min_x", "min_y", "max_x", "max_y"), strict=True):
+        _finite(value, f"scene '{scene.name}': border_{name}")
+    x0, y0 = int(edges[0] * width), int(edges[1] * height)
+    x1, y1 = int(edges[2] * width), int(edges[3] * height)
+    if x1 <= x0 or y1 <= y0:
+        raise GlintInputError(f"scene '{scene.name}': the render border holds no pixel "
+                              f"({x1 - x0} x {y1 - y0}); widen it or turn it off")
+    if (x0, y0, x1, y1) == (0, 0, width, height):
+        return None
+    return (x0, y0, x1, y1), bool(render.use_crop_to_border)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import bpy
 
 from . import MIN_BLENDER, exr, scene, status
+from . import world as glint_world
 
 
 def platform_notes(layout):
@@ -55,6 +56,9 @@ class GLINT_PT_ocean(ObjectPanel):
         fallback = scene.fallback_light(obj, context.scene, context.view_layer)
         if fallback:
             layout.label(text=f"Reflects '{fallback}', the scene's first light", icon="INFO")
+        for node in glint_world.drawn_sun_discs(context.scene):
+            layout.label(text=f"The World's '{node}' sun disc is left out: Glint draws this "
+                         "sun", icon="INFO")
         layout.prop(props, "use_scene_shutter")
         try:
             length, position, source = scene.shutter(obj, context.scene)

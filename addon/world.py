@@ -76,9 +76,63 @@ def uses_nodes(world) -> bool:
     return world.node_tree is not None and world.use_nodes
 
 
-def world_key(world, height: int) -> str:
-    """A digest of everything that changes the World's radiance, and the capture size."""
-    state = [height]
+# Sky Texture types that draw a sun disc (NISHITA: Blender 4.x; the others: 5.x)
+DISC_SKIES = {"NISHITA", "SINGLE_SCATTERING", "MULTIPLE_SCATTERING"}
+
+
+def sky_discs(world) -> list:
+    """(node name, unit direction towards the disc, its angular diameter) of each Sky
+    Texture of the World that draws a sun disc, as Cycles places it: ``sun_rotation``
+    turns it from +Y towards +X, ``sun_elevation`` lifts it from the horizon.  A sky whose
+    vector input or mapping moves it is left out: its disc is not where these say."""
+    if world is None or not uses_nodes(world):
+        return []
+    discs = []
+    for node in world.node_tree.nodes:
+        if (node.bl_idname != "ShaderNodeTexSky" or node.mute or not node.sun_disc
+                or node.sky_type not in DISC_SKIES or any(s.is_linked for s in node.inputs)):
+            continue
+        mapping = node.texture_mapping
+        if (tuple(mapping.rotation) != (0.0, 0.0, 0.0) or tuple(mapping.scale) != (1, 1, 1)
+                or mapping.vector_type not in {"POINT", "TEXTURE"}):
+            continue
+        e, r = float(node.sun_elevation), float(node.sun_rotation)
+        direction = np.array([math.cos(e) * math.sin(r), math.cos(e) * math.cos(r),
+                              math.sin(e)])
+        discs.append((node.name, direction, float(node.sun_size)))
+    return discs
+
+
+def drawn_sun_discs(scene, render: bool = False) -> tuple[str, ...]:
+    """The Sky Texture nodes whose sun disc is a sun lamp that Glint draws (the light of
+    an ocean shown in 3D views, or that renders): that disc is left out of the World's
+    capture, so that the sun is counted once, by the glint.  A disc matches a lamp when
+    the two disks overlap (their centres closer than the sum of their radii)."""
+    from . import scene as glint_scene
+    discs = sky_discs(scene.world)
+    if not discs:
+        return ()
+    suns = []
+    for ocean in glint_scene.visible_oceans(scene, render=render):
+        try:
+            light = glint_scene.find_light(ocean, scene, render=render)
+        except glint_scene.GlintInputError:
+            continue  # the panel and the bake report it
+        if light.data.type == "SUN":
+            axis = np.array(light.matrix_world.to_3x3().col[2], np.float64)
+            norm = np.linalg.norm(axis)
+            if norm > 0 and np.isfinite(norm):
+                suns.append((axis / norm, float(light.data.angle)))
+    return tuple(sorted(
+        name for name, direction, size in discs
+        if any(math.acos(min(1.0, float(direction @ axis))) < 0.5 * (size + angle)
+               for axis, angle in suns)))
+
+
+def world_key(world, height: int, discs_off=()) -> str:
+    """A digest of everything that changes the World's radiance, the capture size and the
+    sun discs left out (``drawn_sun_discs``)."""
+    state = [height, tuple(discs_off)]
     if world is None:
         state.append(None)
     elif not uses_nodes(world):
@@ -142,8 +196,13 @@ def read_float_image(path: str) -> np.ndarray:
         bpy.data.images.remove(image)
 
 
-def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
-    """The World's radiance as a (height, 2 height, 3) lat-long image, rendered by Cycles."""
+def capture(world, height: int = 256, samples: int = 16, discs_off=()) -> np.ndarray:
+    """The World's radiance as a (height, 2 height, 3) lat-long image, rendered by Cycles,
+    with the sun discs of the Sky Texture nodes named in ``discs_off`` switched off for
+    the while (``drawn_sun_discs``)."""
+    switched = [world.node_tree.nodes[name] for name in discs_off]
+    for node in switched:
+        node.sun_disc = False
     scene = bpy.data.scenes.new("GlintWorldCapture")
     cam_data = bpy.data.cameras.new("GlintWorldCapture")
     cam = bpy.data.objects.new("GlintWorldCapture", cam_data)
@@ -170,15 +229,17 @@ def capture(world, height: int = 256, samples: int = 16) -> np.ndarray:
         bpy.data.objects.remove(cam)
         bpy.data.cameras.remove(cam_data)
         shutil.rmtree(folder, ignore_errors=True)
+        for node in switched:
+            node.sun_disc = True
 
 
-def build(world, height: int = 256) -> environment.EnvMap:
+def build(world, height: int = 256, discs_off=()) -> environment.EnvMap:
     from .scene import GlintInputError
     color = constant_color(world)
     if color is not None:
         return environment.constant(color)
     try:
-        latlong = capture(world, height)
+        latlong = capture(world, height, discs_off=discs_off)
     except (RuntimeError, OSError) as err:  # no Cycles in this build, a full disk...
         raise GlintInputError(f"could not capture the World '{world.name}' with Cycles: "
                               f"{err}") from err
@@ -188,14 +249,24 @@ def build(world, height: int = 256) -> environment.EnvMap:
         raise GlintInputError(f"World '{world.name}': {err}") from err
 
 
-def environment_map(scene, height: int | None = None) -> environment.EnvMap:
-    """The scene World's prefiltered map, built now if it is not cached (bake, tests);
-    ``height`` defaults to the scene's World Map setting."""
+def is_cached(scene, height: int | None = None, render: bool = True) -> bool:
+    """Whether the scene World's map is built (``environment_map`` returns at once)."""
     height = int(scene.glint.environment_resolution) if height is None else height
-    key = world_key(scene.world, height)
+    return world_key(scene.world, height, drawn_sun_discs(scene, render)) in _CACHE
+
+
+def environment_map(scene, height: int | None = None, render: bool = True
+                    ) -> environment.EnvMap:
+    """The scene World's prefiltered map, built now if it is not cached (bake, tests);
+    ``height`` defaults to the scene's World Map setting.  The sun discs that Glint draws
+    as the glint of a lamp that renders (``render``; else one shown in 3D views) are left
+    out."""
+    height = int(scene.glint.environment_resolution) if height is None else height
+    discs_off = drawn_sun_discs(scene, render)
+    key = world_key(scene.world, height, discs_off)
     if key not in _CACHE:
         _CACHE.clear()  # one World at a time: the maps are megabytes
-        _CACHE[key] = build(scene.world, height)
+        _CACHE[key] = build(scene.world, height, discs_off)
     return _CACHE[key]
 
 
@@ -205,12 +276,12 @@ def viewport_map(scene) -> environment.EnvMap:
     captures the new one (a Cycles render cannot run inside a draw, and would hold up
     the UI for seconds on the main thread)."""
     height = int(scene.glint.environment_resolution)
-    key = world_key(scene.world, height)
+    key = world_key(scene.world, height, drawn_sun_discs(scene))
     if key in _CACHE:
         return _CACHE[key]
     color = constant_color(scene.world)
     if color is not None:
-        return environment_map(scene)
+        return environment_map(scene, render=False)
     if _PENDING.get(scene.name) != key:
         _PENDING[scene.name] = key
         bpy.app.timers.register(lambda name=scene.name: _capture_later(name),
@@ -225,14 +296,15 @@ def viewport_map(scene) -> environment.EnvMap:
 CAPTURE_SCRIPT = """
 import importlib, os, sys
 import bpy
-root, numpy_root, package, blend, name, height, out = sys.argv[sys.argv.index("--") + 1:]
+root, numpy_root, package, blend, name, height, discs, out = sys.argv[sys.argv.index("--") + 1:]
 sys.path[:0] = [root, numpy_root]
 import numpy as np
 world = importlib.import_module(package + ".world")
 environment = importlib.import_module(package + ".core.environment")
 with bpy.data.libraries.load(blend) as (_, into):
     into.worlds = [name]
-env = environment.prefilter(world.capture(into.worlds[0], int(height)))
+discs_off = [n for n in discs.split("\t") if n]
+env = environment.prefilter(world.capture(into.worlds[0], int(height), discs_off=discs_off))
 np.save(out + ".atlas.npy", env.atlas)
 np.save(out + ".irradiance.npy", env.irradiance)
 with open(out + ".tmp", "w") as handle:
@@ -264,7 +336,7 @@ def _self_contained(world) -> bool:
 class Capture:
     """One World captured by a background process, polled from a timer."""
 
-    def __init__(self, world, height: int, key: str):
+    def __init__(self, world, height: int, key: str, discs_off=()):
         self.key = key
         self.folder = Path(tempfile.mkdtemp(prefix="glint_world_"))
         blend, self.out = self.folder / "world.blend", self.folder / "map"
@@ -272,7 +344,7 @@ class Capture:
         # numpy where this process found it (a Blender with no numpy of its own)
         numpy_root = Path(np.__file__).resolve().parent.parent
         args = [str(package.parent), str(numpy_root), package.name, str(blend), world.name,
-                str(height), str(self.out)]
+                str(height), "\t".join(discs_off), str(self.out)]
         # its output goes to a file: a pipe nobody reads while it runs would fill and stall it
         self.log = self.folder / "log.txt"
         try:
@@ -328,7 +400,8 @@ def _capture_later(scene_name):
     if not _self_contained(scene.world):
         return _build_later(scene_name)
     try:
-        _JOBS[scene_name] = Capture(scene.world, int(scene.glint.environment_resolution), key)
+        _JOBS[scene_name] = Capture(scene.world, int(scene.glint.environment_resolution), key,
+                                    drawn_sun_discs(scene))
     except (OSError, RuntimeError) as err:  # no scratch folder, no process
         from .status import report_viewport_error
         report_viewport_error(f"Glint could not capture the World: {err}")
@@ -365,7 +438,7 @@ def _build_later(scene_name):
     scene = bpy.data.scenes.get(scene_name)
     if scene is not None:
         try:
-            environment_map(scene)
+            environment_map(scene, render=False)
         except Exception as err:  # a timer must not raise into Blender's event loop
             from .status import report_viewport_error
             report_viewport_error(f"Glint could not capture the World: {err}")

@@ -151,6 +151,36 @@ def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
                      hit_footprint(near, d, o_y, d_y, tau), valid)
 
 
+def window_projection(projection, width, height, x0, y0, x1, y1) -> np.ndarray:
+    """The projection that shows pixels [x0, x1) x [y0, y1) of a ``width`` x ``height``
+    image at (x1 - x0) x (y1 - y0): the same rays through the same pixels (a render
+    border).  It maps that window's NDC range onto [-1, 1] after ``projection``."""
+    a, b = 2.0 * x0 / width - 1.0, 2.0 * x1 / width - 1.0
+    c, d = 2.0 * y0 / height - 1.0, 2.0 * y1 / height - 1.0
+    window = np.eye(4)
+    window[0, 0], window[0, 3] = 2.0 / (b - a), -(a + b) / (b - a)
+    window[1, 1], window[1, 3] = 2.0 / (d - c), -(c + d) / (d - c)
+    return window @ np.asarray(projection, np.float64)
+
+
+def plane_depth(camera: Camera) -> np.ndarray:
+    """Each pixel centre's depth along the camera's axis to the plane z = 0 (Blender's Z
+    pass), in closed form.  A clip-space point c = (x, y, z, 1) lies on the plane where
+    row 2 of inv(P V) meets it, which is linear in the NDC depth z; its camera-space
+    point is then inv(P) c.  Five multiply-adds a pixel, not the unprojections of a ray.
+    Meaningful where the ray meets the plane in front (``plane_hit``'s valid)."""
+    px, py = pixel_centres(camera)
+    x = px * (2.0 / camera.width) - 1.0
+    y = py * (2.0 / camera.height) - 1.0
+    plane = camera.inverse_view_projection[2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = -(plane[0] * x + plane[1] * y + plane[3]) / plane[2]
+        to_camera = np.linalg.inv(camera.projection)
+        cz = to_camera[2, 0] * x + to_camera[2, 1] * y + to_camera[2, 2] * z + to_camera[2, 3]
+        cw = to_camera[3, 0] * x + to_camera[3, 1] * y + to_camera[3, 2] * z + to_camera[3, 3]
+        return -cz / cw
+
+
 def pixel_ray(camera: Camera, px, py, dpdx, dpdy) -> PixelRays:
     """Rays through window positions (px, py) that take the footprint ``dpdx``, ``dpdy``
     given (a pixel's, for its cells: ``method.refine_cells``) instead of their own."""

@@ -188,6 +188,13 @@ def cache_key(shape) -> str:
 _MEMO: dict = {}
 
 
+def is_cached(shape=DEFAULT_SHAPE, directory: Path | None = None) -> bool:
+    """Whether ``load_table`` finds the table in memory or on disk (no computing)."""
+    shape = tuple(int(n) for n in shape)
+    directory = Path(directory) if directory else cache_dir()
+    return shape in _MEMO or (directory / cache_key(shape)).is_file()
+
+
 def load_table(shape=DEFAULT_SHAPE, directory: Path | None = None) -> LineTable:
     """The table for ``shape``: from memory, the disk cache, or computed and cached.
 

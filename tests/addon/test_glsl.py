@@ -347,7 +347,9 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
                  "normalize", "point_light_radiance", "sun_radiance",
                  "pixel_centres",  # the GLSL has gl_FragCoord
-                 "ray_frame"},  # pixel_rays' first half, which the reference reuses
+                 "ray_frame",  # pixel_rays' first half, which the reference reuses
+                 "plane_depth",  # the bake's Z pass: affine in the pixel, on the CPU
+                 "window_projection"},  # a render border: the projection the GLSL takes
     "method": {"sample_times", "render", "validate",  # the renderer passes their results
                # the GLSL runs the cells in shade_refined's loop, after the whole
                # pixel in the same loop (a lane pays for a loop's later passes only if

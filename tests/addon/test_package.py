@@ -128,8 +128,8 @@ def test_zip_installs_registers_and_bakes_with_only_its_own_openexr(zip_path, tm
         assert bpy.ops.glint.bake(frames="1", filepath=out) == {{"FINISHED"}}
         with OpenEXR.File(out.replace("####", "0001"), separate_channels=True) as exr:
             channels = exr.channels()
-            print("LIT", int((channels["glint.coverage"].pixels > 0).sum()),
-                  "SEA", int((channels["A"].pixels > 0).sum()))
+            print("LIT", int((channels["ViewLayer.GlintCoverage.X"].pixels > 0).sum()),
+                  "SEA", int((channels["ViewLayer.Combined.A"].pixels > 0).sum()))
     """)
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(user))
     out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,

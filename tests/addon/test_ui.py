@@ -45,6 +45,11 @@ class Layout:
         assert prop in data.bl_rna.properties and active_prop in active_data.bl_rna.properties
         self.log.append(("list", prop))
 
+    def prop_search(self, data, name, search_data, search_name, **_kwargs):
+        assert name in data.bl_rna.properties, f"{type(data).__name__} has no {name!r}"
+        assert hasattr(search_data, search_name)
+        self.log.append(("prop", name))
+
     def menu(self, idname, **_kwargs):
         self.log.append(("menu", idname))
 
@@ -94,3 +99,52 @@ def test_spectrum_and_sidebar_panels(context):
     assert ui.GLINT_PT_ocean.poll(context)
     context.object.glint.is_ocean = False
     assert not ui.GLINT_PT_ocean.poll(context)
+
+
+def test_the_bake_dialog_offers_every_option_of_the_operator(context):
+    from addon import ops
+    log = []
+    # draw's ``self`` is the operator: its options are checked on the real ones
+    options = bpy.context.window_manager.operator_properties_last("glint.bake")
+    ops.GLINT_OT_bake.draw(_Bound(options, log), context)
+    shown = [name for kind, name in log if kind == "prop"]
+    assert sorted(shown) == sorted(ops.GLINT_OT_bake.__annotations__)
+    assert {"half", "codec", "antialiasing", "refine_cells", "scene"} <= set(shown)
+
+
+class _Bound:
+    """An operator as its draw sees it: ``self.layout``, whose props name ``self``."""
+
+    def __init__(self, properties, log):
+        self.layout = _OperatorLayout(log, properties)
+
+
+class _OperatorLayout(Layout):
+    def __init__(self, log, properties):
+        super().__init__(log)
+        self.properties = properties
+
+    def prop(self, data, name, **kwargs):
+        super().prop(self.properties if isinstance(data, _Bound) else data, name, **kwargs)
+
+    def prop_search(self, data, name, search_data, search_name, **kwargs):
+        super().prop_search(self.properties if isinstance(data, _Bound) else data, name,
+                            search_data, search_name, **kwargs)
+
+
+def test_the_panel_says_when_the_worlds_sun_disc_is_left_out(context):
+    scene = context.scene
+    w = bpy.data.worlds.new("Sky")
+    if w.node_tree is None:
+        w.use_nodes = True
+    sky = w.node_tree.nodes.new("ShaderNodeTexSky")
+    w.node_tree.links.new(sky.outputs[0], w.node_tree.nodes["Background"].inputs["Color"])
+    scene.world = w
+    sky.sun_disc, sky.sun_rotation = True, 1.5708  # towards +X
+    sky.sun_elevation = 0.10472  # 6 degrees, the scene's sun
+    scene.frame_set(240)
+    labels = [text for kind, text in draw(ui.GLINT_PT_ocean, context) if kind == "label"]
+    assert any("'Sky Texture' sun disc is left out" in text for text in labels), labels
+    sky.sun_elevation = 0.5
+    labels = [text for kind, text in draw(ui.GLINT_PT_ocean, context) if kind == "label"]
+    assert not any("sun disc" in text for text in labels)

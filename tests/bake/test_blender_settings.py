@@ -10,7 +10,7 @@ from addon import bake
 from addon import scene as glint_scene
 from addon.core.geometry import sun_radiance
 from tests.bake.cycles_ref import render_cycles
-from tests.support.blender import wavy_sea
+from tests.support.blender import read_bake, wavy_sea
 
 
 @pytest.fixture
@@ -169,7 +169,6 @@ def test_the_nearest_ocean_wins_in_every_pass(sea):
 def test_the_operator_offers_the_command_lines_options(sea, tmp_path):
     """bpy.ops.glint.bake takes half floats, the passes, the antialiasing and cell
     overrides (the oceans keep their own) and the scene, as the command line does."""
-    from addon import exr
     scene, ocean, _, _ = sea
     ocean.glint.antialiasing = "FULL_ELLIPTICAL"
     pattern = str(tmp_path / "op_####.exr")
@@ -177,11 +176,12 @@ def test_the_operator_offers_the_command_lines_options(sea, tmp_path):
                                 passes={"glint", "depth"}, antialiasing="OFF", refine_cells=2,
                                 scene=scene.name)
     assert result == {"FINISHED"}
-    channels, header = exr.read_channels(tmp_path / "op_0240.exr")
-    assert set(channels) == {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z"}
+    channels, header = read_bake(tmp_path / "op_0240.exr")
+    assert set(channels) == {"Glint.R", "Glint.G", "Glint.B", "Glint.A", "GlintCoverage.X",
+                             "GlintVariance.X", "Depth.Z"}
     assert header["glint.passes"] == "glint,depth"
     assert ocean.glint.antialiasing == "FULL_ELLIPTICAL"  # an override, not an edit
     frames = bake.frame_inputs(scene, 240, "OFF", 2)
     assert frames[0].settings.mode == "OFF"
     assert bake.frame_inputs(scene, 240, None, 2)[0].settings.refine_cells == 2
-    assert channels["R"].dtype == np.float16 and channels["Z"].dtype == np.float32
+    assert channels["Glint.R"].dtype == np.float16 and channels["Depth.Z"].dtype == np.float32

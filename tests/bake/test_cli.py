@@ -13,7 +13,7 @@ import pytest
 from addon import __version__, cli, exr
 from addon.bake import output_path, parse_frames
 from addon.scene import GlintInputError
-from tests.support.blender import CHANNELS, ROOT, build_blend, run_cli
+from tests.support.blender import CHANNELS, ROOT, build_blend, read_bake, run_cli
 
 
 def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
@@ -25,30 +25,30 @@ def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
                                    for li in lines)
     for frame in (2, 3):
         path = tmp_path / f"f_{frame:04d}.exr"
-        channels, header = exr.read_channels(path)
+        channels, header = read_bake(path)
         assert set(channels) == CHANNELS
-        assert channels["R"].shape == (36, 64) and channels["R"].dtype == np.float32
+        assert channels["Glint.R"].shape == (36, 64) and channels["Glint.R"].dtype == np.float32
         assert header["glint.version"] == __version__ and header["glint.frame"] == str(frame)
         assert header["glint.backend"] == "gpu" and len(header["glint.hash"]) == 64
         assert float(header["glint.t0"]) == pytest.approx((frame - 1) / 24)
         assert float(header["glint.t1"]) == pytest.approx(frame / 24)
-        cov = channels["glint.coverage"]
+        cov = channels["GlintCoverage.X"]
         assert 0 <= cov.min() and cov.max() <= 1 and cov.sum() > 0.05
-        assert set(np.unique(channels["A"])) <= {0.0, 1.0}
-        assert (channels["Z"][channels["A"] == 0] == 1e10).all()
+        assert set(np.unique(channels["Combined.A"])) <= {0.0, 1.0}
+        assert (channels["Depth.Z"][channels["Combined.A"] == 0] == 1e10).all()
         # the water passes: the World's blue sky in the sea, the body's colour, their sum
-        sea = channels["A"] > 0
-        assert (channels["env.B"][sea] > channels["env.R"][sea]).mean() > 0.9
-        assert (channels["water.B"][sea] > 0).mean() > 0.95  # 0 where Fresnel is 1
+        sea = channels["Combined.A"] > 0
+        assert (channels["Env.B"][sea] > channels["Env.R"][sea]).mean() > 0.9
+        assert (channels["Water.B"][sea] > 0).mean() > 0.95  # 0 where Fresnel is 1
         for c in "RGB":
-            np.testing.assert_allclose(channels[f"combined.{c}"], channels[c]
-                                       + channels[f"env.{c}"] + channels[f"water.{c}"],
+            np.testing.assert_allclose(channels[f"Combined.{c}"], channels[f"Glint.{c}"]
+                                       + channels[f"Env.{c}"] + channels[f"Water.{c}"],
                                        rtol=1e-5, atol=1e-7)
-        np.testing.assert_array_equal(channels["combined.A"], channels["A"])
+        np.testing.assert_array_equal(channels["Combined.A"], channels["Glint.A"])
         with OpenEXR.File(str(path)) as raw:
             assert raw.header()["compression"] == OpenEXR.ZIP_COMPRESSION
             # top-first rows: the sea (alpha 1) fills the bottom of the file's rows
-            alpha = np.array(raw.channels()["RGBA"].pixels)[..., 3]
+            alpha = np.array(raw.channels()["ViewLayer.Combined"].pixels)[..., 3]
         assert alpha[-1].all() and not alpha[0].any()
     assert not list(tmp_path.glob("*.tmp"))
 
@@ -110,25 +110,25 @@ def test_backends_agree_and_chunks_are_independent(blend, tmp_path):
                    ).returncode == 0
     assert run_cli("bake", blend, "--frames", "3", "--backend", "numpy", "--out",
                    tmp_path / "n_####.exr").returncode == 0
-    whole, _ = exr.read_channels(tmp_path / "g_0003.exr")
-    chunk, _ = exr.read_channels(tmp_path / "c_0003.exr")
-    numpy_, header = exr.read_channels(tmp_path / "n_0003.exr")
+    whole, _ = read_bake(tmp_path / "g_0003.exr")
+    chunk, _ = read_bake(tmp_path / "c_0003.exr")
+    numpy_, header = read_bake(tmp_path / "n_0003.exr")
     for name in CHANNELS:
         np.testing.assert_array_equal(whole[name], chunk[name])
     assert header["glint.backend"] == "numpy"
-    assert np.abs(whole["glint.coverage"] - numpy_["glint.coverage"]).max() <= 1e-3
-    for name in ("env.R", "env.G", "env.B", "water.R", "water.G", "water.B"):
+    assert np.abs(whole["GlintCoverage.X"] - numpy_["GlintCoverage.X"]).max() <= 1e-3
+    for name in ("Env.R", "Env.G", "Env.B", "Water.R", "Water.G", "Water.B"):
         assert np.abs(whole[name] - numpy_[name]).max() <= 2e-3, name  # the twins' bound
-    np.testing.assert_array_equal(whole["A"], numpy_["A"])
+    np.testing.assert_array_equal(whole["Combined.A"], numpy_["Combined.A"])
 
 
 def test_half_floats_on_request(blend, tmp_path):
     assert run_cli("bake", blend, "--frames", "1", "--half", "--out", tmp_path / "h_####.exr"
                    ).returncode == 0
-    channels, _ = exr.read_channels(tmp_path / "h_0001.exr")
-    assert channels["R"].dtype == np.float16
+    channels, _ = read_bake(tmp_path / "h_0001.exr")
+    assert channels["Glint.R"].dtype == np.float16
     # depth stays 32-bit, as Blender writes it: the background's 1e10 is no half's inf
-    assert channels["Z"].dtype == np.float32 and np.isfinite(channels["Z"]).all()
+    assert channels["Depth.Z"].dtype == np.float32 and np.isfinite(channels["Depth.Z"]).all()
 
 
 @pytest.fixture(scope="module")
@@ -248,7 +248,7 @@ def kill_at_random_instants(blend, tmp_path, kills, seed):
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         for path in tmp_path.glob("k_*.exr"):
-            channels, header = exr.read_channels(path)  # complete and readable
+            channels, header = read_bake(path)  # complete and readable
             assert set(channels) == CHANNELS and header["glint.frame"]
     done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600,
                           check=False)
@@ -349,19 +349,18 @@ def test_a_scene_that_is_not_the_active_one_is_evaluated_and_baked(tmp_path):
         out = run_cli("bake", blend, "--scene", "Sea", "--frames", "2",
                       "--out", tmp_path / f"{name}_####.exr")
         assert out.returncode == 0, out.stderr
-    one, _ = exr.read_channels(tmp_path / "one_0002.exr")
-    two, _ = exr.read_channels(tmp_path / "two_0002.exr")
-    assert one["glint.coverage"].sum() > 0.05
-    np.testing.assert_array_equal(two["glint.coverage"], one["glint.coverage"])
+    one, _ = read_bake(tmp_path / "one_0002.exr")
+    two, _ = read_bake(tmp_path / "two_0002.exr")
+    assert one["GlintCoverage.X"].sum() > 0.05
+    np.testing.assert_array_equal(two["GlintCoverage.X"], one["GlintCoverage.X"])
 
 
 def test_help_lists_the_channels_the_backends_and_the_exit_codes():
     out = run_cli("bake", "--help")
     assert out.returncode == 0
-    for channel in CHANNELS - {"env.G", "env.B", "water.G", "water.B", "combined.G",
-                               "combined.B", "combined.A", "G", "B", "A"}:
+    for channel in CHANNELS:
         assert channel.split(".")[0] in out.stdout, channel
-    assert "glint.coverage" in out.stdout and "numpy" in out.stdout and "gpu" in out.stdout
+    assert "LAYER.PASS.CHANNEL" in out.stdout and "numpy" in out.stdout and "gpu" in out.stdout
     assert "exit status" in out.stdout and "  2  bad input" in out.stdout
 
 
@@ -392,12 +391,13 @@ def test_only_the_passes_asked_for_are_written(blend, tmp_path):
     out = run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "p_####.exr",
                   "--passes", "depth,glint")
     assert out.returncode == 0, out.stderr
-    channels, header = exr.read_channels(tmp_path / "p_0001.exr")
-    assert set(channels) == {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z"}
+    channels, header = read_bake(tmp_path / "p_0001.exr")
+    assert set(channels) == {"Glint.R", "Glint.G", "Glint.B", "Glint.A", "GlintCoverage.X",
+                             "GlintVariance.X", "Depth.Z"}
     assert header["glint.passes"] == "glint,depth"
     again = run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "p_####.exr")
     assert "up to date, skipped" not in again.stdout  # all passes asked: not the same frame
-    assert set(exr.read_channels(tmp_path / "p_0001.exr")[0]) == CHANNELS
+    assert set(read_bake(tmp_path / "p_0001.exr")[0]) == CHANNELS
     bad = run_cli("bake", blend, "--frames", "1", "--out", tmp_path / "q_####.exr",
                   "--passes", "glint,sky")
     assert bad.returncode == 2 and "bad passes" in bad.stderr

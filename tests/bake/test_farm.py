@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from addon import exr, farm
-from tests.support.blender import CHANNELS, ROOT, build_blend, run_cli
+from addon import farm
+from tests.support.blender import CHANNELS, ROOT, build_blend, read_bake, run_cli
 
 OPENJD = [sys.executable, "-c", "import sys; from openjd.cli import main; sys.exit(main())"]
 
@@ -37,9 +37,9 @@ def bundle(shot, out, *extra):
 
 def frames_complete(folder, frames):
     for f in frames:
-        channels, header = exr.read_channels(folder / f"glint_{f:04d}.exr")
+        channels, header = read_bake(folder / f"glint_{f:04d}.exr")
         assert set(channels) == CHANNELS and header["glint.frame"] == str(f)
-        assert channels["glint.coverage"].sum() > 0.05
+        assert channels["GlintCoverage.X"].sum() > 0.05
     assert not [p for p in folder.iterdir() if p.name.startswith(".")]
 
 
@@ -71,7 +71,9 @@ def test_openjd_runs_every_chunk_and_every_frame_comes_out_whole(shot, tmp_path)
     frames_complete(tmp_path / "exr", range(1, 5))
 
 
-def test_a_task_killed_in_its_chunk_is_rerun_and_completes(shot, tmp_path):
+def test_a_task_killed_in_its_chunk_is_rerun_and_completes(tmp_path):
+    # frames big enough (a few tenths of a second each) that the kill lands mid-chunk
+    shot = build_blend(tmp_path / "big.blend", size=(960, 540))
     out = bundle(shot, tmp_path / "bundle", "--output-dir", tmp_path / "exr")
     args = [*OPENJD, "run", out / "template.yaml", "--job-param",
             f"file://{out / 'job_parameters.json'}", "--task-param", "Frame=1-4"]
@@ -87,7 +89,7 @@ def test_a_task_killed_in_its_chunk_is_rerun_and_completes(shot, tmp_path):
     written = sorted(p.name for p in (tmp_path / "exr").glob("glint_*.exr"))
     assert len(written) < 4, "the chunk finished before it could be killed"
     for path in (tmp_path / "exr").glob("glint_*.exr"):
-        exr.read_channels(path)  # every file there is whole
+        read_bake(path)  # every file there is whole
     rerun = openjd(*args[3:])
     assert rerun.returncode == 0, rerun.stdout[-3000:]
     frames_complete(tmp_path / "exr", range(1, 5))

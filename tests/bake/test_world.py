@@ -218,3 +218,86 @@ def test_a_capture_that_cannot_start_leaves_no_scratch_folder(empty_file, monkey
     with pytest.raises(OSError):
         world.Capture(w, 64, "key")
     assert made and not made[0].exists()
+
+
+def test_a_sky_discs_direction_is_where_cycles_draws_it(empty_file):
+    w, sky = sky_texture_world()
+    sky.sun_disc, sky.sun_size = True, np.radians(3.0)
+    sky.sun_elevation, sky.sun_rotation = np.radians(20.0), np.radians(50.0)
+    (name, direction, size), = world.sky_discs(w)
+    assert name == sky.name and size == pytest.approx(np.radians(3.0))
+    latlong = world.capture(w, 128, samples=4)
+    brightest = np.unravel_index(np.argmax(latlong.sum(-1)), latlong.shape[:2])
+    seen = environment.latlong_directions(128)[brightest]
+    # within the map's pixel (1.4 degrees) of where Cycles drew the disc
+    assert np.degrees(np.arccos(seen @ direction)) < 1.5
+    sky.mute = True
+    assert world.sky_discs(w) == []
+
+
+@pytest.fixture
+def sky_and_sun(sky_sea):
+    """The flat sea under a Sky Texture whose sun disc (30 degrees up, towards +X, in the
+    camera's reflection) is the ocean's sun lamp, both 3 degrees across."""
+    scene, ocean = sky_sea
+    for wave in ocean.glint.waves:
+        wave.amplitude = 0.0
+    sky = scene.world.node_tree.nodes["Sky Texture"]
+    sky.sun_disc, sky.sun_size = True, np.radians(3.0)
+    sky.sun_elevation, sky.sun_rotation = np.radians(30.0), np.radians(90.0)
+    sun = scene.objects["Sun"]
+    sun.rotation_euler = (0.0, float(np.radians(60.0)), 0.0)
+    sun.data.angle = np.radians(3.0)
+    scene.frame_set(240)  # the lamp's matrix_world follows its rotation
+    world.free()
+    return scene, ocean, sky, sun
+
+
+def test_the_sun_glint_draws_is_left_out_of_the_world(gpu_ready, sky_and_sun):
+    """With the lamp that Glint draws at the Sky's disc, the environment is the World
+    without its disc, as Cycles renders it: that sun is counted once, by the glint."""
+    scene, ocean, sky, _sun = sky_and_sun
+    assert world.drawn_sun_discs(scene, render=True) == (sky.name,)
+    assert world.drawn_sun_discs(scene, render=False) == (sky.name,)
+    frame, env = glint_env(scene, ocean)
+    assert sky.sun_disc  # the user's World is left as it was
+    sky.sun_disc = False
+    without = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, subframes=1,
+                            samples=16, fresnel=False, world=scene.world)
+    sky.sun_disc = True
+    with_disc = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, subframes=1,
+                              samples=16, fresnel=False, world=scene.world)
+    err = relative_l2(env, without)
+    print(f"\nenv with the drawn sun's disc left out vs Cycles without it: rel L2 {err:.4f}; "
+          f"Cycles' disc adds {with_disc.sum() / without.sum():.1f}x")
+    assert err < 0.01
+    assert with_disc.sum() > 1.5 * without.sum()  # what the disc would add again
+
+
+def test_a_disc_glint_does_not_draw_stays_in_the_world(gpu_ready, sky_and_sun):
+    scene, ocean, sky, sun = sky_and_sun
+    _, with_lamp = glint_env(scene, ocean)
+    sun.rotation_euler = (0.0, float(np.radians(60.0)), float(np.radians(10.0)))  # 10 deg away
+    scene.frame_set(240)
+    assert world.drawn_sun_discs(scene) == ()
+    _, elsewhere = glint_env(scene, ocean)
+    assert elsewhere.sum() > 1.5 * with_lamp.sum()  # the disc is the World's own sun
+    sun.rotation_euler = (0.0, float(np.radians(60.0)), float(np.radians(2.5)))  # disks touch
+    scene.frame_set(240)
+    assert world.drawn_sun_discs(scene) == (sky.name,)
+    sun.hide_render = True  # in 3D views only: the viewport leaves it out, the bake keeps it
+    ocean.glint.light = None
+    assert world.drawn_sun_discs(scene, render=False) == (sky.name,)
+    assert world.drawn_sun_discs(scene, render=True) == ()
+
+
+def test_the_background_capture_leaves_out_the_same_disc(empty_file):
+    w, sky = sky_texture_world()
+    sky.sun_disc, sky.sun_size, sky.sun_elevation = True, np.radians(3.0), 0.4
+    job = world.Capture(w, 64, "key", discs_off=(sky.name,))
+    env = wait_for(job)
+    here = environment.prefilter(world.capture(w, 64, discs_off=(sky.name,)))
+    np.testing.assert_allclose(env.atlas, here.atlas, rtol=1e-5, atol=1e-7)
+    lit = environment.prefilter(world.capture(w, 64))
+    assert lit.irradiance.sum() > 1.5 * here.irradiance.sum()
+    assert sky.sun_disc

@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import os
 import sys
 import time
 from dataclasses import replace as copy
@@ -457,16 +458,22 @@ def table_cache_entry(shape) -> dict:
             "ms_compute": 1000.0 * (time.perf_counter() - start)}
 
 
-def bake_throughput_entry(size=(1280, 720), waves=32, frames=4) -> dict:
-    """Bake frames a second: a scene of ``waves`` waves under a Sky Texture World, every
-    pass, float, the GPU backend, start-up (the table, the World's capture) excluded by a
-    first frame that is not timed; each frame's seconds split into the scene's inputs
-    (moving the scene, the lights at the shutter's ends), the render and the EXR write."""
+def bake_throughput_entry(size=(1280, 720), waves=32, frames=4,
+                          codecs=("ZIP", "ZIPS", "PIZ", "RLE", "NONE", "PXR24", "DWAA")) -> dict:
+    """Bake frames a second, as ``bake.bake`` runs: a scene of ``waves`` waves under a Sky
+    Texture World, every pass, float, the GPU backend; each file written on a thread while
+    the next frame renders.  The rate counts the frames after the first, whose time holds
+    the start-up (the table, the World's capture, the shaders), to the last file written;
+    with ZIP (Blender's default) and RLE (the fastest lossless codec).  The profile of a
+    frame: the scene's inputs, the GPU's draw alone (a one-pixel read waits for it), the
+    rest of the render (read-back, depth, compositing the passes) and the write; and each
+    codec's write time and file size on one frame's channels."""
     import tempfile
 
     import addon
     from addon import bake, exr
     from addon.props import GlintOcean
+    from addon.render import renderer
     from tests.support.blender import make_ocean_scene
     if not GlintOcean.is_registered:
         addon.register()
@@ -482,24 +489,50 @@ def bake_throughput_entry(size=(1280, 720), waves=32, frames=4) -> dict:
     world.node_tree.links.new(sky.outputs["Color"],
                               world.node_tree.nodes["Background"].inputs["Color"])
     scene.world = world
-    seconds = {"inputs": [], "render": [], "write": []}
+    numbers = list(range(1, frames + 2))
+    result = {"size": list(size), "waves": waves, "frames": frames, "rates": {}}
     with tempfile.TemporaryDirectory() as tmp:
-        for i, f in enumerate(range(1, frames + 2)):
-            t0 = time.perf_counter()
-            inputs = bake.frame_inputs(scene, f)
-            t1 = time.perf_counter()
-            passes = bake.render_frame(inputs, "gpu")
-            t2 = time.perf_counter()
-            exr.write(Path(tmp) / f"t_{f:04d}.exr", bake.exr_channels(passes),
-                      {exr.MARK: "bench"})
-            t3 = time.perf_counter()
-            if i:  # the first frame holds the start-up
-                for key, value in zip(seconds, (t1 - t0, t2 - t1, t3 - t2), strict=True):
-                    seconds[key].append(value)
-        mb = sum(p.stat().st_size for p in Path(tmp).glob("*.exr")) / frames / 1e6
-    per_frame = {k: float(np.median(v)) for k, v in seconds.items()}
-    return {"size": list(size), "waves": waves, "frames": frames, "seconds": per_frame,
-            "frames_per_second": 1.0 / sum(per_frame.values()), "megabytes_per_frame": mb}
+        for codec in ("ZIP", "RLE"):
+            done = bake.BakeResult()
+            steps = bake.bake_steps(scene, numbers, str(Path(tmp) / codec / "t_####.exr"),
+                                    report=lambda _line: None, result=done, codec=codec)
+            next(steps)
+            first = time.perf_counter()
+            for _ in steps:
+                pass
+            result["rates"][codec] = frames / (time.perf_counter() - first)
+            if codec == "ZIP":
+                per_frame = {k: float(np.median([s[k] for s in done.seconds[1:]]))
+                             for k in done.seconds[0]}
+                mb = sum(p.stat().st_size for p in done.written[1:]) / frames / 1e6
+        inputs = bake.frame_inputs(scene, 1)
+        w, h = int(inputs[0].width), int(inputs[0].height)
+        fb, _targets = renderer.pass_framebuffer(w, h)
+        draws = []
+        with fb.bind():
+            for _ in range(3):
+                start = time.perf_counter()
+                fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+                renderer.draw(inputs[0], "data")
+                fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
+                draws.append(time.perf_counter() - start)
+        per_frame["draw"] = float(np.median(draws))
+        channels = bake.exr_channels(bake.render_frame(inputs, "gpu"))
+        result["codecs"] = {}
+        for codec in codecs:
+            path = Path(tmp) / f"codec_{codec}.exr"
+            spent = []
+            for _ in range(3):
+                start = time.perf_counter()
+                exr.write(path, channels, {exr.MARK: "bench"}, codec=codec)
+                spent.append(time.perf_counter() - start)
+            result["codecs"][codec] = {"seconds": float(np.median(spent)),
+                                       "megabytes": path.stat().st_size / 1e6,
+                                       "lossless": codec in ("ZIP", "ZIPS", "PIZ", "RLE",
+                                                             "NONE")}
+    result.update({"seconds": per_frame, "frames_per_second": result["rates"]["ZIP"],
+                   "megabytes_per_frame": mb, "cores": os.cpu_count()})
+    return result
 
 
 def run(config_name: str, out_dir=RESULTS) -> dict:
@@ -951,15 +984,27 @@ def _bake_text(summary) -> list[str]:
     """Bake throughput."""
     lines = []
     bt = summary.get("bake_throughput")
-    if bt:
-        s = bt["seconds"]
-        lines += ["", f"Bake throughput ({bt['size'][0]}x{bt['size'][1]}, {bt['waves']} waves, "
-                  "a Sky Texture World, every pass, float, the gpu backend, the median of "
-                  f"{bt['frames']} frames after a first that holds the start-up): "
-                  f"{bt['frames_per_second']:.2f} frames a second; a frame's "
-                  f"{sum(s.values()):.2f} s are {s['inputs']:.2f} s of the scene's inputs, "
-                  f"{s['render']:.2f} s of render and read-back and {s['write']:.2f} s of "
-                  f"writing {bt['megabytes_per_frame']:.1f} MB of ZIP-compressed EXR."]
+    if not bt:
+        return lines
+    s = bt["seconds"]
+    rates = bt.get("rates", {"ZIP": bt["frames_per_second"]})
+    lines += ["", f"Bake throughput ({bt['size'][0]}x{bt['size'][1]}, {bt['waves']} waves, "
+              "a Sky Texture World, every pass, float, the gpu backend, "
+              f"{bt['frames']} frames after a first that holds the start-up, each file "
+              "written while the next frame renders): "
+              + ", ".join(f"{rate:.2f} frames a second with {codec}"
+                          for codec, rate in rates.items()) + "."]
+    if "draw" in s:
+        lines += ["", "Where a frame's time goes (medians, seconds; the write runs beside the "
+                  "next frame's render, on the same cores):", "",
+                  "| inputs | GPU draw | read-back, depth, passes | write (ZIP, "
+                  f"{bt['megabytes_per_frame']:.1f} MB) |", "|---|---|---|---|",
+                  f"| {s['inputs']:.3f} | {s['draw']:.3f} | {s['render'] - s['draw']:.3f} | "
+                  f"{s['write']:.3f} |"]
+    if bt.get("codecs"):
+        lines += ["", "| codec | write s | MB | lossless |", "|---|---|---|---|"]
+        lines += [f"| {codec} | {c['seconds']:.3f} | {c['megabytes']:.1f} | "
+                  f"{'yes' if c['lossless'] else 'no'} |" for codec, c in bt["codecs"].items()]
     return lines
 
 

@@ -10,10 +10,19 @@ import bpy  # pinned (requirements.txt): its absence fails, it never skips
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-# every channel of a bake's EXR (addon.bake.exr_channels)
-CHANNELS = {"R", "G", "B", "A", "glint.coverage", "glint.variance", "Z",
-            "env.R", "env.G", "env.B", "water.R", "water.G", "water.B",
-            "combined.R", "combined.G", "combined.B", "combined.A"}
+# every channel of a bake's EXR, under its view layer's name (addon.bake.exr_channels)
+CHANNELS = {"Combined.R", "Combined.G", "Combined.B", "Combined.A",
+            "Glint.R", "Glint.G", "Glint.B", "Glint.A", "GlintCoverage.X", "GlintVariance.X",
+            "Env.R", "Env.G", "Env.B", "Water.R", "Water.G", "Water.B", "Depth.Z"}
+
+
+def read_bake(path, layer="ViewLayer"):
+    """(channels as PASS.C, header) of a baked EXR, whose channels all lie in ``layer``."""
+    from addon import exr
+    channels, header = exr.read_channels(path)
+    found, passes = exr.one_layer(channels)
+    assert found == layer, f"{path}: layer {found!r}, not {layer!r}"
+    return passes, header
 
 
 def make_ocean_scene(scene, size=400.0, sun_elevation=6.0, resolution=(96, 54)):
