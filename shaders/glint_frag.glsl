@@ -20,9 +20,20 @@ void main()
     return;
   }
 #endif
-  PixelRay ray = pixel_rays(gl_FragCoord.xy);
 #ifdef GLINT_DATA
-  if (!ray.valid) {
+  /* the ocean's share of the pixel (its alpha), and its passes premultiplied by it; a
+   * pixel covered in part whose centre lies outside is shaded nearer in (method.render) */
+  vec2 pixel = gl_FragCoord.xy;
+  RayFrame frame = ray_frame(pixel);
+  vec3 ocean = ocean_coverage(frame);
+  PixelRay ray = pixel_rays_of(frame);
+  bool inside = ray.valid && in_extent(ray.hit.xy);
+  if (ocean.x > 0.0 && !inside) {
+    pixel += ocean.yz;
+    ray = pixel_rays(pixel);
+    inside = ray.valid && in_extent(ray.hit.xy);
+  }
+  if (ocean.x <= 0.0 || !inside) {
     out_glint = vec4(0.0);
     out_data = vec4(0.0);
     out_env = vec4(0.0);
@@ -30,12 +41,14 @@ void main()
     return;
   }
   vec3 env, water;
-  vec3 shade = shade_points(ray, gl_FragCoord.xy, env, water);
-  out_glint = vec4(shade.x * shade.z * u_radiance.rgb, 1.0);
-  out_data = vec4(shade.x, shade.y, shade.z, 1.0);
-  out_env = vec4(env, 1.0);
-  out_water = vec4(water, 1.0);
+  vec3 shade = shade_points(ray, pixel, env, water);
+  float share = ocean.x;
+  out_glint = vec4(share * shade.x * shade.z * u_radiance.rgb, share);
+  out_data = vec4(share * shade.x, shade.y, shade.z, 1.0);
+  out_env = vec4(share * env, 1.0);
+  out_water = vec4(share * water, 1.0);
 #else
+  PixelRay ray = pixel_rays(gl_FragCoord.xy);
   if (!ray.valid) {
     discard;
   }

@@ -3,6 +3,9 @@
  * of the plane (the core's model): displacement moves where the glint is drawn,
  * not what it is.
  *
+ * The data variant of a flat surface covers the whole target instead (frame.covers_screen):
+ * each fragment finds the ocean's share of its pixel (ocean_coverage).
+ *
  * The surface lies on the object's own mesh, which Blender has drawn into the
  * depth buffer from its own float matrices: without a nudge towards the camera
  * the two would z-fight.  The nudge is DEPTH_NUDGE_ULPS steps of a 24-bit depth
@@ -16,6 +19,12 @@
 
 void main()
 {
+#ifdef GLINT_DATA
+  if (u_grid.x == 0.0) { /* frame.covers_screen: the fragments find the ocean's edges */
+    gl_Position = vec4(pos, 0.0, 1.0);
+    return;
+  }
+#endif
   vec3 p = vec3(pos, 0.0);
   if (u_band.w > 0.0 && u_grid.x > 0.0 && u_wave_count > 0) {
     p.z = u_band.w * wave_height(pos, u_times.y, u_grid.x);

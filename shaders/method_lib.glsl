@@ -9,11 +9,6 @@
  * start comes from the turn, wave_turn). */
 #define SHUTTER_END 0.0
 
-bool has_flag(int flag)
-{
-  return (u_flags & flag) != 0;
-}
-
 /* Unit direction to the light centre and its angular radius at shutter fraction s. */
 float light_cone(vec3 point, float s, out vec3 direction)
 {

@@ -48,7 +48,7 @@ vec3 jittered_coverage(vec2 pixel, out bool valid, out vec3 env, out vec3 water)
 {
   vec3 u = jittered_sample(u_sample.xyz, pixel_shift(ivec2(pixel)));
   PixelRay ray = pixel_ray(pixel + u.xy - 0.5, vec3(0.0), vec3(0.0));
-  valid = ray.valid;
+  valid = ray.valid && in_extent(ray.hit.xy);
   float t = (u.z - 1.0) * u_sample.w;
   vec2 slopes = vec2(0.0);
   for (int i = 0; i < u_wave_count; i++) {

@@ -144,7 +144,12 @@ def pixel_rays(camera: Camera, px=None, py=None) -> PixelRays:
     """Rays through pixel positions (default: every pixel centre), row 0 at the bottom."""
     if px is None:
         px, py = pixel_centres(camera)
-    near, d, o_x, o_y, d_x, d_y = ray_frame(camera, px, py)
+    return pixel_rays_of(ray_frame(camera, px, py))
+
+
+def pixel_rays_of(frame) -> PixelRays:
+    """The rays, hits and footprints of a ``ray_frame``."""
+    near, d, o_x, o_y, d_x, d_y = frame
     tau, valid = plane_hit(near, d)
     hit = near + tau[..., None] * d
     return PixelRays(near, d, hit, hit_footprint(near, d, o_x, d_x, tau),
@@ -179,6 +184,75 @@ def plane_depth(camera: Camera) -> np.ndarray:
         cz = to_camera[2, 0] * x + to_camera[2, 1] * y + to_camera[2, 2] * z + to_camera[2, 3]
         cw = to_camera[3, 0] * x + to_camera[3, 1] * y + to_camera[3, 2] * z + to_camera[3, 3]
         return -cz / cw
+
+
+def in_extent(hit, extent) -> np.ndarray:
+    """Whether hits on the plane lie in the rectangle ``extent`` (x0, y0, x1, y1; None: the
+    whole plane)."""
+    if extent is None:
+        return np.ones(hit.shape[:-1], bool)
+    x, y = hit[..., 0], hit[..., 1]
+    return (x >= extent[0]) & (x <= extent[2]) & (y >= extent[1]) & (y <= extent[3])
+
+
+def box_coverage(s, nx, ny):
+    """The share of a pixel (a unit square) on the inside of a straight edge at signed
+    distance ``s`` (pixels) from its centre, the edge's unit normal (nx, ny): the exact
+    area, the distribution function of nx X + ny Y for X, Y uniform on [-1/2, 1/2] (a
+    trapezoid of ramps min(|nx|, |ny|) wide, a plateau |nx| - |ny| wide)."""
+    a = np.maximum(np.abs(nx), np.abs(ny))
+    b = np.minimum(np.abs(nx), np.abs(ny))
+    u = np.asarray(s, np.float64) + 0.5 * (a + b)  # from where the edge first touches
+    ramp = np.where(u < b, 0.5 * u * u / np.maximum(a * b, 1e-30), (u - 0.5 * b) / a)
+    ramp = np.where(u > a, 1.0 - 0.5 * np.square(a + b - u) / np.maximum(a * b, 1e-30), ramp)
+    ramp = np.where(b < 1e-12, u / a, ramp)  # an axis-aligned edge: linear across
+    return np.clip(np.where(u <= 0.0, 0.0, np.where(u >= a + b, 1.0, ramp)), 0.0, 1.0)
+
+
+def ocean_edges(near, d, o_x, o_y, d_x, d_y, extent=None):
+    """The straight edges of the ocean on screen, at each pixel: (value, d/dpx, d/dpy) of
+    functions that are positive inside and linear in the window position: the horizon
+    (the ray descends: -d_z) and, with an ``extent`` (x0, y0, x1, y1), the rectangle's
+    four sides.  A side x >= x0 of the hit O - (O_z / D_z) D, times -D_z (positive below
+    the horizon), is O_z D_x - (O_x - x0) D_z: linear, because every ray passes through
+    the eye (O x D = eye x D).  The derivatives are the product rule's on the ray frame
+    (``ray_frame``)."""
+    edges = [(-d[..., 2], -d_x[..., 2], -d_y[..., 2])]
+    if extent is None:
+        return edges
+    x0, y0, x1, y1 = extent
+
+    def side(axis, bound, sign):
+        # sign * (O_z D_a - (O_a - bound) D_z)
+        def value(o, dd):
+            return o[..., 2] * dd[..., axis] - (o[..., axis] - bound) * dd[..., 2]
+
+        def slope(o, dd, do, ddd):
+            return (do[..., 2] * dd[..., axis] + o[..., 2] * ddd[..., axis]
+                    - do[..., axis] * dd[..., 2] - (o[..., axis] - bound) * ddd[..., 2])
+        return (sign * value(near, d), sign * slope(near, d, o_x, d_x),
+                sign * slope(near, d, o_y, d_y))
+    return [*edges, side(0, x0, 1.0), side(0, x1, -1.0), side(1, y0, 1.0), side(1, y1, -1.0)]
+
+
+def ocean_coverage(near, d, o_x, o_y, d_x, d_y, extent=None):
+    """(coverage, shift): the share of each pixel that the ocean covers, the product of
+    its edges' ``box_coverage`` (exact where one edge crosses a pixel, as almost every
+    edge pixel has; at a corner the product approximates the area), and where to shade a
+    pixel whose centre lies outside while part of it is inside: (dx, dy) pixels that take
+    its centre, for each edge it lies beyond, half way from that edge to the pixel's far
+    corner."""
+    coverage = np.ones(d.shape[:-1])
+    shift = np.zeros((*d.shape[:-1], 2))
+    for g, gx, gy in ocean_edges(near, d, o_x, o_y, d_x, d_y, extent):
+        norm = np.hypot(gx, gy)
+        safe = np.where(norm > 0, norm, 1.0)
+        s = np.where(norm > 0, g / safe, np.where(g > 0, np.inf, -np.inf))
+        nx, ny = gx / safe, gy / safe
+        coverage = coverage * np.where(norm > 0, box_coverage(s, nx, ny), (g > 0) * 1.0)
+        t = np.where((s < 0) & (norm > 0), 0.5 * (0.5 * (np.abs(nx) + np.abs(ny)) - s), 0.0)
+        shift = shift + np.stack([nx * t, ny * t], -1)
+    return coverage, shift
 
 
 def pixel_ray(camera: Camera, px, py, dpdx, dpdy) -> PixelRays:

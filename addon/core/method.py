@@ -34,11 +34,15 @@ from . import arc, environment, rdf
 from .geometry import (
     Camera,
     Light,
+    in_extent,
     light_cone,
     normalize,
+    ocean_coverage,
     pixel_centres,
     pixel_ray,
     pixel_rays,
+    pixel_rays_of,
+    ray_frame,
     reflect_dir,
 )
 from .optics import facet_fresnel
@@ -401,15 +405,27 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     if not t1 >= t0:
         raise ValueError(f"shutter interval is reversed: t0={t0!r} > t1={t1!r}")
     table = load_table(settings.table_shape)
-    rays = pixel_rays(camera)
+    px, py = pixel_centres(camera)
+    frame = ray_frame(camera, px, py)
+    rays = pixel_rays_of(frame)
+    # the ocean's share of each pixel: its edges, the horizon and the extent's sides
+    ocean, shift = ocean_coverage(*frame, extent)
+    inside = rays.valid & in_extent(rays.hit, extent)
+    edge = (ocean > 0.0) & ~inside  # covered in part, its centre outside: shaded nearer in
+    if edge.any():
+        moved = pixel_rays(camera, px[edge] + shift[edge][:, 0], py[edge] + shift[edge][:, 1])
+        for name in ("origin", "direction", "hit", "dpdx", "dpdy"):
+            getattr(rays, name)[edge] = getattr(moved, name)
+        inside[edge] = moved.valid & in_extent(moved.hit, extent)
+        px, py = px.copy(), py.copy()
+        px[edge] += shift[edge][:, 0]
+        py[edge] += shift[edge][:, 1]
+    valid = inside & (ocean > 0.0)
+    ocean = np.where(valid, ocean, 0.0)
     shape = rays.hit.shape[:2]
     flat = {name: getattr(rays, name).reshape(-1, 3)
             for name in ("origin", "direction", "hit", "dpdx", "dpdy")}
-    pixels = np.stack([c.reshape(-1) for c in pixel_centres(camera)], -1)
-    valid = rays.valid
-    if extent is not None:
-        x, y = rays.hit[..., 0], rays.hit[..., 1]
-        valid = valid & (x >= extent[0]) & (x <= extent[2]) & (y >= extent[1]) & (y <= extent[3])
+    pixels = np.stack([px.reshape(-1), py.reshape(-1)], -1)
     rays.valid = valid
     valid = valid.reshape(-1)
     origin = tuple(camera.position[:2])
@@ -427,7 +443,12 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         for name in names:
             out[name][part] = shaded[name]
     result = {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}
-    result["alpha"] = rays.valid.astype(np.float64)
+    # premultiplied by the ocean's share of the pixel, which is the alpha
+    result["coverage"] = result["coverage"] * ocean
+    for name in ("env", "water"):
+        if name in result:
+            result[name] = result[name] * ocean[..., None]
+    result["alpha"] = ocean
     result["glint"] = (result["coverage"] * result["fresnel"])[..., None] * np.asarray(
         light.radiance, np.float64)
     if env is not None:

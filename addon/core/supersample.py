@@ -24,7 +24,16 @@ from __future__ import annotations
 import numpy as np
 
 from . import environment
-from .geometry import Camera, Light, light_cone, normalize, pixel_centres, pixel_ray, reflect_dir
+from .geometry import (
+    Camera,
+    Light,
+    in_extent,
+    light_cone,
+    normalize,
+    pixel_centres,
+    pixel_ray,
+    reflect_dir,
+)
 from .optics import facet_fresnel
 from .waves import Waves, fold_phases, surface_normal
 
@@ -95,11 +104,13 @@ def light_hit(r, l_dir, alpha):
 
 
 def jittered_coverage(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
-                      index: int, env=None, water_color=(0.0, 0.0, 0.0)) -> dict:
+                      index: int, env=None, water_color=(0.0, 0.0, 0.0),
+                      extent=None) -> dict:
     """One pass of the supersampler: every pixel point-sampled at its own sample of pass
     ``index`` (``jittered_sample``), its time t0 + (t1 - t0) s.  The passes of a pixel
     average to its coverage (0 or 1 each); ``fresnel`` is the sample's facet's factor,
-    and with a prefiltered World ``env`` and ``water`` are the mirror's lookups."""
+    and with a prefiltered World ``env`` and ``water`` are the mirror's lookups; a sample
+    off the ocean's rectangle ``extent`` misses it, as one above the horizon does."""
     px, py = pixel_centres(camera)
     u = jittered_sample(pass_point(index), pixel_shift(np.floor(px), np.floor(py)))
     zero = np.zeros((*px.shape, 3))
@@ -117,7 +128,7 @@ def jittered_coverage(waves: Waves, camera: Camera, light: Light, t0: float, t1:
     normal = surface_normal(slopes)
     r = reflect_dir(incident, normal)
     l_dir, alpha = light_cone(light, ray.hit, s)
-    valid = ray.valid
+    valid = ray.valid & in_extent(ray.hit, extent)
     hit = light_hit(r, l_dir, alpha) & valid
     fres = facet_fresnel(incident, normal)
     out = {"coverage": hit.astype(np.float64), "fresnel": np.where(valid, fres, 0.0),
@@ -135,12 +146,12 @@ def jittered_coverage(waves: Waves, camera: Camera, light: Light, t0: float, t1:
 
 
 def supersample(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
-                samples: int, env=None, water_color=(0.0, 0.0, 0.0)) -> dict:
+                samples: int, env=None, water_color=(0.0, 0.0, 0.0), extent=None) -> dict:
     """The mean of passes 0 .. ``samples`` - 1 (``jittered_coverage``)."""
     if samples < 1:
         raise ValueError(f"supersampling needs at least one sample, got {samples}")
     total = None
     for index in range(samples):
-        out = jittered_coverage(waves, camera, light, t0, t1, index, env, water_color)
+        out = jittered_coverage(waves, camera, light, t0, t1, index, env, water_color, extent)
         total = out if total is None else {k: total[k] + v for k, v in out.items()}
     return {k: v / samples for k, v in total.items()}

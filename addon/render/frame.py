@@ -171,10 +171,21 @@ def grid_cell(frame: Frame) -> float:
     return max(x1 - x0, y1 - y0) / (GRID - 1)
 
 
+FULL_SCREEN = np.array([(-1, -1), (1, -1), (-1, 1), (1, 1)], np.float32)
+
+
+def covers_screen(frame: Frame, variant: str) -> bool:
+    """Whether the draw covers the whole target, the ocean's edges found per pixel
+    (``core.geometry.ocean_coverage``, which antialiases them): the data variant of a flat
+    surface.  The viewport draws the ocean's own quad, tested against the scene's depth; a
+    displaced grid is drawn where its waves put it."""
+    return variant == "data" and grid_cell(frame) == 0.0
+
+
 def surface_vertices(frame: Frame, origin) -> np.ndarray:
     """Triangle-strip-free vertex list of the drawn surface: a quad, or a grid when displaced."""
     if frame.extent is None:
-        return np.array([(-1, -1), (1, -1), (-1, 1), (1, 1)], np.float32)
+        return FULL_SCREEN
     x0, y0, x1, y1 = frame.extent
     if grid_cell(frame) == 0.0:
         quad = np.array([(x0, y0), (x1, y0), (x0, y1), (x1, y1)], np.float64)
@@ -240,6 +251,10 @@ def uniforms(frame: Frame):
     flags |= FLAGS["no_glint"] * (settings.hidden_light and light.below_horizon)
     flags |= FLAGS["refine"] * (settings.refine_cells > 1)
     flags |= FLAGS["jitter"] * (frame.jitter is not None)
+    flags |= FLAGS["extent"] * (frame.extent is not None)
+    extent = (0.0, 0.0, 0.0, 0.0) if frame.extent is None else (
+        frame.extent[0] - origin[0], frame.extent[1] - origin[1], frame.extent[2] - origin[0],
+        frame.extent[3] - origin[1])
     mvp = np.eye(4) if frame.extent is None else vp
     quad = surface_vertices(frame, origin)
     params = np.concatenate([
@@ -255,6 +270,7 @@ def uniforms(frame: Frame):
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
         [*(frame.jitter or (0.0, 0.0, 0.0)), frame.t1 - frame.t0],
+        extent,
     ]).astype(np.float32)
     packed = pack_waves(waves, origin, t_ref, t_b - t_a)
     slots = source.wave_slots(len(waves), flags if SWITCHES["specialize"] else None)

@@ -24,10 +24,12 @@ from .frame import (  # noqa: F401  (the rest re-exported: renderer.Frame and so
     BLACK,
     DEVICE,
     FLAGS,
+    FULL_SCREEN,
     GRID,
     SWITCHES,
     Frame,
     block_counts,
+    covers_screen,
     frame_key,
     grid_cell,
     in_view,
@@ -214,7 +216,7 @@ def draw(frame: Frame, variant="viewport", resources=RESOURCES, lut=None, under=
         return  # the glint alone, and there is none
     specialized = SWITCHES["specialize"]
     sh = shader.get(variant, flags if specialized else None, wave_count)
-    batch = resources.batch(sh, variant, quad)
+    batch = resources.batch(sh, variant, FULL_SCREEN if covers_screen(frame, variant) else quad)
     # held until the draws are issued: a bound block does not keep its buffer alive
     ubo = resources.uniform_block(params)
     wave_ubo = None if block is None else resources.uniform_block(block)

@@ -24,7 +24,7 @@ VIEWPORT_LIBS = ("display_lib.glsl",)  # the viewport variant's own
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
                  ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"),
-                 ("vec4", "jitter"))
+                 ("vec4", "jitter"), ("vec4", "extent"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
@@ -41,6 +41,7 @@ PARAMS_MACROS = """
 #define u_water u_params.water
 #define u_sky u_params.sky
 #define u_sample u_params.jitter
+#define u_extent u_params.extent
 """
 GENERIC = """
 #define GLINT_GENERIC
@@ -53,7 +54,8 @@ GENERIC = """
 FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel": 16,
          "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
          "early_out": 1024, "no_glint": 2048, "sun": 4096, "refine": 8192,
-         "jitter": 16384}  # jitter: a pass of the supersampler (core.supersample)
+         "jitter": 16384,  # jitter: a pass of the supersampler (core.supersample)
+         "extent": 32768}  # the ocean is a rectangle (u_extent), not the whole plane
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512

@@ -21,7 +21,7 @@ import pytest
 from addon import draw, status, view_transform
 from addon import scene as glint_scene
 from addon.core import Camera, Settings, render
-from addon.core.geometry import pixel_centres, pixel_rays
+from addon.core.geometry import in_extent, pixel_centres, pixel_rays
 from addon.core.method import MODES
 from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES
@@ -102,7 +102,14 @@ def test_glsl_matches_numpy(gpu_ready, name, mode):
         close = np.isclose(va, vb, rtol=2e-3, atol=1e-9)
         assert close.mean() >= 0.995
         assert np.all(np.abs(va - vb) <= 0.05 * np.abs(vb) + 1e-9)
-    np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])
+    assert_alphas_agree(gpu_out["alpha"], cpu_out["alpha"])
+
+
+def assert_alphas_agree(a, b):
+    """The ocean's share of each pixel (core.geometry.ocean_coverage): the same pixels
+    covered, and the same share to float32 rounding of the edges' geometry."""
+    np.testing.assert_array_equal(a > 0, b > 0)
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-3)
 
 
 @pytest.mark.parametrize("cells", [1, 2, 8])
@@ -264,7 +271,7 @@ def test_blender_scene_through_both_twins(gpu_ready, empty_file):
                      device_settings(frame.settings), frame.frame_time, extent=frame.extent)
     assert cpu_out["coverage"].sum() > 0.5  # the camera sees the glitter path
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
-    np.testing.assert_array_equal(gpu_out["alpha"], cpu_out["alpha"])
+    assert_alphas_agree(gpu_out["alpha"], cpu_out["alpha"])
 
 
 @pytest.mark.parametrize("srgb", [False, True])
@@ -283,8 +290,15 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, sr
     view, proj, w, h = glint_scene.camera_matrices(empty_file)
     env = world.environment_map(empty_file) if display == "COMBINED" else None
     ocean = next(o for o in empty_file.objects if o.glint.is_ocean)
-    data = renderer.render_offscreen(glint_scene.frame_for(ocean, empty_file, view, proj, w, h,
-                                                    env=env))
+    frame = glint_scene.frame_for(ocean, empty_file, view, proj, w, h, env=env)
+    data = renderer.render_offscreen(frame)
+    # the viewport draws the ocean's quad where a pixel's centre is on it, unblended: the
+    # bake's passes there, not premultiplied by the ocean's share of the pixel
+    rays = pixel_rays(Camera(frame.view, frame.projection, w, h))
+    centre = rays.valid & in_extent(rays.hit, frame.extent)
+    share = np.where(centre, data["alpha"], 1.0)[..., None]
+    data = {name: (value / share if name in ("glint", "combined") else value)
+            for name, value in data.items()}
     lut = view_transform.table(empty_file)
     if display == "COMBINED":
         shown = display_transform(lut, data["combined"])
@@ -298,7 +312,8 @@ def test_viewport_drawing_inside_an_offscreen(gpu_ready, empty_file, display, sr
     if srgb:  # what the overlay buffer shows as the display colour, and its texels decoded
         shown = display_to_overlay(shown)
         under_linear[:3] = srgb_to_linear(under[:3])
-    sea = data["alpha"] > 0
+    sea = centre
+    assert ((data["alpha"] > 0) & (data["alpha"] < 1)).any()  # edges the bake antialiases
     offscreen = gpu.types.GPUOffScreen(w, h, format="RGBA32F")
     try:
         with offscreen.bind():
@@ -347,7 +362,7 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
                  "normalize", "point_light_radiance", "sun_radiance",
                  "pixel_centres",  # the GLSL has gl_FragCoord
-                 "ray_frame",  # pixel_rays' first half, which the reference reuses
+                 "ocean_edges",  # the GLSL evaluates each edge inside ocean_coverage
                  "plane_depth",  # the bake's Z pass: affine in the pixel, on the CPU
                  "window_projection"},  # a render border: the projection the GLSL takes
     "method": {"sample_times", "render", "validate",  # the renderer passes their results
@@ -485,3 +500,31 @@ def test_a_failed_viewport_callback_is_shown_in_every_ocean_panel(empty_file):
     finally:
         status.resolve(status.VIEWPORT_KEY)
     assert status.errors_for(ocean) == []
+
+
+def test_the_oceans_edges_twins_agree(gpu_ready):
+    """An ocean rectangle whose sides, far side and a corner are in view, with the World:
+    both twins find each pixel's share of it (the alpha) and premultiply every pass by
+    it, shading a pixel whose centre is off the ocean nearer in."""
+    from addon.core.scenes import sky_map
+    scene = SCENES["calm"]()
+    cam = Camera.looking_at((0.0, 0.0, 6.0), (14.0, 2.0, 0.0), np.radians(60), *SIZE)
+    extent = (2.0, -6.0, 30.0, 5.0)
+    env = sky_map()
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1,
+                           Settings("FULL_ELLIPTICAL"), cam.view, cam.projection, *SIZE,
+                           extent=extent, env=env, water_color=(0.02, 0.05, 0.06))
+    gpu_out = renderer.render_offscreen(frame)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                     device_settings(frame.settings), extent=extent, env=env,
+                     water_color=frame.water_color)
+    alpha = cpu_out["alpha"]
+    edges = (alpha > 0) & (alpha < 1)
+    assert edges.sum() > 100 and (alpha == 1).sum() > 500 and (alpha == 0).sum() > 500
+    assert_alphas_agree(gpu_out["alpha"], alpha)
+    for name in ("env", "water"):
+        a, b = gpu_out[name], cpu_out[name]
+        peak = b.max()
+        assert np.abs(a - b)[edges].max() <= 2e-3 * peak, name
+        # premultiplied: the share of the pixel times what covers it
+        assert (b[edges].sum(-1) < b[alpha == 1].sum(-1).max()).all()

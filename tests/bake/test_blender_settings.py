@@ -10,7 +10,7 @@ from addon import bake
 from addon import scene as glint_scene
 from addon.core.geometry import sun_radiance
 from tests.bake.cycles_ref import render_cycles
-from tests.support.blender import read_bake, wavy_sea
+from tests.support.blender import make_ocean_scene, read_bake, wavy_sea
 
 
 @pytest.fixture
@@ -185,3 +185,32 @@ def test_the_operator_offers_the_command_lines_options(sea, tmp_path):
     assert frames[0].settings.mode == "OFF"
     assert bake.frame_inputs(scene, 240, None, 2)[0].settings.refine_cells == 2
     assert channels["Glint.R"].dtype == np.float16 and channels["Depth.Z"].dtype == np.float32
+
+
+def test_alpha_is_the_oceans_coverage_of_each_pixel_as_cycles_finds_it(registered, gpu_ready):
+    """A 40 m ocean seen from above its near half: its far side and both long sides cross
+    the frame.  Cycles' alpha (a transparent film, a 1-pixel box filter, 1024 samples) is
+    each pixel's share of the ocean; the bake's must be too.  Measured: a mean difference
+    of 0.0010 over 68 edge pixels, 0.004 at most, sums within 1e-5."""
+    from addon.world import linear_cycles
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    _ocean, _sun, cam = make_ocean_scene(scene, size=40.0, resolution=(64, 36))
+    cam.rotation_euler = (float(np.radians(66.0)), 0.0, float(np.radians(-80.0)))
+    scene.frame_set(240)
+    glint = bake.render_frame(bake.frame_inputs(scene, 240), "gpu")["alpha"]
+    linear_cycles(scene, 1024)
+    scene.render.film_transparent = True
+    bpy.ops.render.render()
+    path = bpy.app.tempdir + "glint_alpha.exr"
+    bpy.data.images["Render Result"].save_render(path)
+    image = bpy.data.images.load(path)
+    cycles = np.array(image.pixels[:], np.float64).reshape(36, 64, 4)[..., 3]
+    bpy.data.images.remove(image)
+    edges = ((glint > 0) & (glint < 1)) | ((cycles > 0.02) & (cycles < 0.98))
+    assert edges.sum() > 60 and (cycles > 0.98).sum() > 300 and (cycles < 0.02).sum() > 300
+    error = np.abs(glint - cycles)
+    print(f"\nalpha at {edges.sum()} edge pixels vs Cycles: mean {error[edges].mean():.4f}, "
+          f"max {error.max():.3f}; sums {glint.sum() / cycles.sum():.5f}")
+    assert error[edges].mean() < 0.005 and error.max() < 0.03
+    assert glint.sum() / cycles.sum() == pytest.approx(1.0, abs=5e-4)

@@ -34,7 +34,7 @@ def test_bake_writes_every_frame_with_its_channels_and_header(blend, tmp_path):
         assert float(header["glint.t1"]) == pytest.approx(frame / 24)
         cov = channels["GlintCoverage.X"]
         assert 0 <= cov.min() and cov.max() <= 1 and cov.sum() > 0.05
-        assert set(np.unique(channels["Combined.A"])) <= {0.0, 1.0}
+        assert (channels["Combined.A"] >= 0).all() and (channels["Combined.A"] <= 1).all()
         assert (channels["Depth.Z"][channels["Combined.A"] == 0] == 1e10).all()
         # the water passes: the World's blue sky in the sea, the body's colour, their sum
         sea = channels["Combined.A"] > 0
@@ -119,7 +119,8 @@ def test_backends_agree_and_chunks_are_independent(blend, tmp_path):
     assert np.abs(whole["GlintCoverage.X"] - numpy_["GlintCoverage.X"]).max() <= 1e-3
     for name in ("Env.R", "Env.G", "Env.B", "Water.R", "Water.G", "Water.B"):
         assert np.abs(whole[name] - numpy_[name]).max() <= 2e-3, name  # the twins' bound
-    np.testing.assert_array_equal(whole["Combined.A"], numpy_["Combined.A"])
+    # the ocean's share of each pixel, to the float32 rounding of its edges (test_glsl)
+    np.testing.assert_allclose(whole["Combined.A"], numpy_["Combined.A"], rtol=0, atol=1e-3)
 
 
 def test_half_floats_on_request(blend, tmp_path):
