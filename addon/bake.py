@@ -153,9 +153,13 @@ def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None)
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
     lights = glint_scene.interval_lights(oceans, scene, frame_number, render=True)
+    moves = glint_scene.interval_views(oceans, scene, frame_number)
     frames = [glint_scene.frame_for(ocean, scene, view, projection, width, height, light,
                                    env=env, render=True)
               for ocean, light in zip(oceans, lights, strict=True)]
+    # a camera or an ocean moving in the shutter: each pixel's ray at both ends
+    frames = [f if ends is None else replace(f, view=ends[0], view_start=ends[1])
+              for f, ends in zip(frames, moves, strict=True)]
     if antialiasing is None and refine_cells is None:
         return frames
     return [replace(f, settings=glint_scene.overridden_settings(f.settings, antialiasing,
@@ -241,9 +245,12 @@ def render_frame(frames, backend: str) -> dict:
         if backend == "gpu":
             out = renderer.render_offscreen(frame)
         else:
+            start = (None if frame.view_start is None else
+                     Camera(frame.view_start, frame.projection, frame.width, frame.height))
             out = numpy_render(frame.waves, cam, frame.light, frame.t0, frame.t1,
                                frame.settings, frame.frame_time, extent=frame.extent,
-                               env=frame.env, water_color=frame.water_color)
+                               env=frame.env, water_color=frame.water_color,
+                               camera_start=start)
         out["Z"] = np.where(out["alpha"] > 0, plane_depth(cam), BACKGROUND_Z)
         if total is None:
             total = out

@@ -255,6 +255,37 @@ def interval_lights(oceans, scene, frame_number: int, render=False) -> list:
     return lights
 
 
+def interval_views(oceans, scene, frame_number: int) -> list:
+    """For each ocean, (view at the shutter's end, view at its start) in its local frame
+    when the camera or the ocean itself moves within the shutter (a pan, a boat-borne
+    camera, an animated ocean), else None: the renderer then takes one view.  As with the
+    lights, the scene moves to each distinct end and back; nothing moves it where no
+    object can move (``may_move``)."""
+    cam = scene.camera
+    if cam is None or not (may_move(cam) or any(may_move(o) for o in oceans)):
+        return [None] * len(oceans)
+    fps = frame_rate(scene)
+    ends = [shutter_interval(ocean, scene, frame=frame_number)[:2] for ocean in oceans]
+    views = {}
+    try:
+        for t in sorted({t for pair in ends for t in pair}):
+            f = t * fps
+            scene.frame_set(math.floor(f), subframe=f - math.floor(f))
+            camera = _finite_matrix(cam.matrix_world, f"Camera '{cam.name}': transform")
+            for i, ocean in enumerate(oceans):
+                if t in ends[i]:
+                    world = _finite_matrix(ocean.matrix_world,
+                                           f"Ocean '{ocean.name}': transform")
+                    views[i, t] = np.linalg.inv(camera) @ world
+    finally:
+        scene.frame_set(frame_number)
+    out = []
+    for i in range(len(oceans)):
+        start, end = (views[i, t] for t in ends[i])
+        out.append(None if np.allclose(start, end, rtol=0.0, atol=1e-9) else (end, start))
+    return out
+
+
 def may_move(obj) -> bool:
     """Whether an object can be elsewhere at another time: animated, driven or
     constrained, itself or through a parent (a light that cannot is never re-evaluated

@@ -30,6 +30,8 @@ struct PixelRay {
   vec3 dpdx;
   vec3 dpdy;
   bool valid;
+  vec3 start_hit;       /* the same pixel's ray at the shutter's start (with_start) */
+  vec3 start_direction;
 };
 
 float plane_hit(vec3 origin, vec3 direction, out bool valid)
@@ -56,6 +58,8 @@ PixelRay pixel_ray(vec2 pixel, vec3 dpdx, vec3 dpdy)
   ray.hit = ray.origin + plane_hit(ray.origin, ray.direction, ray.valid) * ray.direction;
   ray.dpdx = dpdx;
   ray.dpdy = dpdy;
+  ray.start_hit = ray.hit;
+  ray.start_direction = ray.direction;
   return ray;
 }
 
@@ -163,7 +167,29 @@ PixelRay pixel_rays_of(RayFrame f)
   ray.hit = f.near + tau * f.d;
   ray.dpdx = hit_footprint(f.near, f.d, f.o_x, f.d_x, tau);
   ray.dpdy = hit_footprint(f.near, f.d, f.o_y, f.d_y, tau);
+  ray.start_hit = ray.hit;
+  ray.start_direction = ray.direction;
   return ray;
+}
+
+/* geometry.with_start: with FLAG_VIEW_MOVES, the window position's ray through the view
+ * at the shutter's start (u_inv_vp_start); where it misses the sea the end's stays. */
+void with_start(inout PixelRay ray, vec2 pixel)
+{
+  if (!has_flag(FLAG_VIEW_MOVES)) {
+    return;
+  }
+  vec2 ndc = pixel * (2.0 / u_size) - 1.0;
+  vec4 a = u_inv_vp_start * vec4(ndc, -1.0, 1.0);
+  vec4 b = u_inv_vp_start * vec4(ndc, 1.0, 1.0);
+  vec3 near = a.xyz / a.w;
+  vec3 d = b.xyz / b.w - near;
+  bool valid;
+  float tau = plane_hit(near, d, valid);
+  if (valid) {
+    ray.start_hit = near + tau * d;
+    ray.start_direction = d;
+  }
 }
 
 PixelRay pixel_rays(vec2 pixel)

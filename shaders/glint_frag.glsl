@@ -40,6 +40,7 @@ void main()
     out_water = vec4(0.0);
     return;
   }
+  with_start(ray, pixel);
   vec3 env, water;
   vec3 shade = shade_points(ray, pixel, env, water);
   float share = ocean.x;

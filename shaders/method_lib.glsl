@@ -47,8 +47,9 @@ bool faint(float h, float u0, float u1, float sigma2, float alpha)
   return 0.5 * alpha * alpha / s2 * exp(-0.5 * gap * gap / s2) < FAINT;
 }
 
-float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slopes_a,
-                       vec2 slopes_b, mat2 slope_cov, bool blurred_path, out float variance)
+float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident_a, vec3 incident,
+                       vec2 slopes_a, vec2 slopes_b, mat2 slope_cov, bool blurred_path,
+                       out float variance)
 {
   variance = 0.0;
   vec3 l_a, l_b;
@@ -66,7 +67,7 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
   arc_from_endpoints(r_a, r_b, axis, theta);
   vec3 ja0, ja1, jb0, jb1;
   if (blurred_path) {
-    rdf_jacobian(incident, slopes_a, ja0, ja1);
+    rdf_jacobian(incident_a, slopes_a, ja0, ja1);
     rdf_jacobian(incident, slopes_b, jb0, jb1);
   }
   if (has_flag(FLAG_EARLY_OUT)) {
@@ -103,13 +104,19 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident, vec2 slope
 }
 
 /* One wave's point-sampled terms, amplitude a (times its weight): its slope at the
- * end of the shutter (phase) and at the start (phase + d, by the wave's turn), and
- * its Hessian at the end for the footprint covariance. */
-void point_sampled(vec2 k, float a, float phase, vec4 turn, inout vec2 slopes_a,
-                   inout vec2 slopes_b, inout mat2 hessian)
+ * end of the shutter (phase) and at the start (phase + d, by the wave's turn; with
+ * FLAG_VIEW_MOVES at the start's hit, start_shift = k . (start hit - hit) further on),
+ * and its Hessian at the end for the footprint covariance. */
+void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
+                   inout vec2 slopes_a, inout vec2 slopes_b, inout mat2 hessian)
 {
   float c = cos(phase), s = sin(phase);
-  slopes_a += a * (has_flag(FLAG_STATIC) ? c : wave_turn(c, s, turn)) * k;
+  float c_a = c, s_a = s;
+  if (has_flag(FLAG_VIEW_MOVES)) {
+    c_a = cos(phase + start_shift);
+    s_a = sin(phase + start_shift);
+  }
+  slopes_a += a * (has_flag(FLAG_STATIC) ? c_a : wave_turn(c_a, s_a, turn)) * k;
   slopes_b += a * c * k;
   if (has_flag(FLAG_FOOTPRINT)) {
     hessian -= a * s * outerProduct(k, k);
@@ -119,6 +126,7 @@ void point_sampled(vec2 k, float a, float phase, vec4 turn, inout vec2 slopes_a,
 /* What the environment pass reuses of a pixel's lobe (method.shade_cell's "lobe"). */
 struct Lobe {
   vec3 incident;
+  vec3 incident_a; /* at the shutter's start: the incident unless the view moves */
   vec2 slopes_a;
   vec2 slopes_b;
   mat2 slope_cov;
@@ -132,6 +140,8 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
 {
   vec3 incident = normalize(ray.direction);
   vec2 local = ray.hit.xy;
+  vec3 incident_a = has_flag(FLAG_VIEW_MOVES) ? normalize(ray.start_direction) : incident;
+  vec2 start_offset = ray.start_hit.xy - local;
   bool classify = has_flag(FLAG_CLASSIFY);
   vec2 slopes_a = vec2(0.0), slopes_b = vec2(0.0);
   mat2 slope_cov = mat2(0.0), hessian = mat2(0.0);
@@ -156,7 +166,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
       break; /* the rest need their weights */
     }
     point_sampled(k, amplitude, local_phase(k, omega, phase0, local, SHUTTER_END), turn,
-                  slopes_a, slopes_b, hessian);
+                  dot(k, start_offset), slopes_a, slopes_b, hessian);
   }
   for (; i < u_wave_count; i++) {
     vec2 k;
@@ -169,7 +179,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
     float weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
     slope_cov += aliasing_covariance(k, amplitude, weight);
     point_sampled(k, weight * amplitude, local_phase(k, omega, phase0, local, SHUTTER_END),
-                  turn, slopes_a, slopes_b, hessian);
+                  turn, dot(k, start_offset), slopes_a, slopes_b, hessian);
   }
   if (i < u_wave_count) {
     slope_cov += wave_suffix(i);
@@ -178,15 +188,15 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
     slope_cov += footprint_covariance(hessian, ray.dpdx, ray.dpdy);
   }
   vec3 normal_b = surface_normal(slopes_b);
-  vec3 r_a = reflect_dir(incident, surface_normal(slopes_a));
+  vec3 r_a = reflect_dir(incident_a, surface_normal(slopes_a));
   vec3 r_b = reflect_dir(incident, normal_b);
   bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1]) > COVARIANCE_EPS;
   float variance = 0.0;
   float coverage = has_flag(FLAG_NO_GLINT) ? 0.0
-                   : segment_coverage(r_a, r_b, ray.hit, incident, slopes_a, slopes_b,
-                                      slope_cov, blurred_path, variance);
+                   : segment_coverage(r_a, r_b, ray.hit, incident_a, incident, slopes_a,
+                                      slopes_b, slope_cov, blurred_path, variance);
   float fres = has_flag(FLAG_FRESNEL) ? facet_fresnel(incident, normal_b) : 1.0;
-  lobe = Lobe(incident, slopes_a, slopes_b, slope_cov, r_a, r_b);
+  lobe = Lobe(incident, incident_a, slopes_a, slopes_b, slope_cov, r_a, r_b);
   return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
 }
 
@@ -213,7 +223,9 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
   vec2 cut_axis = refine_axis(ray.dpdx, ray.dpdy);
   int passes = 1, q = 0;
   do {
-    PixelRay cell = pixel_ray(pixel + cell_offset(float(q - 1), n) * axis, ray.dpdx, ray.dpdy);
+    vec2 at = pixel + cell_offset(float(q - 1), n) * axis;
+    PixelRay cell = pixel_ray(at, ray.dpdx, ray.dpdy);
+    with_start(cell, at);
     cell_footprint(cell.dpdx, cell.dpdy, axis, n);
     vec3 shade = shade_cell(cell, cell_lobe);
     if (q == 0) {
@@ -254,7 +266,7 @@ vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
     bool classify = has_flag(FLAG_CLASSIFY);
     vec3 ja0 = vec3(0.0), ja1 = vec3(0.0), jb0 = vec3(0.0), jb1 = vec3(0.0);
     if (classify) {
-      rdf_jacobian(lobe.incident, lobe.slopes_a, ja0, ja1);
+      rdf_jacobian(lobe.incident_a, lobe.slopes_a, ja0, ja1);
       rdf_jacobian(lobe.incident, lobe.slopes_b, jb0, jb1);
     }
     env = environment_segment(lobe.r_a, lobe.r_b, ja0, ja1, jb0, jb1, lobe.slope_cov,

@@ -95,6 +95,9 @@ class PixelRays:
     dpdx: np.ndarray        # (..., 3) d hit / d pixel x
     dpdy: np.ndarray        # (..., 3) d hit / d pixel y
     valid: np.ndarray       # (...,) the ray meets the sea from above, in front
+    # the same pixel's ray at the shutter's start when the view moves (``with_start``)
+    start_hit: np.ndarray | None = None
+    start_direction: np.ndarray | None = None
 
 
 def plane_hit(origin, direction):
@@ -261,6 +264,20 @@ def pixel_ray(camera: Camera, px, py, dpdx, dpdy) -> PixelRays:
     near, d = ray_frame(camera, px, py)[:2]
     tau, valid = plane_hit(near, d)
     return PixelRays(near, d, near + tau[..., None] * d, dpdx, dpdy, valid)
+
+
+def with_start(rays: PixelRays, start: Camera | None, px, py) -> PixelRays:
+    """The rays with the same window positions' rays through ``start``, the camera at the
+    shutter's start (None: the view stays put, nothing is added).  Where the start ray
+    misses the sea the end's stands in: that pixel's view is taken as still."""
+    if start is None:
+        return rays
+    near, d = ray_frame(start, px, py)[:2]
+    tau, valid = plane_hit(near, d)
+    keep = valid[..., None]
+    rays.start_hit = np.where(keep, near + tau[..., None] * d, rays.hit)
+    rays.start_direction = np.where(keep, d, rays.direction)
+    return rays
 
 
 def reflect_dir(incident, normal):

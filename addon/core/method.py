@@ -44,6 +44,7 @@ from .geometry import (
     pixel_rays_of,
     ray_frame,
     reflect_dir,
+    with_start,
 )
 from .optics import facet_fresnel
 from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table
@@ -225,7 +226,9 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
 class Shot:
     """What every pixel of a frame shares: the sea (in the loop's order), the light over
     the shutter interval [t0, t1], the method's settings and its table, the time point
-    sampling uses (None: t1) and the local origin the phases are folded at."""
+    sampling uses (None: t1), the local origin the phases are folded at, and the camera at
+    the shutter's start where the view moves in the shutter (a camera's pan, the ocean's
+    own motion: the view in its local frame), the frame's camera being the end's."""
 
     waves: Waves
     light: Light
@@ -235,6 +238,7 @@ class Shot:
     table: object
     frame_time: float | None = None
     origin: tuple = (0.0, 0.0)
+    start: Camera | None = None  # the camera at the shutter's start, when the view moves
 
 
 def shade_cell(shot: Shot, rays):
@@ -278,13 +282,22 @@ def shade_cell(shot: Shot, rays):
         slope_cov = None
     reflections, jacobians = [], []
     spatial = local @ k.T if len(waves) else np.zeros((n_pix, 0))
-    for t in times:
-        phase = spatial - omega * (t - t_ref) + phase0
+    moves = rays.start_hit is not None
+    if moves:  # the view moves: the pixel's ray at shutter fraction f, between its ends
+        local_a = rays.start_hit[:, :2] - np.asarray(origin, np.float64)
+        incident_a = normalize(rays.start_direction)
+    for t, f in zip(times, fractions, strict=True):
+        ray_dir, at = incident, spatial
+        if moves and f < 1.0:
+            ray_dir = normalize(incident_a + f * (incident - incident_a))
+            at = ((local_a + f * (local - local_a)) @ k.T if len(waves)
+                  else np.zeros((n_pix, 0)))
+        phase = at - omega * (t - t_ref) + phase0
         slopes = (weight * amp * np.cos(phase)) @ k if len(waves) else np.zeros((n_pix, 2))
         normal = surface_normal(slopes)
-        reflections.append(reflect_dir(incident, normal))
+        reflections.append(reflect_dir(ray_dir, normal))
         if slope_cov is not None:
-            jacobians.append(rdf.rdf_jacobian(incident, slopes))
+            jacobians.append(rdf.rdf_jacobian(ray_dir, slopes))
     if settings.use_footprint and len(waves):
         slope_cov = slope_cov + rdf.footprint_covariance(
             k, amp, weight, np.sin(phase), rays.dpdx, rays.dpdy)
@@ -345,8 +358,8 @@ def refine_cells(shot: Shot, rays, pixels, camera, coverage):
     footprint = rdf.cell_footprint(rays.dpdx[lit], rays.dpdy[lit], axis, n)
     for cell in range(n):
         shift = rdf.cell_offset(cell, n) * axis
-        sub = pixel_ray(camera, pixels[lit, 0] + shift[:, 0], pixels[lit, 1] + shift[:, 1],
-                        *footprint)
+        x, y = pixels[lit, 0] + shift[:, 0], pixels[lit, 1] + shift[:, 1]
+        sub = with_start(pixel_ray(camera, x, y, *footprint), shot.start, x, y)
         total += shade_cell(cell_shot, sub)["coverage"]
     out = coverage.copy()
     out[lit] += weight[lit] * (total / n - coverage[lit])
@@ -389,7 +402,7 @@ def shade_points(shot: Shot, rays, env=None, water_color=(0.0, 0.0, 0.0), camera
 
 def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
            settings: Settings = Settings(), frame_time=None, extent=None, chunk=8192,
-           env=None, water_color=(0.0, 0.0, 0.0)):
+           env=None, water_color=(0.0, 0.0, 0.0), camera_start: Camera | None = None):
     """Render the passes of a frame: a dict of (height, width[, 3]) float arrays.
 
     ``t0``, ``t1`` is the shutter interval in seconds; ``frame_time`` is the
@@ -398,6 +411,8 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
     With ``env`` (a ``core.environment.EnvMap``) the passes include ``env``,
     ``water`` (the body of albedo ``water_color``) and ``combined``.  ``skipped``
     (int8, ``SKIPPED_*``) tells what the early-out left out at each pixel.
+    ``camera_start`` is the camera at the shutter's start where the view moves within it
+    (``camera`` is the end's): each pixel's reflection arc runs between its two rays.
     """
     settings.validate()
     waves.validate()
@@ -422,9 +437,11 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         py[edge] += shift[edge][:, 1]
     valid = inside & (ocean > 0.0)
     ocean = np.where(valid, ocean, 0.0)
+    rays = with_start(rays, camera_start, px, py)
     shape = rays.hit.shape[:2]
     flat = {name: getattr(rays, name).reshape(-1, 3)
-            for name in ("origin", "direction", "hit", "dpdx", "dpdy")}
+            for name in ("origin", "direction", "hit", "dpdx", "dpdy")
+            + (("start_hit", "start_direction") if camera_start is not None else ())}
     pixels = np.stack([px.reshape(-1), py.reshape(-1)], -1)
     rays.valid = valid
     valid = valid.reshape(-1)
@@ -435,7 +452,7 @@ def render(waves: Waves, camera: Camera, light: Light, t0: float, t1: float,
         ("env", "water") if env is not None else ())
     out = {name: np.zeros((valid.shape[0], 3) if name in ("env", "water") else valid.shape[0],
                           np.int8 if name == "skipped" else np.float64) for name in names}
-    shot = Shot(waves, light, t0, t1, settings, table, frame_time, origin)
+    shot = Shot(waves, light, t0, t1, settings, table, frame_time, origin, camera_start)
     for lo in range(0, valid.shape[0], chunk):
         part = slice(lo, lo + chunk)
         sub = type(rays)(**{n: v[part] for n, v in flat.items()}, valid=valid[part])

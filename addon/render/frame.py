@@ -88,6 +88,7 @@ class Frame:
     water_color: tuple = (0.0, 0.0, 0.0)    # the body's albedo
     display: str = "GLINT"                  # viewport variant: COMBINED or GLINT
     jitter: tuple | None = None  # a supersampler's pass: its Halton point (core.supersample)
+    view_start: np.ndarray | None = None  # the view at the shutter's start, when it moves
 
 
 def padded_atlas(env_map) -> np.ndarray:
@@ -252,6 +253,9 @@ def uniforms(frame: Frame):
     flags |= FLAGS["refine"] * (settings.refine_cells > 1)
     flags |= FLAGS["jitter"] * (frame.jitter is not None)
     flags |= FLAGS["extent"] * (frame.extent is not None)
+    flags |= FLAGS["view_moves"] * (frame.view_start is not None)
+    vp_start = (vp if frame.view_start is None
+                else frame.projection @ rebase(frame.view_start, origin))
     extent = (0.0, 0.0, 0.0, 0.0) if frame.extent is None else (
         frame.extent[0] - origin[0], frame.extent[1] - origin[1], frame.extent[2] - origin[0],
         frame.extent[3] - origin[1])
@@ -271,6 +275,7 @@ def uniforms(frame: Frame):
         [*env_map.irradiance, 0.0],
         [*(frame.jitter or (0.0, 0.0, 0.0)), frame.t1 - frame.t0],
         extent,
+        np.linalg.inv(vp_start).T.ravel(),
     ]).astype(np.float32)
     packed = pack_waves(waves, origin, t_ref, t_b - t_a)
     slots = source.wave_slots(len(waves), flags if SWITCHES["specialize"] else None)
@@ -285,7 +290,9 @@ def frame_key(frame: Frame) -> tuple:
             frame.settings, np.asarray(frame.view).tobytes(),
             np.asarray(frame.projection).tobytes(), frame.width, frame.height,
             frame.frame_time, frame.extent, frame.displacement, frame.water_color,
-            frame.display, frame.jitter, SWITCHES["static"], SWITCHES["specialize"],
+            frame.display, frame.jitter,
+            None if frame.view_start is None else np.asarray(frame.view_start).tobytes(),
+            SWITCHES["static"], SWITCHES["specialize"],
             early_out(frame.settings),
             None if env is None else (env.levels, env.sigma0, env.yaw,
                                       tuple(env.irradiance)))

@@ -24,7 +24,7 @@ VIEWPORT_LIBS = ("display_lib.glsl",)  # the viewport variant's own
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
                  ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"),
-                 ("vec4", "jitter"), ("vec4", "extent"))
+                 ("vec4", "jitter"), ("vec4", "extent"), ("mat4", "inv_vp_start"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
@@ -42,6 +42,7 @@ PARAMS_MACROS = """
 #define u_sky u_params.sky
 #define u_sample u_params.jitter
 #define u_extent u_params.extent
+#define u_inv_vp_start u_params.inv_vp_start
 """
 GENERIC = """
 #define GLINT_GENERIC
@@ -55,7 +56,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "light_moves": 32, "env": 64, "combined": 128, "cull": 256, "static": 512,
          "early_out": 1024, "no_glint": 2048, "sun": 4096, "refine": 8192,
          "jitter": 16384,  # jitter: a pass of the supersampler (core.supersample)
-         "extent": 32768}  # the ocean is a rectangle (u_extent), not the whole plane
+         "extent": 32768,  # the ocean is a rectangle (u_extent), not the whole plane
+         "view_moves": 65536}  # the view at the shutter's start differs (u_inv_vp_start)
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512

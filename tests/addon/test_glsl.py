@@ -528,3 +528,37 @@ def test_the_oceans_edges_twins_agree(gpu_ready):
         assert np.abs(a - b)[edges].max() <= 2e-3 * peak, name
         # premultiplied: the share of the pixel times what covers it
         assert (b[edges].sum(-1) < b[alpha == 1].sum(-1).max()).all()
+
+
+@pytest.mark.parametrize("mode", ["TEMPORAL", "FULL", "FULL_ELLIPTICAL"])
+@pytest.mark.parametrize("name", ["glitter", "moving_light"])
+def test_a_view_moving_in_the_shutter_twins_agree(gpu_ready, name, mode):
+    """The camera turned 4 degrees between the shutter's ends: each pixel's arc runs from
+    its ray through the start's view (FLAG_VIEW_MOVES, u_inv_vp_start) to the end's."""
+    from addon.core.scenes import sky_map
+    scene = SCENES[name]()
+    size = POINT_SIZE if mode in POINT_MODES else SIZE
+    end = scene.camera(*size)
+    aim = np.asarray(scene.target, np.float64) - np.asarray(scene.eye, np.float64)
+    turn = np.radians(4.0)
+    aim = np.array([np.cos(turn) * aim[0] - np.sin(turn) * aim[1],
+                    np.sin(turn) * aim[0] + np.cos(turn) * aim[1], aim[2]])
+    start = Camera.looking_at(scene.eye, np.asarray(scene.eye) + aim, scene.fov, *size)
+    env = sky_map()
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings(mode),
+                           end.view, end.projection, *size, env=env, view_start=start.view)
+    gpu_out = renderer.render_offscreen(frame)
+    cpu_out = render(frame.waves, end, frame.light, frame.t0, frame.t1,
+                     device_settings(frame.settings), env=env, camera_start=start)
+    still = render(frame.waves, end, frame.light, frame.t0, frame.t1,
+                   device_settings(frame.settings), env=env)
+    assert relative_l2(cpu_out["coverage"], still["coverage"]) > 0.1  # the turn shows
+    assert_twins_agree(gpu_out, cpu_out, mode)
+    assert_twins_agree(gpu_out, cpu_out, mode, "glint")
+    a, b = gpu_out["env"], cpu_out["env"]
+    if mode in POINT_MODES:
+        # each wave's sample flips at a float32 rounding where it aliases: as for a still
+        # view (75 % and 90 % of pixels within 1e-3 here, either way), the totals
+        assert a.sum() / b.sum() == pytest.approx(1.0, abs=2e-3)
+    else:  # test_glsl_env's bounds
+        assert np.percentile(np.abs(a - b), 99.5) <= 5e-4 and np.abs(a - b).max() <= 2e-3

@@ -9,6 +9,7 @@ import pytest
 from addon import bake
 from addon import scene as glint_scene
 from addon.core.geometry import sun_radiance
+from addon.core.reference import relative_l2
 from tests.bake.cycles_ref import render_cycles
 from tests.support.blender import make_ocean_scene, read_bake, wavy_sea
 
@@ -214,3 +215,58 @@ def test_alpha_is_the_oceans_coverage_of_each_pixel_as_cycles_finds_it(registere
           f"max {error.max():.3f}; sums {glint.sum() / cycles.sum():.5f}")
     assert error[edges].mean() < 0.005 and error.max() < 0.03
     assert glint.sum() / cycles.sum() == pytest.approx(1.0, abs=5e-4)
+
+
+def test_a_camera_pan_in_the_shutter_blurs_the_glint_as_cycles_does(sea, gpu_ready):
+    """The camera turns 20 degrees within the scene's shutter (0.5 frames, centred): Cycles'
+    motion blur streaks the sun's reflection in a flat mirror into 34 columns; so must the
+    bake, which takes each pixel's ray at both ends of the shutter (the view at its
+    start).  An 8 degree sun keeps the rows its rim crosses a small share: across the
+    streak a flat mirror's pixel is sampled at its centre, which is #25's, not motion's.
+    Measured: a relative L2 of 0.061 against Cycles (256 samples), sums 0.988; the still
+    frame's 1.4."""
+    scene, ocean, sun, cam = sea
+    for wave in ocean.glint.waves:
+        wave.amplitude = 0.0
+    sun.data.angle = np.radians(8.0)
+    scene.render.use_motion_blur = True
+    scene.render.motion_blur_shutter, scene.render.motion_blur_position = 0.5, "CENTER"
+    still = bake.render_frame(bake.frame_inputs(scene, 240), "gpu")["coverage"]
+    edit = bpy.context.preferences.edit
+    saved, edit.keyframe_new_interpolation_type = edit.keyframe_new_interpolation_type, "LINEAR"
+    try:
+        yaw = cam.rotation_euler[2]
+        for frame, turn in ((239.75, -10.0), (240.25, 10.0)):
+            cam.rotation_euler[2] = yaw + np.radians(turn)
+            cam.keyframe_insert("rotation_euler", index=2, frame=frame)
+    finally:
+        edit.keyframe_new_interpolation_type = saved
+    frame = bake.frame_inputs(scene, 240)[0]
+    assert frame.view_start is not None
+    radiance = frame.light.radiance[0]
+    glint = bake.render_frame([frame], "gpu")["coverage"] * radiance
+    numpy_ = bake.render_frame([frame], "numpy")["coverage"] * radiance
+    cycles = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, subframes=1,
+                           samples=256, fresnel=False)[..., 0]
+    err, err_still = relative_l2(glint, cycles), relative_l2(still * radiance, cycles)
+    print(f"\n20 degree pan: rel L2 vs Cycles {err:.3f} (the still frame's {err_still:.3f});"
+          f" sums {glint.sum() / cycles.sum():.4f}; gpu vs numpy {relative_l2(glint, numpy_):.1e}")
+    assert (cycles.sum(0) > 1e-3 * cycles.sum(0).max()).sum() >= 30  # a streak
+    assert err < 0.12 and glint.sum() / cycles.sum() == pytest.approx(1.0, abs=0.02)
+    assert err_still > 1.0
+    assert relative_l2(glint, numpy_) < 1e-3
+
+
+def test_the_oceans_own_motion_in_the_shutter_moves_the_view(sea):
+    scene, ocean, _sun, cam = sea
+    assert bake.frame_inputs(scene, 240)[0].view_start is None  # nothing moves: one view
+    cam.keyframe_insert("location", frame=1)  # animated, but still within the shutter
+    assert bake.frame_inputs(scene, 240)[0].view_start is None
+    for frame, x in ((239.0, -2.0), (241.0, 2.0)):
+        ocean.location.x = x
+        ocean.keyframe_insert("location", index=0, frame=frame)
+    frame = bake.frame_inputs(scene, 240)[0]
+    start, end = frame.view_start, frame.view
+    # the camera seen from the ocean's local frame moves opposite to the ocean's motion
+    shift = np.linalg.inv(end)[:3, 3] - np.linalg.inv(start)[:3, 3]
+    assert shift[0] < -0.1 and abs(shift[1]) < 1e-9 and abs(shift[2]) < 1e-9

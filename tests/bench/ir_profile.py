@@ -53,8 +53,8 @@ METHODS = {"point": "point", "circular": "glint_full", "uncut": "glint_uncut",
 ABLATIONS = {
     "second_end": ("the shutter's start: each wave's sine and turn (the loops' second "
                    "slope sum stays)",
-                   [(M, "  slopes_a += a * (has_flag(FLAG_STATIC) ? c : wave_turn(c, s, turn))"
-                        " * k;",
+                   [(M, "  slopes_a += a * (has_flag(FLAG_STATIC) ? c_a : wave_turn(c_a, s_a, "
+                        "turn)) * k;",
                      "  slopes_a += a * c * k.yx;")]),
     "band_weights": ("the soft band's per-wave weight (screen frequency, smoothstep)",
                      [(M, "    float weight = nyquist_weight(screen_frequency(k, ray.dpdx, "
