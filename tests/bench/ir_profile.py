@@ -72,7 +72,7 @@ ABLATIONS = {
                         "axis));",
                      "  mat2 cov = slope_cov * (ja0.x + jb1.y + e_along.x);")]),
     "jacobians": ("the reflection's Jacobians at both ends (rdf_jacobian)",
-                  [(M, "    rdf_jacobian(incident, slopes_a, ja0, ja1);\n"
+                  [(M, "    rdf_jacobian(incident_a, slopes_a, ja0, ja1);\n"
                        "    rdf_jacobian(incident, slopes_b, jb0, jb1);\n  }\n"
                        "  if (has_flag(FLAG_EARLY_OUT)) {",
                     "    ja0 = incident * slopes_a.x; ja1 = incident * slopes_a.y;\n"
