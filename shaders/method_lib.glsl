@@ -48,8 +48,8 @@ bool faint(float h, float u0, float u1, float sigma2, float alpha)
 }
 
 float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident_a, vec3 incident,
-                       vec2 slopes_a, vec2 slopes_b, mat2 slope_cov, bool blurred_path,
-                       out float variance)
+                       vec2 slopes_a, vec2 slopes_b, mat2 slope_cov, vec3 g_x, vec3 g_y,
+                       bool blurred_path, out float variance)
 {
   variance = 0.0;
   vec3 l_a, l_b;
@@ -72,7 +72,8 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident_a, vec3 inc
   }
   if (has_flag(FLAG_EARLY_OUT)) {
     float trace = blurred_path ? max(lobe_trace(ja0, ja1, slope_cov),
-                                     lobe_trace(jb0, jb1, slope_cov)) : 0.0;
+                                     lobe_trace(jb0, jb1, slope_cov)) + view_trace(g_x, g_y)
+                               : 0.0;
     if (unreachable(r_a, r_b, theta, l_a, alpha, trace)) {
       return 0.0; /* variance 0 too, in both twins: the lobe is not evaluated */
     }
@@ -86,7 +87,8 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident_a, vec3 inc
   vec3 foot = arc_foot(r_a, axis, l_a);
   vec3 e_along = cross(axis, foot);
   mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)
-                    + rdf_covariance(jb0, jb1, slope_cov, e_along, axis));
+                    + rdf_covariance(jb0, jb1, slope_cov, e_along, axis))
+             + view_covariance(g_x, g_y, e_along, axis); /* zero without FLAG_VIEW_SPREAD */
   variance = circular_variance(cov);
   float s2 = variance, a_used = alpha;
   if (has_flag(FLAG_ELLIPTICAL)) {
@@ -190,11 +192,18 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   vec3 normal_b = surface_normal(slopes_b);
   vec3 r_a = reflect_dir(incident_a, surface_normal(slopes_a));
   vec3 r_b = reflect_dir(incident, normal_b);
-  bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1]) > COVARIANCE_EPS;
+  vec3 g_x = vec3(0.0), g_y = vec3(0.0);
+  if (classify && has_flag(FLAG_VIEW_SPREAD)) {
+    float distance = length(ray.hit - ray.origin);
+    view_spread(incident, normal_b, ray.dpdx, ray.dpdy, distance > 0.0 ? distance : 1.0,
+                g_x, g_y);
+  }
+  bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1]
+                                   + view_trace(g_x, g_y)) > COVARIANCE_EPS;
   float variance = 0.0;
   float coverage = has_flag(FLAG_NO_GLINT) ? 0.0
                    : segment_coverage(r_a, r_b, ray.hit, incident_a, incident, slopes_a,
-                                      slopes_b, slope_cov, blurred_path, variance);
+                                      slopes_b, slope_cov, g_x, g_y, blurred_path, variance);
   float fres = has_flag(FLAG_FRESNEL) ? facet_fresnel(incident, normal_b) : 1.0;
   lobe = Lobe(incident, incident_a, slopes_a, slopes_b, slope_cov, r_a, r_b);
   return vec3(clamp(coverage, 0.0, 1.0), variance, fres);

@@ -75,6 +75,30 @@ mat2 rdf_covariance(vec3 col0, vec3 col1, mat2 slope_cov, vec3 e_along, vec3 e_a
   return m * slope_cov * transpose(m);
 }
 
+/* rdf.view_spread: the reflection's change per pixel step from the view ray's own turn
+ * across the pixel (distance: from the ray's origin to its hit), the normal held. */
+void view_spread(vec3 incident, vec3 normal, vec3 dpdx, vec3 dpdy, float distance,
+                 out vec3 g_x, out vec3 g_y)
+{
+  vec3 turn_x = (dpdx - dot(incident, dpdx) * incident) / distance;
+  vec3 turn_y = (dpdy - dot(incident, dpdy) * incident) / distance;
+  g_x = turn_x - 2.0 * dot(turn_x, normal) * normal;
+  g_y = turn_y - 2.0 * dot(turn_y, normal) * normal;
+}
+
+/* rdf.view_covariance: that spread over a box pixel in the frame (e_along, e_across). */
+mat2 view_covariance(vec3 g_x, vec3 g_y, vec3 e_along, vec3 e_across)
+{
+  vec2 qx = vec2(dot(e_along, g_x), dot(e_across, g_x));
+  vec2 qy = vec2(dot(e_along, g_y), dot(e_across, g_y));
+  return (outerProduct(qx, qx) + outerProduct(qy, qy)) / 12.0;
+}
+
+float view_trace(vec3 g_x, vec3 g_y)
+{
+  return (dot(g_x, g_x) + dot(g_y, g_y)) / 12.0;
+}
+
 float circular_variance(mat2 cov)
 {
   return 0.5 * (cov[0][0] + cov[1][1]);

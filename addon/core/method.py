@@ -86,6 +86,8 @@ class Settings:
     early_out: bool = True   # no light arithmetic where the lobe cannot reach the light
     cull: bool = True        # a pixel's fully aliasing waves: one precomputed covariance
     hidden_light: bool = True  # a light below the horizon: no glint at all
+    # beyond the paper (#25): the view ray's own spread over the pixel in the lobe
+    view_spread: bool = True
 
     def validate(self) -> None:
         if self.mode not in MODES:
@@ -169,7 +171,8 @@ def faint(h, u0, u1, sigma2, alpha):
     return 0.5 * alpha * alpha / s2 * np.exp(-0.5 * gap * gap / s2) < FAINT
 
 
-def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table):
+def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table,
+                     view=None):
     """Time fraction in the light over one segment and the RDF variance, per pixel, and
     how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out)."""
     l_a, alpha_a = light_cone(light, point, s_a)
@@ -181,9 +184,11 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     alpha = 0.5 * (alpha_a + alpha_b)
     axis, theta = arc.arc_from_endpoints(r_a, r_b)
     far = np.zeros(np.shape(theta), bool)  # the lobe out of reach: skipped, no variance
+    spread = 0.0 if view is None else rdf.view_trace(*view)
     if settings.early_out:
         trace = 0.0 if slope_cov is None else np.maximum(lobe_trace(jac_a, slope_cov),
                                                          lobe_trace(jac_b, slope_cov))
+        trace = trace + spread
         far = unreachable(r_a, r_b, theta, l_a, alpha, trace)
     exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
     if slope_cov is None:
@@ -194,6 +199,8 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     e_along = np.cross(axis, foot)
     cov = 0.5 * (rdf.rdf_covariance(jac_a, slope_cov, e_along, axis)
                  + rdf.rdf_covariance(jac_b, slope_cov, e_along, axis))
+    if view is not None:  # the reflection's own spread over the pixel
+        cov = cov + rdf.view_covariance(*view, e_along, axis)
     variance = rdf.circular_variance(cov)
     if settings.use_elliptical:
         p0 = np.stack([u0, -h], -1)
@@ -211,7 +218,7 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     # Below two s cells of blur the table's hard-disk level would smear the
     # rim over an h cell; fade into the exact arc integral instead.
     weight = np.clip(blur / BLEND_SIGMA, 0.0, 1.0)
-    has_band = np.trace(slope_cov, axis1=-2, axis2=-1) > COVARIANCE_EPS
+    has_band = (np.trace(slope_cov, axis1=-2, axis2=-1) + spread) > COVARIANCE_EPS
     weight = np.where(has_band, weight, 0.0)
     coverage = exact + weight * (blurred - exact)
     variance = np.where(has_band, variance, 0.0)
@@ -277,6 +284,9 @@ def shade_cell(shot: Shot, rays):
                          + rdf.sym2(suffix[:, 0], suffix[:, 1], suffix[:, 2]))
         else:
             slope_cov = rdf.aliasing_covariance(k, amp, weight)
+    elif settings.classify:  # no waves: nothing aliases, but the view still spreads
+        weight = np.ones((n_pix, 0))
+        slope_cov = np.zeros((n_pix, 2, 2))
     else:
         weight = np.ones((n_pix, len(waves)))
         slope_cov = None
@@ -307,11 +317,16 @@ def shade_cell(shot: Shot, rays):
         fractions = np.array([fractions[0], fractions[0]])
     hidden = settings.hidden_light and light.below_horizon  # coverage and variance stay 0
     skipped = np.full(n_pix, SKIPPED_LOBE, np.int8)
+    view = None
+    if settings.view_spread and slope_cov is not None:
+        distance = np.linalg.norm(rays.hit - rays.origin, axis=-1, keepdims=True)
+        view = rdf.view_spread(incident, normal, rays.dpdx, rays.dpdy,
+                               np.where(distance > 0, distance, 1.0))
     for j in range(0 if hidden else len(reflections) - 1):
         cov_j, var_j, skip_j = segment_coverage(
             reflections[j], reflections[j + 1], fractions[j], fractions[j + 1], rays.hit, light,
             slope_cov, jacobians[j] if jacobians else None,
-            jacobians[j + 1] if jacobians else None, settings, table)
+            jacobians[j + 1] if jacobians else None, settings, table, view)
         coverage += cov_j
         variance += var_j
         skipped = np.minimum(skipped, skip_j)  # left out only where every segment left it

@@ -96,6 +96,35 @@ def rdf_covariance(jacobian, slope_cov, e_along, e_across):
     return m @ slope_cov @ np.swapaxes(m, -1, -2)
 
 
+def view_spread(incident, normal, dpdx, dpdy, distance):
+    """(g_x, g_y): the mirror reflection's change per pixel step in x and y from the view
+    ray's own turn across the pixel (beyond the paper, #25: without it a flat mirror's
+    pixel reflects one direction, and a light's rim aliases).  The unit incident turns by
+    the footprint's part across it over the distance to the hit; the normal is held."""
+    out = []
+    for dp in (dpdx, dpdy):
+        turn = (dp - np.sum(incident * dp, -1, keepdims=True) * incident) / distance
+        out.append(turn - 2.0 * np.sum(turn * normal, -1, keepdims=True) * normal)
+    return tuple(out)
+
+
+def view_covariance(g_x, g_y, e_along, e_across):
+    """The reflection's spread over a pixel (a box: variance 1/12 a unit step, along each
+    step's change ``view_spread``) in the tangent frame (e_along, e_across), as
+    ``rdf_covariance`` gives the waves'."""
+    basis = np.stack([e_along, e_across], axis=-2)
+    cov = 0.0
+    for g in (g_x, g_y):
+        q = (basis @ g[..., None])[..., 0]
+        cov = cov + q[..., :, None] * q[..., None, :] / 12.0
+    return cov
+
+
+def view_trace(g_x, g_y):
+    """tr of ``view_covariance``: the spread's total variance, in any frame."""
+    return (np.sum(g_x * g_x, -1) + np.sum(g_y * g_y, -1)) / 12.0
+
+
 def circular_variance(cov):
     """The paper's circular Gaussian: the mean of the two principal variances."""
     return 0.5 * (cov[..., 0, 0] + cov[..., 1, 1])

@@ -238,6 +238,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["elliptical"] * settings.use_elliptical
     flags |= FLAGS["footprint"] * settings.use_footprint
     flags |= FLAGS["fresnel"] * settings.fresnel
+    flags |= FLAGS["view_spread"] * settings.view_spread
     flags |= FLAGS["light_moves"] * light.moves
     flags |= FLAGS["sun"] * (light.kind == "SUN")
     flags |= FLAGS["env"] * (frame.env is not None)

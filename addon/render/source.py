@@ -57,7 +57,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "early_out": 1024, "no_glint": 2048, "sun": 4096, "refine": 8192,
          "jitter": 16384,  # jitter: a pass of the supersampler (core.supersample)
          "extent": 32768,  # the ocean is a rectangle (u_extent), not the whole plane
-         "view_moves": 65536}  # the view at the shutter's start differs (u_inv_vp_start)
+         "view_moves": 65536,  # the view at the shutter's start differs (u_inv_vp_start)
+         "view_spread": 131072}  # the view ray's spread over the pixel in the lobe
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512

@@ -66,11 +66,13 @@ ABLATIONS = {
     "line_integral": ("the table's line integral (two filtered 3-D fetches)",
                       [(M, "    blurred = line_integral(h, u0, u1, s2, a_used);",
                         "    blurred = 0.5 * exact;")]),
-    "covariance": ("the lobe's covariance in reflection space (rdf_covariance at both ends)",
+    "covariance": ("the lobe's covariance in reflection space (rdf_covariance at both ends, "
+                   "and the view's spread)",
                    [(M, "  mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)\n"
                         "                    + rdf_covariance(jb0, jb1, slope_cov, e_along, "
-                        "axis));",
-                     "  mat2 cov = slope_cov * (ja0.x + jb1.y + e_along.x);")]),
+                        "axis))\n"
+                        "             + view_covariance(g_x, g_y, e_along, axis);",
+                     "  mat2 cov = slope_cov * (ja0.x + jb1.y + e_along.x + g_x.y);")]),
     "jacobians": ("the reflection's Jacobians at both ends (rdf_jacobian)",
                   [(M, "    rdf_jacobian(incident_a, slopes_a, ja0, ja1);\n"
                        "    rdf_jacobian(incident, slopes_b, jb0, jb1);\n  }\n"

@@ -44,12 +44,38 @@ def mirror_hits(cam, light, px=None, py=None):
 
 
 def test_flat_sea_is_an_exact_mirror_in_every_mode():
+    """Without the view's own spread over the pixel (the paper's method), a flat sea is
+    a mirror sampled at each pixel's centre, in every mode."""
     light, cam = flat_sea_scene()
     expected = mirror_hits(cam, light)
     assert expected.sum() > 10
     for mode in MODES:
-        out = render(Waves.empty(), cam, light, 0.0, 0.04, Settings(mode=mode, refine=1))
+        out = render(Waves.empty(), cam, light, 0.0, 0.04,
+                     Settings(mode=mode, refine=1, view_spread=False))
         np.testing.assert_array_equal(out["coverage"], expected.astype(float), err_msg=mode)
+
+
+def test_the_views_spread_antialiases_a_flat_mirrors_light():
+    """With it (#25), the light's rim on flat water is the pixel's share of it, as 16 x 16
+    mirror rays a pixel find (measured at 64x36 under an 8 degree sun: a relative L2 of
+    0.028 uncut, 0.044 in 4 cells, against 0.256 for the centre alone; sums within
+    1.6 %)."""
+    light, cam = flat_sea_scene()
+    px, py = pixel_centres(cam)
+    n = 16
+    area = np.mean([mirror_hits(cam, light, px + (i + 0.5) / n - 0.5, py + (j + 0.5) / n - 0.5)
+                    for i in range(n) for j in range(n)], axis=0)
+    rim = (area > 0) & (area < 1)
+    assert rim.sum() >= 16
+    centre = relative_l2(mirror_hits(cam, light).astype(float), area)
+    for mode, cells in (("FULL", 1), ("FULL_ELLIPTICAL", 1), ("FULL_ELLIPTICAL", 4)):
+        out = render(Waves.empty(), cam, light, 0.0, 0.04, Settings(mode, refine=cells))
+        err = relative_l2(out["coverage"], area)
+        print(f"{mode} {cells} cells: {err:.3f} (the centre alone {centre:.3f}); sums "
+              f"{out['coverage'].sum() / area.sum():.4f}")
+        assert err < 0.3 * centre, (mode, cells)
+        assert out["coverage"].sum() == pytest.approx(area.sum(), rel=0.025)
+        assert ((out["coverage"] > 0.02) & (out["coverage"] < 0.98)).sum() > 0.5 * rim.sum()
 
 
 def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light():
@@ -65,7 +91,8 @@ def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light():
     cells = [mirror_hits(cam, light, px + o * axis[..., 0], py + o * axis[..., 1])
              for o in (np.arange(n) + 0.5) / n - 0.5]
     expected = np.where(lit, np.mean(cells, axis=0), 0.0)
-    out = render(Waves.empty(), cam, light, 0.0, 0.04, Settings("FULL_ELLIPTICAL"))
+    out = render(Waves.empty(), cam, light, 0.0, 0.04,
+                 Settings("FULL_ELLIPTICAL", view_spread=False))
     np.testing.assert_allclose(out["coverage"], expected, atol=1e-12)
     assert ((expected > 0) & (expected < 1)).sum() >= 4  # the rim is really cut
 
@@ -154,7 +181,7 @@ def test_bad_input_is_refused_with_a_message(kwargs, match):
 # repeats exactly and moves only with the method.  Its own noise is large (0.05 to
 # 0.34; another seed moves Glint's figure by up to 0.03), which is why the guard is
 # the figure, not an absolute accuracy: a regression of 15 % fails.
-QUICK_ERRORS = {"calm": 0.566, "glitter": 0.425, "moving_light": 0.344, "grazing": 0.568}
+QUICK_ERRORS = {"calm": 0.476, "glitter": 0.417, "moving_light": 0.345, "grazing": 0.552}
 QUICK_MARGIN = 1.15
 
 

@@ -47,8 +47,10 @@ def test_a_pan_within_the_shutter_streaks_the_glint_as_a_brute_force_pan_does():
     assert (ref > 0.01).sum() > 30  # a streak 20 pixels long, not a spot
     start, end = panned(-10.0), panned(10.0)
     flat = Waves.empty()
-    moving = render(flat, end, SUN, 0.0, 1 / 48, Settings("FULL"), camera_start=start)
-    still = render(flat, end, SUN, 0.0, 1 / 48, Settings("FULL"))
+    # the paper's flat mirror, sampled at the centre as the brute force is (no view spread)
+    point = Settings("FULL", view_spread=False)
+    moving = render(flat, end, SUN, 0.0, 1 / 48, point, camera_start=start)
+    still = render(flat, end, SUN, 0.0, 1 / 48, point)
     err = relative_l2(moving["coverage"], ref)
     err_still = relative_l2(still["coverage"], ref)
     print(f"\npan of 20 degrees: rel L2 {err:.3f} (the still view's {err_still:.3f}); sums "

@@ -109,11 +109,13 @@ def test_only_lit_pixels_are_cut():
     """A pixel the whole pixel's lobe leaves dark keeps its coverage, bit for bit."""
     scene = SCENES["glitter"]()
     cam = scene.camera(96, 54)
-    one = render(scene.waves, cam, scene.light, scene.t0, scene.t1,
-                 Settings("FULL_ELLIPTICAL", refine=1))["coverage"]
+    uncut = render(scene.waves, cam, scene.light, scene.t0, scene.t1,
+                   Settings("FULL_ELLIPTICAL", refine=1))
+    one = uncut["coverage"]
     four = render(scene.waves, cam, scene.light, scene.t0, scene.t1,
                   Settings("FULL_ELLIPTICAL"))["coverage"]
-    dark = one <= REFINE_FROM
+    # the coverage is premultiplied by the ocean's share of the pixel (the horizon's)
+    dark = one <= REFINE_FROM * uncut["alpha"]
     np.testing.assert_array_equal(four[dark], one[dark])
     assert (four[~dark] != one[~dark]).mean() > 0.9
     assert np.all((four >= 0.0) & (four <= 1.0))
