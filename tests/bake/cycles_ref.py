@@ -118,3 +118,23 @@ def render_cycles(scene, ocean, waves, t0, t1, subframes=8, samples=256, fresnel
         bpy.data.images.remove(img)
         total += px
     return total / subframes
+
+
+def render_alpha(scene, name="glint_alpha"):
+    """Cycles' alpha of ``scene`` as its render settings stand, through a transparent film
+    (its own setting restored after): (H, W), bottom row first, at the size Cycles wrote
+    (a cropped render border gives a smaller image)."""
+    saved = scene.render.film_transparent
+    scene.render.film_transparent = True
+    try:
+        bpy.ops.render.render(scene=scene.name)
+        path = bpy.app.tempdir + f"{name}.exr"
+        bpy.data.images["Render Result"].save_render(path, scene=scene)
+        image = bpy.data.images.load(path, check_existing=False)
+        w, h = image.size
+        px = np.empty(w * h * 4, np.float32)
+        image.pixels.foreach_get(px)
+        bpy.data.images.remove(image)
+        return px.reshape(h, w, 4)[..., 3].astype(np.float64)
+    finally:
+        scene.render.film_transparent = saved

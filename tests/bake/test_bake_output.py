@@ -2,7 +2,6 @@
 render border, the EXR codec, the frame written beside the next one's render, the first
 seconds' messages, and a disk that takes no more."""
 
-import os
 import resource
 import signal
 
@@ -12,6 +11,7 @@ import OpenEXR
 import pytest
 
 from addon import bake, exr
+from tests.bake.cycles_ref import render_alpha
 from tests.support.blender import (
     CHANNELS,
     build_blend,
@@ -69,25 +69,16 @@ def test_the_compositor_shows_the_passes_by_blenders_names(sea, tmp_path):
 
 
 def cycles_alpha(scene):
-    """Cycles' alpha of the scene as it is set (one sample, a transparent film): where its
-    render border leaves pixels, and the image's size."""
+    """Cycles' alpha of the scene as it is set (one sample): where its render border leaves
+    pixels, and the image's size."""
     render = scene.render
-    saved = (render.engine, render.film_transparent, render.filepath)
-    render.engine, render.film_transparent = "CYCLES", True
+    saved = (render.engine, render.filepath)
+    render.engine = "CYCLES"
     scene.cycles.samples, scene.cycles.device = 1, "CPU"
     try:
-        bpy.ops.render.render(scene=scene.name)
-        result = bpy.data.images["Render Result"]
-        path = os.path.join(bpy.app.tempdir, "glint_border.exr")
-        result.save_render(path, scene=scene)
-        image = bpy.data.images.load(path, check_existing=False)
-        w, h = image.size
-        px = np.empty(w * h * 4, np.float32)
-        image.pixels.foreach_get(px)
-        bpy.data.images.remove(image)
-        return px.reshape(h, w, 4)[..., 3]
+        return render_alpha(scene, "glint_border")
     finally:
-        render.engine, render.film_transparent, render.filepath = saved
+        render.engine, render.filepath = saved
 
 
 @pytest.mark.parametrize("crop", [False, True])

@@ -10,7 +10,7 @@ from addon import bake
 from addon import scene as glint_scene
 from addon.core.geometry import sun_radiance
 from addon.core.reference import relative_l2
-from tests.bake.cycles_ref import render_cycles
+from tests.bake.cycles_ref import render_alpha, render_cycles
 from tests.support.blender import make_ocean_scene, read_bake, wavy_sea
 
 
@@ -201,13 +201,8 @@ def test_alpha_is_the_oceans_coverage_of_each_pixel_as_cycles_finds_it(registere
     scene.frame_set(240)
     glint = bake.render_frame(bake.frame_inputs(scene, 240), "gpu")["alpha"]
     linear_cycles(scene, 1024)
-    scene.render.film_transparent = True
-    bpy.ops.render.render()
-    path = bpy.app.tempdir + "glint_alpha.exr"
-    bpy.data.images["Render Result"].save_render(path)
-    image = bpy.data.images.load(path)
-    cycles = np.array(image.pixels[:], np.float64).reshape(36, 64, 4)[..., 3]
-    bpy.data.images.remove(image)
+    cycles = render_alpha(scene)
+    assert cycles.shape == (36, 64)
     edges = ((glint > 0) & (glint < 1)) | ((cycles > 0.02) & (cycles < 0.98))
     assert edges.sum() > 60 and (cycles > 0.98).sum() > 300 and (cycles < 0.02).sum() > 300
     error = np.abs(glint - cycles)
