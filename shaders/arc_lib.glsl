@@ -9,9 +9,14 @@ vec3 perpendicular(vec3 v)
   return vec3(1.0 + sign_z * v.x * v.x * a, sign_z * b, -sign_z * v.x);
 }
 
+/* arc.arc_from_endpoints.  r0 x (r1 - r0), not r0 x r1: the same vector, but of a short
+ * arc float32's cross product of two nearly equal vectors keeps little but its
+ * rounding, while r1 - r0 is exact there.  Measured on the grazing sun split at the
+ * shutter's middle: far pixels' half-arcs had coverage 0.011 in the GLSL against 5e-5
+ * in numpy; with the difference, the twins agree within 4e-4 of the peak. */
 void arc_from_endpoints(vec3 r0, vec3 r1, out vec3 axis, out float theta)
 {
-  vec3 c = cross(r0, r1);
+  vec3 c = cross(r0, r1 - r0);
   float s = length(c);
   theta = atan(s, dot(r0, r1));
   bool tiny = s <= 1e-12 * max(1.0, abs(theta));

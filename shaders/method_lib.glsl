@@ -47,18 +47,20 @@ bool faint(float h, float u0, float u1, float sigma2, float alpha)
   return 0.5 * alpha * alpha / s2 * exp(-0.5 * gap * gap / s2) < FAINT;
 }
 
-float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident_a, vec3 incident,
-                       vec2 slopes_a, vec2 slopes_b, mat2 slope_cov, vec3 g_x, vec3 g_y,
-                       bool blurred_path, out float variance)
+/* One segment of the shutter, from fraction s_a to s_b: its reflections, the view rays
+ * and the point-sampled slopes at its ends (method.segment_coverage). */
+float segment_coverage(vec3 r_a, vec3 r_b, float s_a, float s_b, vec3 point, vec3 incident_a,
+                       vec3 incident, vec2 slopes_a, vec2 slopes_b, mat2 slope_cov, vec3 g_x,
+                       vec3 g_y, bool blurred_path, out float variance)
 {
   variance = 0.0;
   vec3 l_a, l_b;
-  float alpha_a = light_cone(point, u_times.z, l_a);
+  float alpha_a = light_cone(point, s_a, l_a);
   /* a light that stays put has one cone: its second is not computed */
   float alpha_b = alpha_a;
   l_b = l_a;
   if (has_flag(FLAG_LIGHT_MOVES)) {
-    alpha_b = light_cone(point, u_times.w, l_b);
+    alpha_b = light_cone(point, s_b, l_b);
     r_b = relative_to_light(r_b, l_a, l_b);
   }
   float alpha = 0.5 * (alpha_a + alpha_b);
@@ -108,9 +110,11 @@ float segment_coverage(vec3 r_a, vec3 r_b, vec3 point, vec3 incident_a, vec3 inc
 /* One wave's point-sampled terms, amplitude a (times its weight): its slope at the
  * end of the shutter (phase) and at the start (phase + d, by the wave's turn; with
  * FLAG_VIEW_MOVES at the start's hit, start_shift = k . (start hit - hit) further on),
- * and its Hessian at the end for the footprint covariance. */
+ * with FLAG_SPLIT at the middle (phase + d / 2, half the shift), and its Hessian at the
+ * end for the footprint covariance. */
 void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
-                   inout vec2 slopes_a, inout vec2 slopes_b, inout mat2 hessian)
+                   inout vec2 slopes_a, inout vec2 slopes_m, inout vec2 slopes_b,
+                   inout mat2 hessian)
 {
   float c = cos(phase), s = sin(phase);
   float c_a = c, s_a = s;
@@ -119,6 +123,14 @@ void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
     s_a = sin(phase + start_shift);
   }
   slopes_a += a * (has_flag(FLAG_STATIC) ? c_a : wave_turn(c_a, s_a, turn)) * k;
+  if (has_flag(FLAG_SPLIT)) {
+    float c_m = c, s_m = s;
+    if (has_flag(FLAG_VIEW_MOVES)) {
+      c_m = cos(phase + 0.5 * start_shift);
+      s_m = sin(phase + 0.5 * start_shift);
+    }
+    slopes_m += a * wave_turn_by(c_m, s_m, turn.y) * k;
+  }
   slopes_b += a * c * k;
   if (has_flag(FLAG_FOOTPRINT)) {
     hessian -= a * s * outerProduct(k, k);
@@ -134,6 +146,8 @@ struct Lobe {
   mat2 slope_cov;
   vec3 r_a;
   vec3 r_b;
+  vec3 g_x; /* the view's spread (rdf.view_spread), zero without FLAG_VIEW_SPREAD */
+  vec3 g_y;
 };
 
 /* The coverage, RDF variance and Fresnel factor of a pixel or of one of its cells
@@ -145,7 +159,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   vec3 incident_a = has_flag(FLAG_VIEW_MOVES) ? normalize(ray.start_direction) : incident;
   vec2 start_offset = ray.start_hit.xy - local;
   bool classify = has_flag(FLAG_CLASSIFY);
-  vec2 slopes_a = vec2(0.0), slopes_b = vec2(0.0);
+  vec2 slopes_a = vec2(0.0), slopes_m = vec2(0.0), slopes_b = vec2(0.0);
   mat2 slope_cov = mat2(0.0), hessian = mat2(0.0);
   /* With FLAG_CULL the waves come in increasing wavenumber and split in three runs at
    * the pixel's band edges (rdf.sharp_wavenumber, rdf.cut_wavenumber): weight 1 (the
@@ -168,7 +182,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
       break; /* the rest need their weights */
     }
     point_sampled(k, amplitude, local_phase(k, omega, phase0, local, SHUTTER_END), turn,
-                  dot(k, start_offset), slopes_a, slopes_b, hessian);
+                  dot(k, start_offset), slopes_a, slopes_m, slopes_b, hessian);
   }
   for (; i < u_wave_count; i++) {
     vec2 k;
@@ -181,7 +195,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
     float weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
     slope_cov += aliasing_covariance(k, amplitude, weight);
     point_sampled(k, weight * amplitude, local_phase(k, omega, phase0, local, SHUTTER_END),
-                  turn, dot(k, start_offset), slopes_a, slopes_b, hessian);
+                  turn, dot(k, start_offset), slopes_a, slopes_m, slopes_b, hessian);
   }
   if (i < u_wave_count) {
     slope_cov += wave_suffix(i);
@@ -200,12 +214,33 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   }
   bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1]
                                    + view_trace(g_x, g_y)) > COVARIANCE_EPS;
-  float variance = 0.0;
-  float coverage = has_flag(FLAG_NO_GLINT) ? 0.0
-                   : segment_coverage(r_a, r_b, ray.hit, incident_a, incident, slopes_a,
-                                      slopes_b, slope_cov, g_x, g_y, blurred_path, variance);
+  float variance = 0.0, coverage = 0.0;
+  if (!has_flag(FLAG_NO_GLINT)) {
+    if (has_flag(FLAG_SPLIT)) { /* two arcs, met at the middle's reflection */
+      /* the incident itself where the view holds: renormalised, its rounding alone
+       * would make a still pixel's arcs float32's few ulps long, not points */
+      vec3 incident_m = has_flag(FLAG_VIEW_MOVES)
+                        ? normalize(incident_a + 0.5 * (incident - incident_a)) : incident;
+      vec3 r_m = reflect_dir(incident_m, surface_normal(slopes_m));
+      float s_m = 0.5 * (u_times.z + u_times.w), variance_b;
+      coverage = 0.5 * (segment_coverage(r_a, r_m, u_times.z, s_m, ray.hit, incident_a,
+                                         incident_m, slopes_a, slopes_m, slope_cov, g_x, g_y,
+                                         blurred_path, variance)
+                        + segment_coverage(r_m, r_b, s_m, u_times.w, ray.hit, incident_m,
+                                           incident, slopes_m, slopes_b, slope_cov, g_x, g_y,
+                                           blurred_path, variance_b));
+      /* the mean over the segments whose lobe was evaluated (method.shade_cell) */
+      variance = (variance + variance_b)
+                 / max(float(variance > 0.0) + float(variance_b > 0.0), 1.0);
+    }
+    else {
+      coverage = segment_coverage(r_a, r_b, u_times.z, u_times.w, ray.hit, incident_a,
+                                  incident, slopes_a, slopes_b, slope_cov, g_x, g_y,
+                                  blurred_path, variance);
+    }
+  }
   float fres = has_flag(FLAG_FRESNEL) ? facet_fresnel(incident, normal_b) : 1.0;
-  lobe = Lobe(incident, incident_a, slopes_a, slopes_b, slope_cov, r_a, r_b);
+  lobe = Lobe(incident, incident_a, slopes_a, slopes_b, slope_cov, r_a, r_b, g_x, g_y);
   return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
 }
 
@@ -215,36 +250,47 @@ float refine_weight(float coverage)
 }
 
 /* The whole pixel (shade_cell) and, where its lobe lights it (refine_weight), the mean
- * of its cells in its coverage (method.refine_cells).  One loop runs both: pass 0 is
- * the whole pixel (offset 0, no squeeze: its own ray), passes 1.. its cells.  A lane
- * pays for a loop's later passes only if it or a neighbour needs them (llvmpipe's 8
- * pixels, a GPU's warp), but llvmpipe runs the body of an if, and a loop's first pass,
- * for every lane: the cells after the whole pixel's shading, in a loop of their own,
- * would cost a whole pass everywhere.  A do-while, not a for: a for's test at the top
- * of the loop masks the whole body, pass 0 too. */
+ * of its grid of cells in its coverage, n along the footprint's axis and m across it
+ * as its estimate asks (rdf.cell_counts; method.refine_cells).  One loop runs both:
+ * pass 0 is the whole pixel (offset 0, no squeeze: its own ray), passes 1 .. n m its
+ * cells, row by row along the axis.  A lane pays for a loop's later passes only if it
+ * or a neighbour needs them (llvmpipe's 8 pixels, a GPU's warp), but llvmpipe runs the
+ * body of an if, and a loop's first pass, for every lane: the cells after the whole
+ * pixel's shading, in a loop of their own, would cost a whole pass everywhere.  A
+ * do-while, not a for: a for's test at the top of the loop masks the whole body, pass 0
+ * too. */
 vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 {
   Lobe cell_lobe;
   vec3 whole = vec3(0.0);
-  float n = 1.0, total = 0.0, weight = 0.0;
-  vec2 axis = vec2(0.0);
+  float total = 0.0, weight = 0.0;
+  vec2 counts = vec2(1.0);
+  vec2 axis = vec2(0.0), across = vec2(0.0);
   /* before the loop: in it, the q == 0 branch's work runs again in every cell's pass */
   vec2 cut_axis = refine_axis(ray.dpdx, ray.dpdy);
-  int passes = 1, q = 0;
+  int passes = 1, q = 0, along = 1;
   do {
-    vec2 at = pixel + cell_offset(float(q - 1), n) * axis;
+    int c = q - 1, j = c / along; /* pass 0: c = -1, offsets 0 (axis and across are 0) */
+    vec2 at = pixel + cell_offset(float(c - j * along), counts.x) * axis
+              + cell_offset(float(j), counts.y) * across;
     PixelRay cell = pixel_ray(at, ray.dpdx, ray.dpdy);
     with_start(cell, at);
-    cell_footprint(cell.dpdx, cell.dpdy, axis, n);
+    cell_footprint(cell.dpdx, cell.dpdy, axis, counts.x);
+    cell_footprint(cell.dpdx, cell.dpdy, across, counts.y);
     vec3 shade = shade_cell(cell, cell_lobe);
     if (q == 0) {
       whole = shade;
       lobe = cell_lobe;
       weight = has_flag(FLAG_REFINE) ? refine_weight(shade.x) : 0.0;
       if (weight > 0.0) {
-        n = u_grid.y;
-        passes = 1 + int(n);
+        vec3 jb0, jb1, l_dir;
+        rdf_jacobian(lobe.incident, lobe.slopes_b, jb0, jb1);
+        counts = cell_counts(jb0, jb1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y, cut_axis,
+                             light_cone(ray.hit, u_times.w, l_dir), u_grid.y, u_grid.z);
+        along = int(counts.x);
+        passes = 1 + along * int(counts.y);
         axis = cut_axis;
+        across = vec2(-cut_axis.y, cut_axis.x);
       }
     }
     else {
@@ -252,7 +298,8 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
     }
     q++;
   } while (q < passes);
-  whole.x += weight * (total / n - whole.x); /* uncut: weight 0, total 0, n 1 */
+  /* uncut: weight 0, total 0, one cell */
+  whole.x += weight * (total / (counts.x * counts.y) - whole.x);
   return whole;
 }
 

@@ -167,3 +167,28 @@ float cell_offset(float cell, float cells)
 {
   return (cell + 0.5) / cells - 0.5;
 }
+
+/* rdf.cell_counts: the cells along axis and across it (n, m) that bring the
+ * reflection's sweep across a cell within REFINE_SWEEP light radii (alpha), at most
+ * (most_along, most_across); (jr0, jr1) is the mirror's Jacobian dr/ds at the
+ * shutter's end, (g_x, g_y) the view's spread. */
+vec2 cell_counts(vec3 jr0, vec3 jr1, vec3 dpdx, vec3 dpdy, vec3 g_x, vec3 g_y, vec2 axis,
+                 float alpha, float most_along, float most_across)
+{
+  vec2 across = vec2(-axis.y, axis.x);
+  vec2 step_e = axis.x * dpdx.xy + axis.y * dpdy.xy; /* J e */
+  vec2 step_p = across.x * dpdx.xy + across.y * dpdy.xy;
+  float limit = REFINE_SWEEP * max(alpha, 1e-12);
+  vec2 need = vec2(length(axis.x * g_x + axis.y * g_y), length(across.x * g_x + across.y * g_y));
+  for (int i = 0; i < u_wave_count; i++) {
+    vec2 k;
+    float omega, amplitude, phase0;
+    vec4 turn;
+    wave_fetch(i, k, omega, amplitude, phase0, turn);
+    float swing = amplitude * length(k.x * jr0 + k.y * jr1); /* a |J_r k| */
+    if (2.0 * swing > limit) {
+      need = max(need, vec2(abs(dot(step_e, k)), abs(dot(step_p, k))) * swing);
+    }
+  }
+  return clamp(ceil(need / limit), vec2(1.0), vec2(most_along, most_across));
+}

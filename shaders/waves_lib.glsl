@@ -7,12 +7,13 @@
  *
  * Per wave, in the loop's order (increasing wavenumber when waves are culled),
  * renderer.pack_waves gives two rows:
- *   wave: (k.x, k.y, amplitude, phase0)     turn: (tan(d / 2), 0, omega, |k|)
+ *   wave: (k.x, k.y, amplitude, phase0)     turn: (tan(d / 2), tan(d' / 2), omega, |k|)
  * from the uniform block u_wavebuf (or, past shader.WAVE_SLOTS_MAX waves, rows 0
  * and 1 of the texture u_waves, WAVES_IN_TEXTURE).  d = omega (t_b - t_a) is the
  * phase a wave advances over the shutter: the start's cosine is the end's turned
- * by d (wave_turn), not a second cosine.  Row 2 of u_waves holds the suffix
- * covariance rdf.aliasing_suffix (xx, xy, yy), read once at a pixel's cut.
+ * by d (wave_turn), not a second cosine; the middle's by d' = d / 2 (FLAG_SPLIT).
+ * Row 2 of u_waves holds the suffix covariance rdf.aliasing_suffix (xx, xy, yy),
+ * read once at a pixel's cut.
  * phase0 is fold_phases(): k . x0 - omega t_ref + phi reduced mod 2 pi in
  * float64 on the CPU, so float32 here only sees local positions and times.
  */
@@ -46,10 +47,16 @@ mat2 wave_suffix(int i)
 
 /* cos(phase + d) from cos and sin of phase and the wave's turn t = tan(d / 2):
  * cos d = (1 - t^2) / (1 + t^2), sin d = 2 t / (1 + t^2) (one float read, not two). */
+/* cos(phase + d) from cos and sin of the phase and t = tan(d / 2). */
+float wave_turn_by(float cos_phase, float sin_phase, float t)
+{
+  float t2 = t * t;
+  return (cos_phase * (1.0 - t2) - 2.0 * t * sin_phase) / (1.0 + t2);
+}
+
 float wave_turn(float cos_phase, float sin_phase, vec4 turn)
 {
-  float t = turn.x, t2 = t * t;
-  return (cos_phase * (1.0 - t2) - 2.0 * t * sin_phase) / (1.0 + t2);
+  return wave_turn_by(cos_phase, sin_phase, turn.x);
 }
 
 float local_phase(vec2 k, float omega, float phase0, vec2 xy, float t)

@@ -14,8 +14,11 @@ For each pixel (sections 3.1-3.3 of the paper):
    blurred disk along the same arc (``table.line_integral``), circular as in
    the paper or through ``rdf.elliptical_rescale`` (``shade_cell``: steps 1-5);
 6. beyond the paper, in FULL_ELLIPTICAL, a pixel step 5 finds lit is cut into
-   cells along its footprint's long axis, each shaded by steps 1-5 as a pixel
-   of its own, and their mean replaces its coverage (``refine_cells``).
+   a grid of cells along its footprint's long axis and across it, as many as its
+   own error estimate asks for (``rdf.cell_counts``), each shaded by steps 1-5 as
+   a pixel of its own, and their mean replaces its coverage (``refine_cells``);
+   and the shutter is split at its middle (``segments`` = 2): the reflection's
+   path is two arcs, not one.
 
 ``coverage`` is the fraction of pixel area x shutter interval whose mirror
 reflection hits the light; ``glint`` is coverage x Fresnel x light radiance.
@@ -56,7 +59,13 @@ FAINT = 1e-5  # coverage below which the blurred disk's table lookup is skipped
 BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
 # what the early-out left out at a pixel: nothing, the table lookup, the whole lobe
 SKIPPED_NONE, SKIPPED_LOOKUP, SKIPPED_LOBE = 0, 1, 2
-REFINE_CELLS = 4  # cells a lit pixel is cut into in FULL_ELLIPTICAL (``refine_cells``)
+# the most cells a lit pixel is cut into along its footprint in FULL_ELLIPTICAL
+# (``refine_cells``), as a bake's default; across it a quarter as many (``refine_across``);
+# a 3D view's default is fewer (each redraw pays for them)
+REFINE_CELLS = 16
+VIEWPORT_REFINE_CELLS = 4
+REFINE_ACROSS_RATIO = 4
+SEGMENTS = 2  # shutter segments in FULL_ELLIPTICAL (the GPU's most)
 # the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
 REFINE_FROM, REFINE_FULL = 1e-4, 1e-3
 
@@ -69,15 +78,16 @@ class Settings:
     SPATIAL         band split and RDF at the frame time, no temporal integral
     TEMPORAL        every wave point-sampled, analytic arc over the interval
     FULL            the paper: band split, arc integral, circular RDF
-    FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance and lit
-                    pixels cut into ``REFINE_CELLS`` cells (``refine_cells``)
+    FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance, lit
+                    pixels cut into up to ``REFINE_CELLS`` cells along and a quarter
+                    as many across (``refine_cells``) and the shutter in two segments
     """
 
     mode: str = "FULL"
     elliptical: bool | None = None
     footprint: bool | None = None
-    refine: int | None = None  # cells a lit pixel is cut into; 1: none
-    segments: int = 1
+    refine: int | None = None  # the most cells along a lit pixel's footprint; 1: none
+    segments: int | None = None  # arcs the shutter is split into (None: the mode's)
     nyquist_lo: float = rdf.NYQUIST_LO
     nyquist_hi: float = rdf.NYQUIST_HI
     fresnel: bool = True
@@ -92,7 +102,7 @@ class Settings:
     def validate(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
-        if not 1 <= int(self.segments) <= 64:
+        if self.segments is not None and not 1 <= int(self.segments) <= 64:
             raise ValueError("segments must be between 1 and 64")
         if self.refine is not None and not 1 <= int(self.refine) <= 16:
             raise ValueError("refine must be between 1 and 16 cells")
@@ -119,6 +129,20 @@ class Settings:
         return default if self.refine is None else int(self.refine)
 
     @property
+    def refine_across(self) -> int:
+        """The most cells across a lit pixel's footprint: a quarter of those along it (the
+        waves' phase runs mostly along it), at least 1."""
+        return max(1, self.refine_cells // REFINE_ACROSS_RATIO)
+
+    @property
+    def segment_count(self) -> int:
+        """Arcs the shutter is split into: ``segments``, or ``SEGMENTS`` in FULL_ELLIPTICAL
+        and 1 otherwise."""
+        if self.segments is not None:
+            return int(self.segments)
+        return SEGMENTS if self.mode == "FULL_ELLIPTICAL" else 1
+
+    @property
     def use_footprint(self) -> bool:
         on = self.mode == "FULL_ELLIPTICAL" if self.footprint is None else self.footprint
         return on and self.classify
@@ -127,7 +151,7 @@ class Settings:
 def sample_times(t0, t1, settings: Settings, frame_time=None):
     """(times, shutter fractions) at which the point-sampled band is evaluated."""
     if settings.temporal and t1 > t0:
-        s = np.linspace(0.0, 1.0, int(settings.segments) + 1)
+        s = np.linspace(0.0, 1.0, settings.segment_count + 1)
         return t0 + (t1 - t0) * s, s
     tf = t1 if frame_time is None else frame_time
     s = 1.0 if t1 <= t0 else (tf - t0) / (t1 - t0)
@@ -322,6 +346,7 @@ def shade_cell(shot: Shot, rays):
         distance = np.linalg.norm(rays.hit - rays.origin, axis=-1, keepdims=True)
         view = rdf.view_spread(incident, normal, rays.dpdx, rays.dpdy,
                                np.where(distance > 0, distance, 1.0))
+    reported = np.zeros(n_pix)
     for j in range(0 if hidden else len(reflections) - 1):
         cov_j, var_j, skip_j = segment_coverage(
             reflections[j], reflections[j + 1], fractions[j], fractions[j + 1], rays.hit, light,
@@ -329,16 +354,18 @@ def shade_cell(shot: Shot, rays):
             jacobians[j + 1] if jacobians else None, settings, table, view)
         coverage += cov_j
         variance += var_j
+        reported += var_j > 0.0
         skipped = np.minimum(skipped, skip_j)  # left out only where every segment left it
     segments = len(reflections) - 1
     coverage /= segments
-    variance /= segments
+    # the mean over the segments whose lobe was evaluated (the early-out reports none)
+    variance /= np.maximum(reported, 1)
     fres = facet_fresnel(incident, normal) if settings.fresnel else np.ones(n_pix)
     valid = rays.valid
     return {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
             "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0),
             "skipped": np.where(valid, skipped, SKIPPED_LOBE),  # off the sea: no shading
-            "lobe": (reflections, jacobians, slope_cov, fractions, incident)}
+            "lobe": (reflections, jacobians, slope_cov, fractions, incident, view)}
 
 
 def refine_weight(coverage):
@@ -349,35 +376,55 @@ def refine_weight(coverage):
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
 
 
-def refine_cells(shot: Shot, rays, pixels, camera, coverage):
-    """The pixels' coverage with the lit ones cut into ``settings.refine_cells`` cells along
-    the footprint's long axis (``rdf.refine_axis``), each shaded as a pixel of its own
-    through its centre, with the pixel's footprint squeezed (``rdf.cell_footprint``).  A
-    cell's own footprint differs from it only by the perspective across a pixel, so the
-    pixel's is taken: the GLSL twin then unprojects 2 points a cell, not 6.
+def refine_cells(shot: Shot, rays, pixels, camera, coverage, lobe):
+    """The pixels' coverage with the lit ones cut into a grid of cells: n along the
+    footprint's long axis (``rdf.refine_axis``) and m across it, as many as the pixel's
+    error estimate asks for (``rdf.cell_counts``, from the whole pixel's ``lobe``: the
+    mirror's Jacobian at the shutter's end and the view's spread), at most
+    ``settings.refine_cells`` and ``settings.refine_across``.  Each cell is shaded as a
+    pixel of its own through its centre, with the pixel's footprint squeezed n times
+    along and m times across (``rdf.cell_footprint``).  A cell's own footprint differs
+    from it only by the perspective across a pixel, so the pixel's is taken: the GLSL
+    twin then unprojects 2 points a cell, not 6.
 
     Beyond the paper.  The aliasing band's Gaussian is exact only for many waves; a few
     waves near the Nyquist limit (a pixel holding part of one period) are where it fails.
     A cell is n times narrower along the axis, so those waves move back into its
-    point-sampled band.  Only pixels the whole pixel's lobe lights (``refine_weight`` > 0)
-    are cut.  What the cells take off the error, per scene: docs/benchmark/report.md
-    (where the error comes from)."""
+    point-sampled band, and what the cell still spans of them is a smaller Gaussian.
+    Only pixels the whole pixel's lobe lights (``refine_weight`` > 0) are cut.  What the
+    cells take off the error, per scene: docs/benchmark/report.md (the ablation)."""
     weight = refine_weight(coverage)
     lit = np.nonzero(weight > 0.0)[0]
     if not len(lit):
         return coverage
-    n = shot.settings.refine_cells
-    axis = rdf.refine_axis(rays.dpdx[lit], rays.dpdy[lit])
+    _reflections, jacobians, _cov, fractions, _incident, view = lobe
+    dpdx, dpdy = rays.dpdx[lit], rays.dpdy[lit]
+    axis = rdf.refine_axis(dpdx, dpdy)
+    across = np.stack([-axis[:, 1], axis[:, 0]], -1)
+    zero = np.zeros((len(lit), 3))
+    g_x, g_y = (zero, zero) if view is None else (view[0][lit], view[1][lit])
+    _l, alpha = light_cone(shot.light, rays.hit[lit], fractions[-1])
+    n, m = rdf.cell_counts(shot.waves.k, shot.waves.amplitude, jacobians[-1][lit], dpdx, dpdy,
+                           g_x, g_y, axis, alpha, shot.settings.refine_cells,
+                           shot.settings.refine_across)
     cell_shot = replace(shot, settings=replace(shot.settings, refine=1))
-    total = np.zeros(len(lit))
-    footprint = rdf.cell_footprint(rays.dpdx[lit], rays.dpdy[lit], axis, n)
-    for cell in range(n):
-        shift = rdf.cell_offset(cell, n) * axis
-        x, y = pixels[lit, 0] + shift[:, 0], pixels[lit, 1] + shift[:, 1]
-        sub = with_start(pixel_ray(camera, x, y, *footprint), shot.start, x, y)
-        total += shade_cell(cell_shot, sub)["coverage"]
+    mean = np.zeros(len(lit))
+    for along, over in sorted(set(zip(n.tolist(), m.tolist(), strict=True))):
+        group = np.nonzero((n == along) & (m == over))[0]
+        e, p = axis[group], across[group]
+        footprint = rdf.cell_footprint(*rdf.cell_footprint(dpdx[group], dpdy[group], e, along),
+                                       p, over)
+        total = np.zeros(len(group))
+        for j in range(over):
+            for i in range(along):
+                shift = rdf.cell_offset(i, along) * e + rdf.cell_offset(j, over) * p
+                x = pixels[lit[group], 0] + shift[:, 0]
+                y = pixels[lit[group], 1] + shift[:, 1]
+                sub = with_start(pixel_ray(camera, x, y, *footprint), shot.start, x, y)
+                total += shade_cell(cell_shot, sub)["coverage"]
+        mean[group] = total / (along * over)
     out = coverage.copy()
-    out[lit] += weight[lit] * (total / n - coverage[lit])
+    out[lit] += weight[lit] * (mean - coverage[lit])
     return out
 
 
@@ -390,27 +437,28 @@ def shade_points(shot: Shot, rays, env=None, water_color=(0.0, 0.0, 0.0), camera
     both from the whole pixel's lobe."""
     settings, light = shot.settings, shot.light
     out = shade_cell(shot, rays)
-    reflections, jacobians, slope_cov, fractions, incident = out.pop("lobe")
+    lobe = out.pop("lobe")
+    reflections, jacobians, slope_cov, fractions, incident, _view = lobe
     if settings.refine_cells > 1:
         if camera is None or pixels is None:
             raise ValueError("refinement needs the camera and the pixels' positions")
         # only lit pixels change, and a lit pixel is a valid one
-        out["coverage"] = refine_cells(shot, rays, pixels, camera, out["coverage"])
+        out["coverage"] = refine_cells(shot, rays, pixels, camera, out["coverage"], lobe)
     if env is not None:
-        segments = len(reflections) - 1
+        # the World along the whole shutter's one arc, from its first reflection to its
+        # last: the prefiltered sky changes too slowly for the split's bend to show
+        # (the split is for the light's sharp rim)
         valid = rays.valid
-        sky = np.zeros((len(valid), 3))
-        for j in range(segments):
-            ends = [None, None] if slope_cov is None else [
-                (lambda e1, e2, jac=jac: rdf.rdf_covariance(jac, slope_cov, e1, e2))
-                for jac in (jacobians[j], jacobians[j + 1])]
-            sky += environment.environment_segment(env, reflections[j], reflections[j + 1],
-                                                   *ends, not settings.use_elliptical,
-                                                   incident if settings.fresnel else None)
+        ends = [None, None] if slope_cov is None else [
+            (lambda e1, e2, jac=jac: rdf.rdf_covariance(jac, slope_cov, e1, e2))
+            for jac in (jacobians[0], jacobians[-1])]
+        sky = environment.environment_segment(env, reflections[0], reflections[-1], *ends,
+                                              not settings.use_elliptical,
+                                              incident if settings.fresnel else None)
         l_dir, l_alpha = light_cone(light, rays.hit, fractions[-1])
         water = environment.water_radiance(env, water_color, out["fresnel"], l_dir, l_alpha,
                                            light.radiance)
-        out["env"] = np.where(valid[:, None], sky / segments, 0.0)
+        out["env"] = np.where(valid[:, None], sky, 0.0)
         out["water"] = np.where(valid[:, None], water, 0.0)
     return out
 

@@ -33,6 +33,8 @@ import numpy as np
 NYQUIST_LO = 0.2   # cycles per pixel where a wave starts leaving the point-sampled band
 NYQUIST_HI = 0.5   # cycles per pixel where it has left it
 ROUND = 1e-3  # relative spread of J^T J's eigenvalues below which a footprint is round
+# the reflection's sweep across one cell, in light radii, that ``cell_counts`` cuts down to
+REFINE_SWEEP = 0.125
 
 
 def smoothstep(lo, hi, x):
@@ -237,6 +239,41 @@ def cell_offset(cell, cells):
     """Centre of cell ``cell`` of ``cells`` along the cut axis, in pixels from the pixel's
     centre: the n equal slabs of [-1/2, 1/2]."""
     return (cell + 0.5) / cells - 0.5
+
+
+def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_along,
+                most_across, sweep=REFINE_SWEEP):
+    """(n, m): the cells along ``axis`` and across it that a lit pixel is cut into, each
+    count the least that brings the reflection's sweep across one cell within ``sweep``
+    light radii (``alpha``), and at most ``most_along``, ``most_across``.
+
+    The per-pixel error estimate.  Within a cell the method takes each wave's slope as
+    its value at the centre plus a Gaussian (the footprint variance, or the aliasing
+    band's): right while the reflection moves by little against the light's radius
+    across the cell, and wrong by the shape of a sine's swing or of a box where it moves
+    by much.  A wave of amplitude a turns the reflection by up to ``a |J_r k|`` (J_r =
+    dr/ds, ``rdf_jacobian``) and, across a step u of the screen, its phase by k . J u (J
+    the footprint): the sweep is their product, until the whole swing (twice the turn)
+    is reached.  A wave whose whole swing stays within ``sweep`` radii asks for no cut;
+    any other asks for ``|k . J e| a |J_r k| / (sweep alpha)`` cells along e.  The view
+    ray's own turn across the pixel (``view_spread``'s g) asks for ``|g e| / (sweep
+    alpha)``.  The count is the largest any of them asks for: it follows the pixel's
+    scale, so the same scene at 4x the resolution is cut about 4x less along each axis.
+    ``k`` (W, 2) and ``amplitude`` (W,); the rest per pixel, ``jac_r`` (..., 3, 2)."""
+    across = np.stack([-axis[..., 1], axis[..., 0]], -1)
+    alpha = np.maximum(np.asarray(alpha, np.float64), 1e-12)
+    counts = []
+    for e, most in ((axis, most_along), (across, most_across)):
+        step = e[..., 0:1] * dpdx[..., :2] + e[..., 1:2] * dpdy[..., :2]  # J e
+        view = np.linalg.norm(e[..., 0:1] * g_x + e[..., 1:2] * g_y, axis=-1)
+        need = view / (sweep * alpha)
+        if len(k):
+            turn = amplitude * np.linalg.norm(jac_r @ k.T, axis=-2)  # (..., W) a |J_r k|
+            phase = np.abs(step @ k.T)                                  # |k . J e|
+            ask = np.where(2.0 * turn > sweep * alpha[..., None], phase * turn, 0.0)
+            need = np.maximum(need, ask.max(-1) / (sweep * alpha))
+        counts.append(np.clip(np.ceil(need), 1, most).astype(np.int64))
+    return tuple(counts)
 
 
 def cut_wavenumber(dpdx, dpdy, hi=NYQUIST_HI):

@@ -3,7 +3,9 @@
 Each scene is a sea, a camera, a light and a shutter interval, chosen to load
 one part of the method: the point-sampled band and its arc (``calm``), the
 aliasing band (``glitter``), a light that moves during the shutter
-(``moving_light``) and the grazing limit (``grazing``).
+(``moving_light``), the grazing limit (``grazing``), short waves passing through the
+Nyquist band in the middle distance under a low light (``dusk``) and a light's disk
+reflected whole in nearly flat water (``calm_lake``).
 """
 
 from __future__ import annotations
@@ -83,7 +85,28 @@ def grazing() -> Scene:
                  (100.0, 0.0, 1.0), np.radians(35), 30.0)
 
 
-SCENES = {"calm": calm, "glitter": glitter, "moving_light": moving_light, "grazing": grazing}
+def dusk() -> Scene:
+    """A big sphere light 3 degrees above the horizon, 8 short waves (34 cm to 3 m) and a
+    camera 3 m up: the waves cross the Nyquist band in the middle distance, where rows
+    are partly resolved, and alias towards the horizon."""
+    waves = generate_waves(SpectrumSettings(count=8, wind_velocity=5.0, wave_scale_min=0.25,
+                                            wave_scale_max=4.0, spread=0.5, random_seed=21))
+    light = Light("POINT", (300.0, -20.0, 18.0), 4.0, (1.0, 1.0, 1.0))
+    return Scene("dusk", waves, light, (0.0, 0.0, 3.0), (60.0, -3.0, 0.0), np.radians(35), 12.0)
+
+
+def calm_lake() -> Scene:
+    """A big moon (2.2 degrees) 9 degrees up over nearly flat water: four ripples of 0.5
+    to 2 mm, so the moon's reflection is one disk, 13 pixels across at 320 x 180, whose
+    edge is the view ray's spread over the pixel."""
+    waves = Waves.from_lists([2.0e-3, 1.3e-3, 0.8e-3, 0.5e-3], [2.6, 1.5, 0.85, 0.5],
+                             np.radians([10.0, -25.0, 40.0, -60.0]), [0.0, 1.9, 4.1, 0.7])
+    return Scene("calm_lake", waves, sun(9.0, azimuth_deg=3.0, diameter_deg=2.2),
+                 (0.0, 0.0, 2.0), (40.0, 0.0, 0.0), np.radians(30), 40.0)
+
+
+SCENES = {"calm": calm, "glitter": glitter, "moving_light": moving_light, "grazing": grazing,
+          "dusk": dusk, "calm_lake": calm_lake}
 
 SKY_LOBE = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 

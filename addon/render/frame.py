@@ -117,24 +117,28 @@ def rebase(view, origin):
 
 def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
     """(3, N, 4) float32 rows, in the loop's order: (k.x, k.y, a, phase0), the turn
-    (tan(d / 2), 0, omega, |k|) with d = omega ``turn_time`` the phase the wave advances
-    from the shutter's start to its end, and the suffix covariance (xx, xy, yy, 0).
+    (tan(d / 2), tan(d' / 2), omega, |k|) with d = omega ``turn_time`` the phase the wave
+    advances from the shutter's start to its end and d' = d / 2 the phase from its
+    middle, and the suffix covariance (xx, xy, yy, 0).
 
     The turn is one number, not (cos d, sin d): the GLSL rotates by it rationally
     (``wave_turn``), and a culled wave loop reads each float of a wave lane by lane on
-    llvmpipe, so every float read costs (``tests/bench/ir_profile.py`` counts it).  d is
-    reduced to [-pi, pi] in
-    float64 first, and the half-angle tangent held within 1e18, whose square float32
-    still holds (at |t| = 1e18, near d = pi, it gives cos d = -1 and sin d = 2e-18)."""
+    llvmpipe, so every float read costs (``tests/bench/ir_profile.py`` counts it).  d and
+    d' are each reduced to [-pi, pi] in float64 first (d / 2 is not the reduced d's half),
+    and the half-angle tangent held within 1e18, whose square float32 still holds (at
+    |t| = 1e18, near d = pi, it gives cos d = -1 and sin d = 2e-18)."""
     n = max(len(waves), 1)
     packed = np.zeros((3, n, 4), np.float32)
     if len(waves):
-        turn = np.remainder(waves.omega * float(turn_time) + np.pi, 2.0 * np.pi) - np.pi
-        half = np.clip(np.tan(0.5 * turn), -1e18, 1e18)
+        def half_tangent(d):
+            return np.clip(np.tan(0.5 * (np.remainder(d + np.pi, 2.0 * np.pi) - np.pi)),
+                           -1e18, 1e18)
+        half = half_tangent(waves.omega * float(turn_time))
+        middle = half_tangent(waves.omega * 0.5 * float(turn_time))
         packed[0, :, :2] = waves.k
         packed[0, :, 2] = waves.amplitude
         packed[0, :, 3] = fold_phases(waves, origin, t_ref)
-        packed[1] = np.stack([half, np.zeros_like(half), waves.omega, waves.wavenumber], -1)
+        packed[1] = np.stack([half, middle, waves.omega, waves.wavenumber], -1)
         packed[2, :, :3] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
     return packed
 
@@ -216,8 +220,9 @@ def uniforms(frame: Frame):
     waves, their uniform block (None past ``source.WAVE_SLOTS_MAX``) and the quad's
     vertices for a frame.  Pure numpy: testable alone."""
     settings = frame.settings
-    if int(settings.segments) != 1:
-        raise ValueError("the GPU renderer integrates one shutter segment (segments=1)")
+    if settings.segment_count not in (1, 2):
+        raise ValueError("the GPU renderer splits the shutter into 1 or 2 segments, not "
+                         f"{settings.segment_count}")
     inv_view = np.linalg.inv(frame.view)
     origin = (float(inv_view[0, 3]), float(inv_view[1, 3]))
     times, fractions = sample_times(frame.t0, frame.t1, settings, frame.frame_time)
@@ -255,6 +260,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["jitter"] * (frame.jitter is not None)
     flags |= FLAGS["extent"] * (frame.extent is not None)
     flags |= FLAGS["view_moves"] * (frame.view_start is not None)
+    flags |= FLAGS["split"] * (len(times) == 3)  # two segments: the middle's reflection
     vp_start = (vp if frame.view_start is None
                 else frame.projection @ rebase(frame.view_start, origin))
     extent = (0.0, 0.0, 0.0, 0.0) if frame.extent is None else (
@@ -270,7 +276,7 @@ def uniforms(frame: Frame):
         [*end, light.size],
         [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
         [*light.radiance, 1.0],
-        [grid_cell(frame), settings.refine_cells, 0.0, 0.0],
+        [grid_cell(frame), settings.refine_cells, settings.refine_across, 0.0],
         [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],

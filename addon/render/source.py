@@ -58,7 +58,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "jitter": 16384,  # jitter: a pass of the supersampler (core.supersample)
          "extent": 32768,  # the ocean is a rectangle (u_extent), not the whole plane
          "view_moves": 65536,  # the view at the shutter's start differs (u_inv_vp_start)
-         "view_spread": 131072}  # the view ray's spread over the pixel in the lobe
+         "view_spread": 131072,  # the view ray's spread over the pixel in the lobe
+         "split": 262144}  # the shutter in two segments: two arcs, met at its middle
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512
@@ -129,6 +130,7 @@ def constants() -> str:
               "COVARIANCE_EPS": method.COVARIANCE_EPS, "WATER_F0": optics.WATER_F0,
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,
+              "REFINE_SWEEP": rdf.REFINE_SWEEP,
               "HASH_SCALE": supersample.HASH_SCALE,
               **{f"FLAG_{name.upper()}": bit for name, bit in FLAGS.items()}}
     return "".join(f"#define {name} {value!r}\n" for name, value in values.items())

@@ -59,11 +59,20 @@ def horizon_pixels(cam):
     return pixel_rays(cam).valid & ~np.logical_and.reduce(corners)
 
 
+def lit_pixels(a, b):
+    """Where either twin's image is above 1e-3 of their peak."""
+    peak = float(max(np.abs(a).max(), np.abs(b).max()))
+    return (np.abs(a) > 1e-3 * peak) | (np.abs(b) > 1e-3 * peak)
+
+
 def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
     """The twins on the lit pixels (either twin above 1e-3 of the peak), at least
-    ``MIN_LIT`` of them.  Filtered modes: 99 % of the lit pixels within 1e-3 of the
-    peak, and all within 1e-2 (measured over every scene and mode: 3.7e-4 and 6.3e-3,
-    the latter on a few pixels of the glitter's circular lobe).
+    ``MIN_LIT`` of them.  Filtered modes: 99 % of the lit pixels within 2e-3 of the
+    peak, and all within 2e-2 (measured over every scene and mode: 1.3e-3, the dusk's
+    split shutter over its 210 lit pixels; 6.3e-3 on a few pixels of the glitter's
+    circular lobe, and 1.7e-2 on one pixel of the Blender scene, 7.0e-3 unsplit, not
+    moved by the cells' counts: the split halves the arcs, and a short arc's time
+    fraction near the light's rim is a ratio of two small float32 angles).
     Point-sampled ones: a pixel is in or out of the light's disk at a float32 rounding
     of its normal (moving the camera 10 um flips pixels of the glitter in numpy alone),
     so the totals are compared: within three standard deviations of the lit pixels
@@ -71,7 +80,7 @@ def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
     2,400 lit pixels)."""
     a, b = gpu_out[what], cpu_out[what]
     peak = float(max(np.abs(a).max(), np.abs(b).max()))
-    lit = (np.abs(a) > 1e-3 * peak) | (np.abs(b) > 1e-3 * peak)
+    lit = lit_pixels(a, b)
     assert peak > 0 and lit.sum() >= MIN_LIT, (mode, what, int(lit.sum()))
     if mode in POINT_MODES:
         assert np.mean(np.isclose(a, b, atol=1e-3)) >= 0.995, mode
@@ -80,7 +89,7 @@ def assert_twins_agree(gpu_out, cpu_out, mode, what="coverage"):
     else:
         assert np.abs(a - b).max() <= 1e-3, (mode, np.abs(a - b).max())
         rel = np.abs(a - b)[lit] / peak
-        assert np.percentile(rel, 99) <= 1e-3 and rel.max() <= 1e-2, (mode, what, rel.max())
+        assert np.percentile(rel, 99) <= 2e-3 and rel.max() <= 2e-2, (mode, what, rel.max())
         # PSNR over the quantity's range: coverage is in [0, 1], the glint in
         # [0, radiance] (every scene here has radiance 1)
         assert psnr(a, b, 1.0) >= 60.0, mode
@@ -96,13 +105,23 @@ def test_glsl_matches_numpy(gpu_ready, name, mode):
     assert_twins_agree(gpu_out, cpu_out, mode)
     assert_twins_agree(gpu_out, cpu_out, mode, "glint")
     if mode not in POINT_MODES:
-        # The RDF is projected in the frame of the arc's foot point, which turns
-        # freely when the arc is a point: a float32 rounding can tilt it.
-        va, vb = gpu_out["variance"], cpu_out["variance"]
-        close = np.isclose(va, vb, rtol=2e-3, atol=1e-9)
-        assert close.mean() >= 0.995
-        assert np.all(np.abs(va - vb) <= 0.05 * np.abs(vb) + 1e-9)
+        assert_variances_agree(gpu_out, cpu_out)
     assert_alphas_agree(gpu_out["alpha"], cpu_out["alpha"])
+
+
+def assert_variances_agree(gpu_out, cpu_out):
+    """The RDF's variance on the lit pixels (``lit_pixels``).  It is projected in the
+    frame of the arc's foot point, which turns freely when the arc is a point: a float32
+    rounding can tilt it.  Split at the shutter's middle, each arc is half as long and
+    more of them are that short: measured over every scene, a dark pixel's variance
+    differs by up to 85 % (the calm sea's; its coverage is 0 in both twins), a lit
+    one's by up to 1.2 % (the dusk, circular), and 96 % of the dusk's lit pixels agree
+    within 0.2 % (all of them unsplit)."""
+    va, vb = gpu_out["variance"], cpu_out["variance"]
+    lit = lit_pixels(gpu_out["coverage"], cpu_out["coverage"])
+    close = np.isclose(va, vb, rtol=2e-3, atol=1e-9)
+    assert lit.sum() >= MIN_LIT and close[lit].mean() >= 0.95
+    assert np.all((np.abs(va - vb) <= 0.02 * np.abs(vb) + 1e-9)[lit])
 
 
 def assert_alphas_agree(a, b):

@@ -62,13 +62,16 @@ CONFIGS = {
     "quick": dict(error=(96, 54), half=(48, 27), frames=3, ss=(1, 2, 4),
                   halton=(1, 2, 4, 8, 16, 32, 64), timing=(320, 180),
                   ref=dict.fromkeys(SCENES, (48, 24, 6)),
-                  runs=5, scenes=tuple(SCENES), skip_timing=(640, 360), overhead_runs=9,
+                  # a sphere light, a sun and the lake: the quick run checks the pipeline
+                  runs=5, scenes=("calm", "glitter", "calm_lake"), skip_timing=(640, 360),
+                  overhead_runs=9,
                   bake_frames=2,
                   cost_counts=(8, 32), workers=1),
     # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
     # scene, split as tests/bench/references.py explains: measured noise 0.5, 1.8, 1.3
     # and 1.6 % (calm, open sea, moving light, grazing) in 7, 950, 181 and 279 s of one
-    # core, 12 minutes on two.  The open sea's noise falls at the plain Monte-Carlo
+    # core, 12 minutes on two; the dusk 0.8 % in 9 s and the calm lake 0.08 % in 1 s
+    # (frame 0).  The open sea's noise falls at the plain Monte-Carlo
     # rate (its glints are smaller than a stratum): at 220 strata it read 2.6 % on
     # frame 0.  The errors are also given with the noise removed.
     "full": dict(error=(320, 180), half=(160, 90), frames=8, ss=(1, 2, 4, 8),
@@ -76,7 +79,8 @@ CONFIGS = {
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15, bake_frames=6,
                  cost_counts=(8, 16, 32, 64), workers=2,
                  ref={"calm": (64, 32, 6), "glitter": (312, 156, 26),
-                      "moving_light": (116, 58, 10), "grazing": (250, 125, 21)}),
+                      "moving_light": (116, 58, 10), "grazing": (250, 125, 21),
+                      "dusk": (96, 48, 8), "calm_lake": (64, 32, 6)}),
 }
 REF_DEFAULT = (24, None, None)
 
@@ -479,7 +483,7 @@ def bake_throughput_entry(size=(1280, 720), waves=32, frames=4,
         addon.register()
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    ocean, _sun, _cam = make_ocean_scene(scene, resolution=size)
+    ocean, _sun, _cam = make_ocean_scene(scene, resolution=size, render_cells=None)
     ocean.glint.spectrum.count = waves
     bpy.ops.glint.generate_waves()
     world = bpy.data.worlds.new("Sky")
@@ -599,7 +603,10 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
                                                                      strict=True)]))
             flip_err = hdr_flip(beauty[0], ref_beauty[0])
             flick = flicker(cov) / max(reference_flicker(refs, stderr), 1e-12)
-            entry["methods"][name] = {"rel_l2_coverage": err,
+            # the frame's total light over the reference's, over the frames
+            light = float(sum(np.sum(c) for c in cov) / max(sum(np.sum(r) for r in refs),
+                                                            1e-300))
+            entry["methods"][name] = {"rel_l2_coverage": err, "light_ratio": light,
                                       "rel_l2_coverage_noise_corrected": corrected,
                                       "rel_l2_beauty": err_b,
                                       "flip_hdr": flip_err, "flicker_ratio": flick,
@@ -717,11 +724,12 @@ def headline(summary) -> dict:
     below Glint's error, the weaker second row.  ``flicker_ratio`` is Glint's
     frame-to-frame change over the reference's, ``flicker_ratio_halton`` the largest
     Halton supersampler's, the control.  ``uncut`` and ``fine`` are the same method
-    without its cells and with twice as many (``refine_cells`` 1 and 8)."""
+    without its cells and with a 3D view's default (``refine_cells`` 1 and
+    ``VIEWPORT_REFINE_CELLS``)."""
     out = {"overhead_vs_point": {}, "equal_error_speedup": {}, "rel_l2": {}, "flicker_ratio": {},
            "flicker_ratio_halton": {},
            "uncut": {"overhead_vs_point": {}, "rel_l2": {}},
-           "fine": {"overhead_vs_point": {}, "rel_l2": {}}}
+           "viewport": {"overhead_vs_point": {}, "rel_l2": {}}}
 
     def overhead(entry, name):
         return entry["overhead"][name]["paired_ratio"]["median"]
@@ -730,7 +738,7 @@ def headline(summary) -> dict:
         m = entry["methods"]
         glint = m["glint_full_elliptical"]
         out["overhead_vs_point"][scene] = overhead(entry, "glint_full_elliptical")
-        for key, name in (("uncut", "glint_uncut"), ("fine", "glint_fine")):
+        for key, name in (("uncut", "glint_uncut"), ("viewport", "glint_viewport")):
             if name in m:
                 out[key]["overhead_vs_point"][scene] = overhead(entry, name)
                 out[key]["rel_l2"][scene] = m[name]["rel_l2_coverage"]
@@ -780,7 +788,7 @@ def plot(summary, out_dir=RESULTS):
             ax.loglog([m[k]["ms_per_frame"] for k in keys],
                       [m[k]["rel_l2_coverage"] for k in keys], "o-", ms=3, label=label)
         for k, style in (("point", "kx"), ("glint_full", "bs"), ("glint_uncut", "ro"),
-                         ("glint_full_elliptical", "r*"), ("glint_fine", "kP"),
+                         ("glint_full_elliptical", "r*"), ("glint_viewport", "kP"),
                          ("spatial_only", "g^"), ("temporal_only", "mv")):
             if k not in m:
                 continue
@@ -822,7 +830,8 @@ def speedup_text(eq) -> str:
 
 
 SCENE_TITLES = {"calm": "calm sea, sphere light", "glitter": "open sea, low sun",
-                "moving_light": "moving sphere light", "grazing": "grazing sun"}
+                "moving_light": "moving sphere light", "grazing": "grazing sun",
+                "dusk": "dusk, low sphere light", "calm_lake": "calm lake, big moon"}
 
 
 def headline_table(summary) -> str:
@@ -831,15 +840,18 @@ def headline_table(summary) -> str:
     h = summary["headline"]
     tw, th = summary["timing_size"]
     lines = [f"| scene | Glint's error | point sampling's | supersampling samples at "
-             f"Glint's error | speedup at equal error | Glint's time over point "
-             f"sampling's ({tw}x{th}) |", "|---|---|---|---|---|---|"]
+             f"Glint's error | speedup at equal error | Glint's total light over the "
+             f"reference's | Glint's time over point sampling's ({tw}x{th}) |",
+             "|---|---|---|---|---|---|---|"]
     for scene, entry in summary["scenes"].items():
         m = entry["methods"]
         eq = h["equal_error_speedup"][scene]
         lines.append(f"| {SCENE_TITLES.get(scene, scene)} | "
                      f"{m['glint_full_elliptical']['rel_l2_coverage']:.3f} | "
                      f"{m['point']['rel_l2_coverage']:.2f} | {samples_text(eq)} | "
-                     f"{speedup_text(eq)} | {h['overhead_vs_point'][scene]:.2f} |")
+                     f"{speedup_text(eq)} | "
+                     f"{m['glint_full_elliptical'].get('light_ratio', float('nan')):.3f} | "
+                     f"{h['overhead_vs_point'][scene]:.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -932,26 +944,69 @@ def _overhead_text(summary) -> list[str]:
 
 
 def _cells_text(summary) -> list[str]:
-    """The method without its cells and with twice as many."""
+    """The method without its cells and with a 3D view's, and the ablation's table."""
     h = summary["headline"]
     lines = []
     uncut = h.get("uncut", {}).get("overhead_vs_point", {})
-    fine = h.get("fine", {}).get("overhead_vs_point", {})
+    view = h.get("viewport", {}).get("overhead_vs_point", {})
+    bake = GLINT["glint_full_elliptical"]
     if uncut:
-        lines += ["", f"Glint is FULL_ELLIPTICAL with lit pixels cut into "
-                  f"{GLINT['glint_full_elliptical'].refine_cells} cells. Uncut, it would "
-                  "cost " + ", ".join(f"{uncut[s]:.2f}" for s in uncut) + " times point "
-                  "sampling (" + ", ".join(uncut) + ") for an error of "
+        lines += ["", f"Glint is FULL_ELLIPTICAL at a bake's defaults: lit pixels cut into up "
+                  f"to {bake.refine_cells} x {bake.refine_across} cells, as many as each "
+                  "pixel's estimate asks for, and the shutter split in "
+                  f"{bake.segment_count}. Uncut, it would cost "
+                  + ", ".join(f"{uncut[s]:.2f}" for s in uncut) + " times point sampling ("
+                  + ", ".join(uncut) + ") for an error of "
                   + ", ".join(f"{h['uncut']['rel_l2'][s]:.3f}" for s in uncut) + "."]
-    if fine:
-        biggest = [summary["scenes"][s]["methods"].get("halton_512") for s in fine]
+    if view:
+        biggest = [summary["scenes"][s]["methods"].get("halton_512") for s in view]
         versus = ("" if None in biggest else " (Halton supersampling at 512: " + ", ".join(
             f"{b['rel_l2_coverage']:.3f}" for b in biggest) + ")")
-        lines += [f"With {GLINT['glint_fine'].refine_cells} cells (`refine_cells = "
-                  f"{GLINT['glint_fine'].refine_cells}`) it costs "
-                  + ", ".join(f"{fine[s]:.2f}" for s in fine) + " times point sampling "
-                  "for an error of " + ", ".join(f"{h['fine']['rel_l2'][s]:.3f}" for s in fine)
-                  + versus + "."]
+        cells = GLINT["glint_viewport"]
+        lines += [f"A 3D view's default, up to {cells.refine_cells} x {cells.refine_across} "
+                  "cells, costs " + ", ".join(f"{view[s]:.2f}" for s in view)
+                  + " times point sampling for an error of "
+                  + ", ".join(f"{h['viewport']['rel_l2'][s]:.3f}" for s in view) + versus
+                  + "."]
+    return lines + _ablation_table(summary)
+
+
+# what each part beyond the paper is, as the ablation's rows name it
+ABLATION = (("glint_full", "the paper (circular lobe, one cell, one arc)"),
+            ("glint_uncut", "no cells"),
+            ("glint_viewport", "a 3D view's cells"),
+            ("glint_unsplit", "one arc over the shutter"),
+            ("glint_no_view_spread", "no view spread"),
+            ("glint_full_elliptical", "Glint at a bake's defaults"))
+
+
+def _ablation_table(summary) -> list[str]:
+    """Each part beyond the paper, taken out of the bake's method one at a time: its
+    error, its frame's total light over the reference's and its time at the error size."""
+    scenes = list(summary["scenes"])
+    rows = [(name, what) for name, what in ABLATION
+            if all(name in summary["scenes"][s]["methods"] for s in scenes)]
+    if not rows:
+        return []
+    lines = ["", "## Ablation", "",
+             "Each row takes one part out of the bake's method (the paper's row takes "
+             "them all): the coverage's relative L2, the frame's total light over the "
+             "reference's, and ms per frame at the error size "
+             f"({summary['error_size'][0]}x{summary['error_size'][1]}).", "",
+             "| variant | " + " | ".join(scenes) + " |",
+             "|---|" + "---|" * len(scenes)]
+    for name, what in rows:
+        cells = []
+        for s in scenes:
+            m = summary["scenes"][s]["methods"][name]
+            cells.append(f"{m['rel_l2_coverage']:.3f}, {m.get('light_ratio', float('nan')):.3f}, "
+                         f"{m.get('ms_per_frame', float('nan')):.1f} ms")
+        lines.append(f"| {what} | " + " | ".join(cells) + " |")
+    halton = [summary["scenes"][s]["methods"].get("halton_512") for s in scenes]
+    if None not in halton:
+        lines.append("| Halton supersampling, 512 samples | " + " | ".join(
+            f"{m['rel_l2_coverage']:.3f}, {m.get('light_ratio', float('nan')):.3f}, "
+            f"{m.get('ms_per_frame', float('nan')):.1f} ms" for m in halton) + " |")
     return lines
 
 

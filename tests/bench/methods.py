@@ -9,6 +9,7 @@ import subprocess
 from pathlib import Path
 
 from addon.core import Settings
+from addon.core.method import VIEWPORT_REFINE_CELLS
 from addon.render.frame import Frame, jittered_frames, supersample_frames
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -17,10 +18,13 @@ PUBLISHED = ROOT / "docs" / "benchmark"  # the full run's: the figures the READM
 MEASURED = ("addon", "shaders")  # what a published figure measures
 GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL_ELLIPTICAL"),
          "glint_uncut": Settings("FULL_ELLIPTICAL", refine=1),
-         "glint_fine": Settings("FULL_ELLIPTICAL", refine=8),
+         "glint_viewport": Settings("FULL_ELLIPTICAL", refine=VIEWPORT_REFINE_CELLS),
+         # the ablation: the bake's method without one of its parts beyond the paper
+         "glint_unsplit": Settings("FULL_ELLIPTICAL", segments=1),
+         "glint_no_view_spread": Settings("FULL_ELLIPTICAL", view_spread=False),
          "point": Settings("OFF"), "spatial_only": Settings("SPATIAL"),
          "temporal_only": Settings("TEMPORAL")}
-OVERHEAD_METHODS = ("glint_full_elliptical", "glint_uncut", "glint_fine")
+OVERHEAD_METHODS = ("glint_full_elliptical", "glint_uncut", "glint_viewport")
 
 
 HALTON_COUNTS = tuple(2 ** i for i in range(10))  # samples a pixel, 1 .. 512

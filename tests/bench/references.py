@@ -23,7 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields, is_dataclass
 from pathlib import Path
 
 import numpy as np
@@ -39,14 +39,18 @@ CACHE = Path(os.environ.get("GLINT_REFERENCE_CACHE", ROOT / "tests" / "bench" / 
 
 
 def core_closure(names) -> list[str]:
-    """The core modules ``names`` import, directly or not, themselves included."""
+    """The core modules ``names`` import at module level, directly or not, themselves
+    included.  An import inside a function serves that function alone (the brute force's
+    environment pass, ``reference.environment_reference``, imports the environment's
+    code), which a cached coverage reference never runs: it would tie the cache to code
+    the coverage does not read."""
     seen, todo = set(), list(names)
     while todo:
         name = todo.pop()
         if name in seen:
             continue
         seen.add(name)
-        for node in ast.walk(ast.parse((CORE / f"{name}.py").read_text())):
+        for node in ast.parse((CORE / f"{name}.py").read_text()).body:
             if isinstance(node, ast.ImportFrom) and node.level == 1:
                 if node.module:
                     todo.append(node.module.split(".")[0])
@@ -56,16 +60,45 @@ def core_closure(names) -> list[str]:
 
 
 def reference_digest() -> str:
-    """SHA-256 of the code a reference depends on: the brute force and the scenes, and
-    every core module they import."""
+    """SHA-256 of the code a reference depends on: the brute force and every core module
+    it imports.  The scene's own numbers are in the key apart (``scene_fingerprint``), so
+    that adding or editing one scene leaves every other scene's references valid."""
     digest = hashlib.sha256()
-    for name in core_closure(["reference", "scenes"]):
+    for name in core_closure(["reference"]):
         digest.update(name.encode() + b"\0" + (CORE / f"{name}.py").read_bytes())
     return digest.hexdigest()
 
 
+def _feed(digest, value) -> None:
+    """Every number of ``value`` (dataclasses, arrays, sequences, scalars) into ``digest``,
+    exactly (the bytes of float64 arrays, the repr of scalars)."""
+    if is_dataclass(value):
+        for f in fields(value):
+            digest.update(f.name.encode() + b"=")
+            _feed(digest, getattr(value, f.name))
+    elif isinstance(value, np.ndarray):
+        digest.update(str(value.dtype).encode() + repr(value.shape).encode() + value.tobytes())
+    elif isinstance(value, (tuple, list)):
+        digest.update(b"(")
+        for item in value:
+            _feed(digest, item)
+        digest.update(b")")
+    else:
+        digest.update(repr(value).encode() + b";")
+
+
+def scene_fingerprint(name: str, frame: int) -> str:
+    """SHA-256 of what the reference of scene ``name`` at ``frame`` reads: its waves, light,
+    camera and shutter, as numbers (whatever code produced them)."""
+    digest = hashlib.sha256()
+    _feed(digest, SCENES[name]().at_frame(frame))
+    return digest.hexdigest()
+
+
 def cache_path(job: Job, digest: str) -> Path:
-    key = hashlib.sha256(json.dumps([asdict(job), digest], sort_keys=True).encode())
+    key = hashlib.sha256(json.dumps([asdict(job), digest, scene_fingerprint(job.scene,
+                                                                            job.frame)],
+                                    sort_keys=True).encode())
     return CACHE / f"{job.scene}-{job.frame}-{key.hexdigest()[:20]}.npz"
 
 

@@ -27,8 +27,8 @@ def test_bench_quick_writes_summary_report_and_plots(tmp_path):
     summary = json.loads((results / "summary.json").read_text())
     headline = summary["headline"]
     assert set(headline) == {"overhead_vs_point", "equal_error_speedup", "rel_l2",
-                             "flicker_ratio", "flicker_ratio_halton", "uncut", "fine"}
-    assert set(headline["uncut"]["rel_l2"]) == set(headline["fine"]["rel_l2"]) == set(
+                             "flicker_ratio", "flicker_ratio_halton", "uncut", "viewport"}
+    assert set(headline["uncut"]["rel_l2"]) == set(headline["viewport"]["rel_l2"]) == set(
         summary["scenes"])
     assert summary["code"]["digest"] == code_digest()
     for scene, entry in summary["scenes"].items():

@@ -37,6 +37,25 @@ def test_the_cache_returns_what_was_computed_and_follows_the_code(tmp_path, monk
 
 
 def test_the_digest_covers_what_the_reference_imports():
-    names = references.core_closure(["reference", "scenes"])
-    assert {"reference", "scenes", "geometry", "waves", "environment"} <= set(names)
-    assert "method" not in names and "table" not in names  # Glint's own code is not in it
+    """The coverage reference's code: the brute force and what it imports at module
+    level; the environment pass's lazy import is not in it, nor Glint's own code."""
+    names = references.core_closure(["reference"])
+    assert {"reference", "geometry", "waves"} <= set(names)
+    assert not {"environment", "method", "table", "rdf", "arc", "scenes"} & set(names)
+    assert set(references.core_closure(["scenes"])) >= {"scenes", "spectrum", "environment"}
+
+
+def test_the_key_follows_each_scene_s_own_numbers(monkeypatch):
+    """A scene's references are keyed on its numbers (``scene_fingerprint``): another
+    scene's change leaves them, a change of its own misses them."""
+    from dataclasses import replace
+
+    from addon.core import scenes
+    job = references.Job("calm", 0, (32, 18), 6)
+    other = references.Job("glitter", 0, (32, 18), 6)
+    before = references.cache_path(job, "code"), references.cache_path(other, "code")
+    assert references.cache_path(job, "other code") != before[0]
+    calm = scenes.SCENES["calm"]
+    monkeypatch.setitem(references.SCENES, "calm", lambda: replace(calm(), fov=calm().fov * 1.01))
+    assert references.cache_path(job, "code") != before[0]
+    assert references.cache_path(other, "code") == before[1]

@@ -5,9 +5,9 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from addon.core import Camera, Light, Settings, Waves, render
+from addon.core import Camera, Light, Settings, Waves, rdf, render
 from addon.core.geometry import normalize, pixel_centres, pixel_rays, reflect_dir
-from addon.core.method import MODES, REFINE_CELLS
+from addon.core.method import MODES
 from addon.core.optics import facet_fresnel, fresnel_schlick, reflection_fresnel
 from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES, sun
@@ -78,18 +78,27 @@ def test_the_views_spread_antialiases_a_flat_mirrors_light():
         assert ((out["coverage"] > 0.02) & (out["coverage"] < 0.98)).sum() > 0.5 * rim.sum()
 
 
-def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light():
-    """A lit pixel's coverage is the fraction of its cells (cut along the footprint's
-    largest singular vector, here from an SVD) whose centre mirrors into the light."""
+@pytest.mark.parametrize("along, across", [(4, 1), (3, 2), (8, 4)])
+def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light(monkeypatch, along,
+                                                                        across):
+    """A lit pixel's coverage is the fraction of its grid of cells (``along`` along the
+    footprint's largest singular vector, here from an SVD, ``across`` across it) whose
+    centre mirrors into the light.  The counts are set here (``rdf.cell_counts`` chooses
+    them: tests/core/test_refine.py); without the view's spread, a flat sea's cell is
+    the mirror at its centre."""
+    monkeypatch.setattr(rdf, "cell_counts", lambda *a, **k: (
+        np.full(a[3].shape[0], along), np.full(a[3].shape[0], across)))
     light, cam = flat_sea_scene()
     lit = mirror_hits(cam, light)
     rays = pixel_rays(cam)
     px, py = pixel_centres(cam)
     jac = np.stack([rays.dpdx[..., :2], rays.dpdy[..., :2]], -1)
     axis = np.linalg.svd(jac)[2][..., 0, :]  # right singular vector of s_max
-    n = REFINE_CELLS
-    cells = [mirror_hits(cam, light, px + o * axis[..., 0], py + o * axis[..., 1])
-             for o in (np.arange(n) + 0.5) / n - 0.5]
+    perp = np.stack([-axis[..., 1], axis[..., 0]], -1)
+    cells = [mirror_hits(cam, light, px + o * axis[..., 0] + q * perp[..., 0],
+                         py + o * axis[..., 1] + q * perp[..., 1])
+             for o in (np.arange(along) + 0.5) / along - 0.5
+             for q in (np.arange(across) + 0.5) / across - 0.5]
     expected = np.where(lit, np.mean(cells, axis=0), 0.0)
     out = render(Waves.empty(), cam, light, 0.0, 0.04,
                  Settings("FULL_ELLIPTICAL", view_spread=False))
@@ -181,7 +190,8 @@ def test_bad_input_is_refused_with_a_message(kwargs, match):
 # repeats exactly and moves only with the method.  Its own noise is large (0.05 to
 # 0.34; another seed moves Glint's figure by up to 0.03), which is why the guard is
 # the figure, not an absolute accuracy: a regression of 15 % fails.
-QUICK_ERRORS = {"calm": 0.476, "glitter": 0.417, "moving_light": 0.345, "grazing": 0.552}
+QUICK_ERRORS = {"calm": 0.476, "glitter": 0.417, "moving_light": 0.345, "grazing": 0.552,
+                "dusk": 0.471, "calm_lake": 0.079}
 QUICK_MARGIN = 1.15
 
 
@@ -197,7 +207,7 @@ def test_default_run_keeps_its_measured_error_on_a_small_frame(name):
     print(f"{name}: Glint {error:.4f} (guard {QUICK_MARGIN * QUICK_ERRORS[name]:.3f}), point "
           f"{relative_l2(point['coverage'], ref.coverage):.3f}")
     assert error <= QUICK_MARGIN * QUICK_ERRORS[name]
-    if name == "glitter":
+    if name in ("glitter", "dusk", "calm_lake"):  # point sampling: 11.9, 2.55, 0.654
         assert error * 5 < relative_l2(point["coverage"], ref.coverage)
 
 
@@ -218,7 +228,7 @@ VARIANTS = {
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["calm", "glitter", "moving_light"])
+@pytest.mark.parametrize("name", ["calm", "glitter", "moving_light", "dusk", "calm_lake"])
 def test_method_against_converged_reference(name):
     scene = SCENES[name]()
     cam = scene.camera(96, 54)

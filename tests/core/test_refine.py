@@ -6,10 +6,12 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from addon.core import Settings, rdf, render
+from addon.core import Camera, Settings, Waves, rdf, render
+from addon.core.geometry import normalize, pixel_rays, reflect_dir
 from addon.core.method import REFINE_FROM, REFINE_FULL, refine_weight
 from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES
+from addon.core.waves import surface_normal, wave_slopes
 
 finite = st.floats(-50.0, 50.0, allow_nan=False)
 
@@ -143,3 +145,95 @@ def test_a_cells_ray_is_the_ray_through_its_centre_with_the_footprint_given():
                                    atol=1e-12)
     np.testing.assert_array_equal(ray.valid, cell.valid)
     assert ray.dpdx is whole.dpdx and ray.dpdy is whole.dpdy
+
+
+def _traced(waves, cam, px, py, e, view):
+    """Over the waves' phases, the largest rate at which the mirror reflection turns per
+    pixel step along the screen direction e (central differences of reflections traced
+    through the pixel: the view's own turn with ``view``, else the centre's ray held),
+    and half the largest angle between two of the centre's reflections (the swing)."""
+    h = 1e-4
+    rate, centres = 0.0, []
+    centre = pixel_rays(cam, np.array([px]), np.array([py]))
+    for shift in np.linspace(0.0, 2 * np.pi, 64, endpoint=False):
+        moved = Waves.from_lists(waves.amplitude, waves.wavelength, waves.direction,
+                                 waves.phase + shift)
+        ends = []
+        for sign in (-1.0, 0.0, 1.0):
+            ray = pixel_rays(cam, np.array([px + sign * h * e[0]]),
+                             np.array([py + sign * h * e[1]]))
+            direction = ray.direction if view else centre.direction
+            normal = surface_normal(wave_slopes(moved, ray.hit[..., 0], ray.hit[..., 1], 0.0))
+            ends.append(reflect_dir(normalize(direction), normal)[0])
+        rate = max(rate, float(np.linalg.norm(ends[2] - ends[0]) / (2 * h)))
+        centres.append(ends[1])
+    centres = np.array(centres)
+    swing = 0.5 * np.arccos(np.clip(centres @ centres.T, -1.0, 1.0)).max()
+    return rate, swing
+
+
+@pytest.mark.parametrize("wavelength, direction", [(1.2, 0.7), (0.4, 0.3)])
+def test_the_cell_count_follows_the_reflections_sweep_across_the_pixel(wavelength, direction):
+    """``rdf.cell_counts`` against reflections traced through the pixel: a wave asks for
+    the cells that bring its largest sweep across one cell (its rate per pixel step,
+    from central differences over its phases) within the sweep allowed of the light,
+    along the cut axis and across it; a wave whose whole swing stays within the sweep
+    allowed asks for none."""
+    cam = Camera.looking_at((0.0, 0.0, 4.0), (30.0, 2.0, 0.0), np.radians(40), 96, 54)
+    px, py = 40.5, 14.5
+    ray = pixel_rays(cam, np.array([px]), np.array([py]))
+    zero = np.zeros((1, 3))
+    axis = rdf.refine_axis(ray.dpdx, ray.dpdy)
+    across = np.stack([-axis[:, 1], axis[:, 0]], -1)
+    waves = Waves.from_lists([2e-3], [wavelength], [direction])
+    slopes = wave_slopes(waves, ray.hit[..., 0], ray.hit[..., 1], 0.0)
+    jac_r = rdf.rdf_jacobian(normalize(ray.direction), slopes)
+    (rate_e, swing), (rate_p, _) = (_traced(waves, cam, px, py, e[0], view=False)
+                                    for e in (axis, across))
+
+    def counts(alpha):
+        n, m = rdf.cell_counts(waves.k, waves.amplitude, jac_r, ray.dpdx, ray.dpdy, zero, zero,
+                               axis, np.array([alpha]), 1000, 1000)
+        return int(n[0]), int(m[0])
+
+    def traced_count(rate, alpha):
+        need = rate / (rdf.REFINE_SWEEP * alpha)
+        return {int(np.ceil(need * (1 - 2e-3))), int(np.ceil(need * (1 + 2e-3)))}
+
+    # a light whose radius makes the count along the axis 37.4: away from an integer
+    alpha = rate_e / (37.4 * rdf.REFINE_SWEEP)
+    assert counts(alpha)[0] == 38 and counts(alpha)[1] in traced_count(rate_p, alpha)
+    # the whole swing (twice the swing) just past the sweep allowed: it still asks
+    alpha = 1.9 * swing / rdf.REFINE_SWEEP
+    n, m = counts(alpha)
+    assert n in traced_count(rate_e, alpha) and m in traced_count(rate_p, alpha)
+    assert n > 1  # these waves' phase turns by more than 1.9 radians a pixel step
+    # within it: none
+    assert counts(2.1 * swing / rdf.REFINE_SWEEP) == (1, 1)
+
+
+def test_the_cell_count_follows_the_views_own_turn():
+    """On a flat mirror only the view ray turns across the pixel: the count is its rate
+    per pixel step (central differences of the reflected rays) over the sweep allowed,
+    within the most asked for."""
+    cam = Camera.looking_at((0.0, 0.0, 2.0), (40.0, 0.0, 0.0), np.radians(30), 320, 180)
+    px, py = 160.5, 60.5
+    ray = pixel_rays(cam, np.array([px]), np.array([py]))
+    normal = np.array([[0.0, 0.0, 1.0]])
+    distance = np.linalg.norm(ray.hit - ray.origin, axis=-1, keepdims=True)
+    g_x, g_y = rdf.view_spread(normalize(ray.direction), normal, ray.dpdx, ray.dpdy, distance)
+    axis = rdf.refine_axis(ray.dpdx, ray.dpdy)
+    across = np.stack([-axis[:, 1], axis[:, 0]], -1)
+    flat = Waves.empty()
+    rates = [_traced(Waves.from_lists([0.0], [1.0], [0.0]), cam, px, py, e[0], view=True)[0]
+             for e in (axis, across)]
+    alpha = np.radians(1.1)
+    jac_r = np.zeros((1, 3, 2))
+    n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y, axis,
+                           np.array([alpha]), 1000, 1000)
+    for count, rate in zip((n[0], m[0]), rates, strict=True):
+        need = rate / (rdf.REFINE_SWEEP * alpha)
+        assert count == int(np.ceil(need)) or abs(need - round(need)) < 1e-3
+    n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y, axis,
+                           np.array([alpha * 1e-3]), 5, 2)
+    assert (n[0], m[0]) == (5, 2)  # capped

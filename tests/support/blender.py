@@ -25,10 +25,16 @@ def read_bake(path, layer="ViewLayer"):
     return passes, header
 
 
-def make_ocean_scene(scene, size=400.0, sun_elevation=6.0, resolution=(96, 54)):
-    """An ocean at the origin, a low sun and a camera looking along +X, as the core's glitter."""
+def make_ocean_scene(scene, size=400.0, sun_elevation=6.0, resolution=(96, 54),
+                     render_cells=4):
+    """An ocean at the origin, a low sun and a camera looking along +X, as the core's glitter.
+    Its bakes cut lit pixels into up to ``render_cells`` cells (None: the add-on's default),
+    a 3D view's 4 by default: what the tests check of a bake does not depend on it, and the
+    bake's 16 would make them slower."""
     bpy.ops.glint.add_ocean(size=size)
     ocean = bpy.context.active_object
+    if render_cells is not None:
+        ocean.glint.render_refine_cells = render_cells
     sun_data = bpy.data.lights.new("Sun", "SUN")
     sun_data.angle = np.radians(1.2)
     sun_data.energy = 3.0
