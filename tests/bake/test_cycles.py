@@ -37,7 +37,7 @@ from tests.support.blender import make_ocean_scene
 def sea(registered):
     bpy.ops.wm.read_homefile(use_empty=True)
     scene = bpy.context.scene
-    ocean, light, cam = make_ocean_scene(scene, resolution=(64, 36))
+    ocean, light, cam = make_ocean_scene(scene, resolution=(64, 36), render_cells=None)
     return scene, ocean, light, cam
 
 
