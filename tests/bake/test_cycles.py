@@ -13,12 +13,13 @@ What agreement to expect, and why (measured here, 64x36):
   would dive under the geometric surface, where the reference and Glint see a
   miss (a 1.6-pixel shift of the glint's centroid at a 6 degree sun), so the
   test looks from 30 degrees.
-- the bake itself (Glint's method, Schlick Fresnel, the bake's 8 cells per lit
-  pixel) against Cycles with the exact Fresnel of water: the sum is 1.001x
-  Cycles' here.  With 4 cells it was 1.09x, uncut (1 cell) 1.3x: the Gaussian
-  model of few aliasing waves over a whole pixel over-spreads the glint
-  (README, accuracy), and the cells take that out; per pixel the method's
-  error dominates.
+- the bake itself (Glint's method, Schlick Fresnel, the bake's defaults: up to
+  16 x 4 cells per lit pixel and the shutter in two arcs) against Cycles with the
+  exact Fresnel of water: the sum is 0.955x Cycles' here (as the benchmark's open
+  sea, 0.956 of its reference: #25's light still missing).  With 8 cells and one
+  arc it was 1.001x, with 4 cells 1.09x, uncut (1 cell) 1.3x: the Gaussian model
+  of few aliasing waves over a whole pixel over-spreads the glint (README,
+  accuracy), and the cells take that out; per pixel the method's error dominates.
 """
 
 import bpy
@@ -100,4 +101,4 @@ def test_wavy_sea_against_cycles(sea):
     print(f"\nCycles: mirror sum {mirror.sum():.0f} vs exact {exact.sum():.0f} "
           f"(rel L2 {relative_l2(mirror, exact):.3f}, reference noise {ref.noise:.3f}); "
           f"bake / Cycles with Fresnel {ratio:.3f}")
-    assert 0.95 < ratio < 1.05  # 8 cells: 1.001; 4 cells: 1.09; uncut: 1.3
+    assert 0.95 < ratio < 1.05  # the defaults: 0.955; 8 cells: 1.001; 4: 1.09; uncut: 1.3
