@@ -47,34 +47,61 @@ bool faint(float h, float u0, float u1, float sigma2, float alpha)
   return 0.5 * alpha * alpha / s2 * exp(-0.5 * gap * gap / s2) < FAINT;
 }
 
-/* One segment of the shutter, from fraction s_a to s_b: its reflections, the view rays
- * and the point-sampled slopes at its ends (method.segment_coverage). */
-float segment_coverage(vec3 r_a, vec3 r_b, float s_a, float s_b, vec3 point, vec3 incident_a,
-                       vec3 incident, vec2 slopes_a, vec2 slopes_b, mat2 slope_cov, vec3 g_x,
-                       vec3 g_y, bool blurred_path, out float variance)
+/* One end of a shutter segment: its mirror reflection, the light's cone there and, when
+ * the pixel classifies, the mirror's Jacobian dr/ds (rdf_jacobian).  Each is computed
+ * once where two segments meet (the split's middle), and reused by the cells' counts
+ * and the environment pass. */
+struct ShutterEnd {
+  vec3 r;
+  vec3 l;
+  float alpha;
+  vec3 j0;
+  vec3 j1;
+};
+
+/* The end of view ray incident and point-sampled slopes, the light's cone there given. */
+ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float alpha)
+{
+  ShutterEnd end;
+  end.r = reflect_dir(incident, surface_normal(slopes));
+  end.l = l;
+  end.alpha = alpha;
+  end.j0 = vec3(0.0);
+  end.j1 = vec3(0.0);
+  if (jacobian) {
+    rdf_jacobian(incident, slopes, end.j0, end.j1);
+  }
+  return end;
+}
+
+/* The light's cone at shutter fraction s: a light that stays put keeps the one of the
+ * shutter's start (Light.moves: its second cone is not computed). */
+float cone_at(vec3 point, float s, ShutterEnd start, out vec3 direction)
+{
+  if (has_flag(FLAG_LIGHT_MOVES)) {
+    return light_cone(point, s, direction);
+  }
+  direction = start.l;
+  return start.alpha;
+}
+
+/* One segment of the shutter, between two of its ends (method.segment_coverage, which
+ * takes the fractions and slopes and computes the cones and Jacobians itself). */
+float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec3 g_y,
+                       bool blurred_path, out float variance)
 {
   variance = 0.0;
-  vec3 l_a, l_b;
-  float alpha_a = light_cone(point, s_a, l_a);
-  /* a light that stays put has one cone: its second is not computed */
-  float alpha_b = alpha_a;
-  l_b = l_a;
+  vec3 r_a = a.r, r_b = b.r, l_a = a.l;
   if (has_flag(FLAG_LIGHT_MOVES)) {
-    alpha_b = light_cone(point, s_b, l_b);
-    r_b = relative_to_light(r_b, l_a, l_b);
+    r_b = relative_to_light(r_b, l_a, b.l);
   }
-  float alpha = 0.5 * (alpha_a + alpha_b);
+  float alpha = 0.5 * (a.alpha + b.alpha);
   vec3 axis;
   float theta;
   arc_from_endpoints(r_a, r_b, axis, theta);
-  vec3 ja0, ja1, jb0, jb1;
-  if (blurred_path) {
-    rdf_jacobian(incident_a, slopes_a, ja0, ja1);
-    rdf_jacobian(incident, slopes_b, jb0, jb1);
-  }
   if (has_flag(FLAG_EARLY_OUT)) {
-    float trace = blurred_path ? max(lobe_trace(ja0, ja1, slope_cov),
-                                     lobe_trace(jb0, jb1, slope_cov)) + view_trace(g_x, g_y)
+    float trace = blurred_path ? max(lobe_trace(a.j0, a.j1, slope_cov),
+                                     lobe_trace(b.j0, b.j1, slope_cov)) + view_trace(g_x, g_y)
                                : 0.0;
     if (unreachable(r_a, r_b, theta, l_a, alpha, trace)) {
       return 0.0; /* variance 0 too, in both twins: the lobe is not evaluated */
@@ -88,8 +115,8 @@ float segment_coverage(vec3 r_a, vec3 r_b, float s_a, float s_b, vec3 point, vec
   arc_coordinates(r_a, axis, theta, l_a, h, u0, u1);
   vec3 foot = arc_foot(r_a, axis, l_a);
   vec3 e_along = cross(axis, foot);
-  mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)
-                    + rdf_covariance(jb0, jb1, slope_cov, e_along, axis))
+  mat2 cov = 0.5 * (rdf_covariance(a.j0, a.j1, slope_cov, e_along, axis)
+                    + rdf_covariance(b.j0, b.j1, slope_cov, e_along, axis))
              + view_covariance(g_x, g_y, e_along, axis); /* zero without FLAG_VIEW_SPREAD */
   variance = circular_variance(cov);
   float s2 = variance, a_used = alpha;
@@ -140,12 +167,9 @@ void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
 /* What the environment pass reuses of a pixel's lobe (method.shade_cell's "lobe"). */
 struct Lobe {
   vec3 incident;
-  vec3 incident_a; /* at the shutter's start: the incident unless the view moves */
-  vec2 slopes_a;
-  vec2 slopes_b;
   mat2 slope_cov;
-  vec3 r_a;
-  vec3 r_b;
+  ShutterEnd a; /* the shutter's start and end */
+  ShutterEnd b;
   vec3 g_x; /* the view's spread (rdf.view_spread), zero without FLAG_VIEW_SPREAD */
   vec3 g_y;
 };
@@ -204,8 +228,13 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
     slope_cov += footprint_covariance(hessian, ray.dpdx, ray.dpdy);
   }
   vec3 normal_b = surface_normal(slopes_b);
-  vec3 r_a = reflect_dir(incident_a, surface_normal(slopes_a));
-  vec3 r_b = reflect_dir(incident, normal_b);
+  /* the Jacobians: for the lobe, the cells' counts and the environment pass */
+  bool jacobians = classify && (!has_flag(FLAG_NO_GLINT) || has_flag(FLAG_ENV));
+  vec3 l_a, l_b, l_m;
+  float alpha_a = light_cone(ray.hit, u_times.z, l_a);
+  ShutterEnd end_a = shutter_end(incident_a, slopes_a, jacobians, l_a, alpha_a);
+  float alpha_b = cone_at(ray.hit, u_times.w, end_a, l_b);
+  ShutterEnd end_b = shutter_end(incident, slopes_b, jacobians, l_b, alpha_b);
   vec3 g_x = vec3(0.0), g_y = vec3(0.0);
   if (classify && has_flag(FLAG_VIEW_SPREAD)) {
     float distance = length(ray.hit - ray.origin);
@@ -221,26 +250,23 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
        * would make a still pixel's arcs float32's few ulps long, not points */
       vec3 incident_m = has_flag(FLAG_VIEW_MOVES)
                         ? normalize(incident_a + 0.5 * (incident - incident_a)) : incident;
-      vec3 r_m = reflect_dir(incident_m, surface_normal(slopes_m));
-      float s_m = 0.5 * (u_times.z + u_times.w), variance_b;
-      coverage = 0.5 * (segment_coverage(r_a, r_m, u_times.z, s_m, ray.hit, incident_a,
-                                         incident_m, slopes_a, slopes_m, slope_cov, g_x, g_y,
-                                         blurred_path, variance)
-                        + segment_coverage(r_m, r_b, s_m, u_times.w, ray.hit, incident_m,
-                                           incident, slopes_m, slopes_b, slope_cov, g_x, g_y,
-                                           blurred_path, variance_b));
+      float alpha_m = cone_at(ray.hit, 0.5 * (u_times.z + u_times.w), end_a, l_m);
+      ShutterEnd end_m = shutter_end(incident_m, slopes_m, jacobians, l_m, alpha_m);
+      float variance_b;
+      coverage = 0.5 * (segment_coverage(end_a, end_m, slope_cov, g_x, g_y, blurred_path,
+                                         variance)
+                        + segment_coverage(end_m, end_b, slope_cov, g_x, g_y, blurred_path,
+                                           variance_b));
       /* the mean over the segments whose lobe was evaluated (method.shade_cell) */
       variance = (variance + variance_b)
                  / max(float(variance > 0.0) + float(variance_b > 0.0), 1.0);
     }
     else {
-      coverage = segment_coverage(r_a, r_b, u_times.z, u_times.w, ray.hit, incident_a,
-                                  incident, slopes_a, slopes_b, slope_cov, g_x, g_y,
-                                  blurred_path, variance);
+      coverage = segment_coverage(end_a, end_b, slope_cov, g_x, g_y, blurred_path, variance);
     }
   }
   float fres = has_flag(FLAG_FRESNEL) ? facet_fresnel(incident, normal_b) : 1.0;
-  lobe = Lobe(incident, incident_a, slopes_a, slopes_b, slope_cov, r_a, r_b, g_x, g_y);
+  lobe = Lobe(incident, slope_cov, end_a, end_b, g_x, g_y);
   return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
 }
 
@@ -283,10 +309,8 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
       lobe = cell_lobe;
       weight = has_flag(FLAG_REFINE) ? refine_weight(shade.x) : 0.0;
       if (weight > 0.0) {
-        vec3 jb0, jb1, l_dir;
-        rdf_jacobian(lobe.incident, lobe.slopes_b, jb0, jb1);
-        counts = cell_counts(jb0, jb1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y, cut_axis,
-                             light_cone(ray.hit, u_times.w, l_dir), u_grid.y, u_grid.z);
+        counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
+                             cut_axis, lobe.b.alpha, u_grid.y, u_grid.z);
         along = int(counts.x);
         passes = 1 + along * int(counts.y);
         axis = cut_axis;
@@ -319,18 +343,11 @@ vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
   env = vec3(0.0);
   water = vec3(0.0);
   if (has_flag(FLAG_ENV)) {
-    bool classify = has_flag(FLAG_CLASSIFY);
-    vec3 ja0 = vec3(0.0), ja1 = vec3(0.0), jb0 = vec3(0.0), jb1 = vec3(0.0);
-    if (classify) {
-      rdf_jacobian(lobe.incident_a, lobe.slopes_a, ja0, ja1);
-      rdf_jacobian(lobe.incident, lobe.slopes_b, jb0, jb1);
-    }
-    env = environment_segment(lobe.r_a, lobe.r_b, ja0, ja1, jb0, jb1, lobe.slope_cov,
-                              classify, !has_flag(FLAG_ELLIPTICAL), lobe.incident,
+    env = environment_segment(lobe.a.r, lobe.b.r, lobe.a.j0, lobe.a.j1, lobe.b.j0,
+                              lobe.b.j1, lobe.slope_cov, has_flag(FLAG_CLASSIFY),
+                              !has_flag(FLAG_ELLIPTICAL), lobe.incident,
                               has_flag(FLAG_FRESNEL));
-    vec3 l_dir;
-    float l_alpha = light_cone(ray.hit, u_times.w, l_dir);
-    water = water_radiance(whole.z, l_dir, l_alpha);
+    water = water_radiance(whole.z, lobe.b.l, lobe.b.alpha);
   }
   return vec3(clamp(whole.x, 0.0, 1.0), whole.y, whole.z);
 }

@@ -67,7 +67,8 @@ VIEWPORT_REFINE_CELLS = 4
 REFINE_ACROSS_RATIO = 4
 SEGMENTS = 2  # shutter segments in FULL_ELLIPTICAL (the GPU's most)
 # the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
-REFINE_FROM, REFINE_FULL = 1e-4, 1e-3
+# (``refine_weight``: why so low)
+REFINE_FROM, REFINE_FULL = 1e-5, 1e-4
 
 
 @dataclass(frozen=True)
@@ -371,8 +372,25 @@ def shade_cell(shot: Shot, rays):
 def refine_weight(coverage):
     """How far a pixel's coverage is replaced by its cells' mean: 0 up to ``REFINE_FROM``,
     1 from ``REFINE_FULL`` on, linear between (no hard switch: the image and the twins
-    stay continuous).  Fainter pixels hold too little light for their cells to change the
-    error, and cutting them would run the cells on many more blocks of pixels."""
+    stay continuous).
+
+    Low, because the choice is biased: a pixel is cut where the whole pixel's estimate
+    is bright, so pixels that estimate too dark are the ones left uncut.  Those are
+    mostly pixels whose centre misses the light while a part of them, a cell, catches it
+    (the Gaussian's tail stands for a swing that is no Gaussian).  Measured on each
+    scene's first frame at 320x180 against the bench's references, 16 cells, light short
+    of the reference's and rel L2: cut from 1e-4 (wholly from 1e-3), the grazing sun
+    3.2 % and 0.290, the open sea 4.1 % and 0.275, the moving light 0.7 % and 0.052
+    (the open sea's pixels under 1e-4 held 2.1 % of its light, Glint gave them 0.4 %);
+    cut from 1e-5, 2.7 % and 0.238, 3.7 % and 0.261, 0.6 % and 0.044, at 1.0 to 1.2
+    times numpy's time; the calm sea and the dusk unchanged, the calm lake 0.012 to
+    0.011.  From 1e-6 a little more
+    (1.5 % and 0.230, 3.3 % and 0.259, 0.5 % and 0.041), but there the whole pixel's
+    float32 coverage is as uncertain as the threshold: the GLSL stress grid's worst pixel
+    went from 0.025 to 0.055 off numpy (breaking waves, a sun half the sky wide).  The
+    rest is in pixels the early-out leaves at 0: cutting every pixel that the cells
+    could reach took the open sea to 2.1 % short, at 4 to 8 times the cost
+    (half the frame's sea is within reach of its waves' swing)."""
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
 
 

@@ -63,8 +63,10 @@ CONFIGS = {
                   halton=(1, 2, 4, 8, 16, 32, 64), timing=(320, 180),
                   ref=dict.fromkeys(SCENES, (48, 24, 6)),
                   # a sphere light, a sun and the lake: the quick run checks the pipeline
-                  runs=5, scenes=("calm", "glitter", "calm_lake"), skip_timing=(640, 360),
-                  overhead_runs=9,
+                  # the skips at the timing size, 3 runs: they were 270 of the run's 330 s
+                  # (640x360, 11 runs) in make test
+                  runs=5, scenes=("calm", "glitter", "calm_lake"), skip_timing=(320, 180),
+                  skip_runs=3, overhead_runs=9,
                   bake_frames=2,
                   cost_counts=(8, 32), workers=1),
     # The references' strata a pixel (the pilot saw it lit, near such a pixel, far) per
@@ -346,7 +348,7 @@ def skips_entry(base, ref, cfg) -> dict:
         cases[f"{name}:on"] = (frame_of(shots[shot], glint, size), ON_SWITCHES.get(name, {}))
         cases[f"{name}:off"] = (frame_of(shots[shot], copy(glint, **changes), size),
                                 switches)
-    ms = timed_draws(cases, size, max(cfg["runs"], 11))
+    ms = timed_draws(cases, size, cfg.get("skip_runs", max(cfg["runs"], 11)))
     out = {}
     for name, (changes, switches, shot) in SKIPS.items():
         on_frame, off_frame = (frame_of(shots[shot], st, cfg["error"])

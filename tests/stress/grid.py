@@ -14,10 +14,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from addon.core import Camera, Light, Waves
+from addon.core import Camera, Light, Settings, Waves
 from addon.core.geometry import look_at, orthographic, perspective
 
 SIZE = 8
+STRESS_CELLS = 8  # the most cells along a lit pixel in the default run (8 x 2 with across)
+
+
+def stress_settings(mode, cells=STRESS_CELLS):
+    """``mode``'s settings, FULL_ELLIPTICAL's cells capped at ``cells`` (None: the bake's)."""
+    return Settings(mode, refine=cells) if mode == "FULL_ELLIPTICAL" else Settings(mode)
 
 
 def wave_sets():

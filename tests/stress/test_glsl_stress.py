@@ -9,15 +9,19 @@ on suns that cover half the sky or more (SUN:grazing/half_sky, SUN:low/wide) ove
 still or a wave-less sea, where each half-arc is the light's own motion over half
 the shutter in float32.  A camera looking straight down has a round footprint, cut
 along the screen's y axis in both twins (rdf.refine_axis), else float32 and float64
-would pick different axes.
+would pick different axes.  With the cells capped at 8 x 2 (``grid.STRESS_CELLS``) and
+cut from a coverage of 1e-5: 93.5 % within 1e-3, max 0.025, in 74 s (190 s at the bake's
+16 x 4 beside another job).  Cut from 1e-6 the worst was 0.055 (breaking waves under a
+sun half the sky wide, looking down): there the whole pixel's float32 coverage is as
+uncertain as the threshold (method.refine_weight).
 """
 
 import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
 import numpy as np
 
-from addon.core import Settings, render
+from addon.core import render
 from addon.render import renderer
-from tests.stress.grid import cases
+from tests.stress.grid import cases, stress_settings
 
 
 def test_glsl_grid(gpu_ready):
@@ -26,13 +30,14 @@ def test_glsl_grid(gpu_ready):
         if i % 11:
             continue
         for mode in ("FULL", "FULL_ELLIPTICAL"):
-            frame = renderer.Frame(case.waves, case.light, case.t0, case.t1, Settings(mode),
+            settings = stress_settings(mode)
+            frame = renderer.Frame(case.waves, case.light, case.t0, case.t1, settings,
                                    case.camera.view, case.camera.projection, 8, 8)
             gpu_out = renderer.render_offscreen(frame)
             cov = gpu_out["coverage"]
             assert np.isfinite(cov).all() and np.isfinite(gpu_out["variance"]).all(), case.name
             assert cov.min() >= 0.0 and cov.max() <= 1.0, case.name
-            cpu = render(case.waves, case.camera, case.light, case.t0, case.t1, Settings(mode))
+            cpu = render(case.waves, case.camera, case.light, case.t0, case.t1, settings)
             diffs.append(float(np.abs(cov - cpu["coverage"]).max()))
     diffs = np.array(diffs)
     print(f"\nGLSL stress grid: {len(diffs)} cases, 0 non-finite or out of range; "

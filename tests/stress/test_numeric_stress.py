@@ -3,7 +3,10 @@
 Asserted everywhere: no NaN or Inf, coverage in [0, 1]; the antialiased
 output moves a little when time moves a little; the GLSL agrees with numpy.
 The default run takes every 7th case of the numpy grid and every 11th on the
-GPU; ``make test-slow`` runs all of it (13,836 numpy cases, measured clean).
+GPU, with FULL_ELLIPTICAL's lit pixels cut into at most 8 x 2 cells (``grid.STRESS_CELLS``: the
+cells' 2-D grid, a quarter of the bake's 16 x 4: the default run's two numpy sweeps took
+113 s alone here, 517 s at 16 x 4 beside another job); ``make test-slow`` runs all of it
+at the bake's cells (13,836 numpy cases, measured clean).
 """
 
 from __future__ import annotations
@@ -15,11 +18,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from addon.core import Settings, render
+from addon.core import render
 from addon.core.arc import arc_fraction, arc_from_endpoints
 from addon.core.rdf import elliptical_rescale
 from addon.core.table import line_integral, load_table
-from tests.stress.grid import cases
+from tests.stress.grid import STRESS_CELLS, cases, stress_settings
 
 MODES = ("OFF", "FULL", "FULL_ELLIPTICAL")
 
@@ -30,7 +33,7 @@ def check(out):
     assert out["coverage"].min() >= 0.0 and out["coverage"].max() <= 1.0
 
 
-def run_numpy_grid(step):
+def run_numpy_grid(step, cells=STRESS_CELLS):
     tried = 0
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an overflow or invalid operation is a failure too
@@ -39,7 +42,7 @@ def run_numpy_grid(step):
                 continue
             for mode in MODES:
                 check(render(case.waves, case.camera, case.light, case.t0, case.t1,
-                             Settings(mode)))
+                             stress_settings(mode, cells)))
                 tried += 1
     return tried
 
@@ -52,7 +55,7 @@ def test_numpy_grid_sample():
 
 @pytest.mark.slow
 def test_numpy_grid_full():
-    tried = run_numpy_grid(1)
+    tried = run_numpy_grid(1, cells=None)
     print(f"\nnumpy stress grid: {tried} cases, 0 failures")
     assert tried == 13836
 
@@ -63,9 +66,10 @@ def test_small_time_steps_make_small_changes():
         if i % 13 or case.t1 == case.t0 or not len(case.waves):
             continue
         for mode in ("FULL", "FULL_ELLIPTICAL"):
-            a = render(case.waves, case.camera, case.light, case.t0, case.t1, Settings(mode))
+            a = render(case.waves, case.camera, case.light, case.t0, case.t1,
+                       stress_settings(mode))
             b = render(case.waves, case.camera, case.light, case.t0 + 1e-6, case.t1 + 1e-6,
-                       Settings(mode))
+                       stress_settings(mode))
             assert np.abs(a["coverage"] - b["coverage"]).max() < 0.02, case.name
             changed += 1
     assert changed > 100
