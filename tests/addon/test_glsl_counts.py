@@ -1,0 +1,117 @@
+"""rdf.cell_counts against its GLSL twin, count for count.
+
+The frame's own shader compares only the cut pixels' coverage; here a probe shader (the
+data variant with ``glint_frag.glsl``'s main replaced by ``PROBE``) writes each pixel's
+(n, m) as ``shade_refined``'s pass 0 computes them, from the whole pixel's lobe, and
+numpy computes them as ``method.refine_cells`` does, on every pixel that sees the sea.
+A count is a ceiling, so where the estimate sits within float32's rounding of an
+integer the twins may part by one.  The busy scenes ask for more than the most cells
+everywhere (16 x 4 on every pixel: the dusk and the grazing sun even at 640x360, the
+open sea at 96x54), so the counts are compared where they vary: the calm sea and the calm lake at
+96x54 (5 and 12 counts along, 4 across everywhere: the moon's rim asks for it), and
+the lake's ripples turned across the view at 320x180 (15 counts along, 4 across).
+Measured on llvmpipe: every count equal.
+"""
+
+from dataclasses import replace
+
+import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
+import numpy as np
+import pytest
+
+from addon.core import Settings, Waves, rdf
+from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame
+from addon.core.method import Shot, shade_cell
+from addon.core.scenes import SCENES
+from addon.core.table import load_table
+from addon.render import renderer, shader
+from addon.render import source as glsl_source
+
+
+def crossed_ripples():
+    """The calm lake with its ripples running across the view (k along the screen's x):
+    cut across as well as along."""
+    lake = SCENES["calm_lake"]()
+    return replace(lake, waves=Waves.from_lists([2e-3, 1.2e-3, 0.8e-3], [2.6, 1.5, 0.85],
+                                                [np.pi / 2, np.pi / 2 + 0.4, 0.3]))
+
+
+# scene, size, least distinct counts along and across
+CASES = {"calm": (lambda: SCENES["calm"](), (96, 54), 3, 1),
+         "calm_lake": (lambda: SCENES["calm_lake"](), (96, 54), 3, 1),
+         "crossed_ripples": (crossed_ripples, (320, 180), 3, 3)}
+
+PROBE = """
+void main()
+{
+  vec2 pixel = gl_FragCoord.xy;
+  PixelRay ray = pixel_rays(pixel);
+  out_glint = vec4(0.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+  if (!ray.valid) {
+    out_data = vec4(0.0);
+    return;
+  }
+  with_start(ray, pixel);
+  Lobe lobe;
+  shade_cell(ray, lobe);
+  vec2 counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
+                            refine_axis(ray.dpdx, ray.dpdy), lobe.b.alpha, u_grid.y,
+                            u_grid.z);
+  out_data = vec4(counts, 1.0, 1.0);
+}
+"""
+
+
+@pytest.fixture
+def probe(monkeypatch):
+    """The data variant's fragment main replaced by ``PROBE`` for one test."""
+    original = glsl_source.source
+    monkeypatch.setattr(glsl_source, "source",
+                        lambda name: PROBE if name == "glint_frag.glsl" else original(name))
+    shader.free()
+    yield
+    monkeypatch.undo()
+    shader.free()
+
+
+def numpy_counts(scene, settings, size):
+    """(valid, n, m) per pixel, as ``method.refine_cells`` computes them."""
+    cam = scene.camera(*size)
+    rays = pixel_rays_of(ray_frame(cam, *pixel_centres(cam)))
+    flat = {name: getattr(rays, name).reshape(-1, 3)
+            for name in ("origin", "direction", "hit", "dpdx", "dpdy")}
+    valid = rays.valid.reshape(-1)
+    waves = scene.waves.subset(np.argsort(scene.waves.wavenumber, kind="stable"))
+    shot = Shot(waves, scene.light, scene.t0, scene.t1, settings, load_table(
+        settings.table_shape), None, tuple(cam.position[:2]))
+    lobe = shade_cell(shot, type(rays)(**flat, valid=valid))["lobe"]
+    _reflections, jacobians, _cov, fractions, _incident, view = lobe
+    _l, alpha = light_cone(scene.light, flat["hit"], fractions[-1])
+    n, m = rdf.cell_counts(waves.k, waves.amplitude, jacobians[-1], flat["dpdx"], flat["dpdy"],
+                           view[0], view[1], rdf.refine_axis(flat["dpdx"], flat["dpdy"]),
+                           alpha, settings.refine_cells, settings.refine_across)
+    return valid.reshape(size[::-1]), n.reshape(size[::-1]), m.reshape(size[::-1])
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_cell_counts_twins_agree_count_for_count(gpu_ready, probe, name):
+    make, size, along, across = CASES[name]
+    scene = make()
+    settings = Settings("FULL_ELLIPTICAL")
+    cam = scene.camera(*size)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
+                           cam.projection, *size)
+    data = renderer.render_offscreen(frame)
+    valid, n, m = numpy_counts(scene, settings, size)
+    seen = valid & (data["fresnel"] > 0.5)  # the probe's flag: a pixel that sees the sea
+    assert seen.sum() > 0.9 * valid.sum()
+    gpu_n, gpu_m = data["coverage"][seen], data["variance"][seen]
+    # the counts must vary for the comparison to tell anything
+    assert len(np.unique(n[seen])) >= along and len(np.unique(m[seen])) >= across
+    assert np.abs(gpu_n - n[seen]).max() <= 1 and np.abs(gpu_m - m[seen]).max() <= 1
+    parted = np.mean((gpu_n != n[seen]) | (gpu_m != m[seen]))
+    print(f"\n{name}: {len(np.unique(n[seen]))} counts along, {len(np.unique(m[seen]))} "
+          f"across; {parted:.2%} of pixels part by one")
+    assert parted <= 0.01
