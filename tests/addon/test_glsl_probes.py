@@ -1,4 +1,5 @@
-"""rdf.cell_counts against its GLSL twin, count for count.
+"""rdf.cell_counts against its GLSL twin, count for count, and the view's spread
+(rdf.view_spread, view_covariance, view_trace) against theirs.
 
 The frame's own shader compares only the cut pixels' coverage; here a probe shader (the
 data variant with ``glint_frag.glsl``'s main replaced by ``PROBE``) writes each pixel's
@@ -41,7 +42,7 @@ CASES = {"calm": (lambda: SCENES["calm"](), (96, 54), 3, 1),
          "calm_lake": (lambda: SCENES["calm_lake"](), (96, 54), 3, 1),
          "crossed_ripples": (crossed_ripples, (320, 180), 3, 3)}
 
-PROBE = """
+HEAD = """
 void main()
 {
   vec2 pixel = gl_FragCoord.xy;
@@ -56,28 +57,46 @@ void main()
   with_start(ray, pixel);
   Lobe lobe;
   shade_cell(ray, lobe);
+"""
+# n and m where coverage and variance are; 1 where Fresnel is: a pixel that sees the sea
+COUNTS = HEAD + """
   vec2 counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
                             refine_axis(ray.dpdx, ray.dpdy), lobe.b.alpha, u_grid.y,
                             u_grid.z);
   out_data = vec4(counts, 1.0, 1.0);
 }
 """
+# the view's spread in a fixed frame (world x and y) and its trace
+SPREAD = HEAD + """
+  mat2 cov = view_covariance(lobe.g_x, lobe.g_y, vec3(1.0, 0.0, 0.0),
+                             vec3(0.0, 1.0, 0.0));
+  out_data = vec4(cov[0][0], cov[1][0], 1.0, 1.0);
+  out_glint = vec4(cov[1][1], view_trace(lobe.g_x, lobe.g_y), 0.0, 1.0);
+}
+"""
+SIZE = (96, 54)
 
 
 @pytest.fixture
 def probe(monkeypatch):
-    """The data variant's fragment main replaced by ``PROBE`` for one test."""
+    """Renders with the data variant's fragment main replaced by the one given."""
     original = glsl_source.source
-    monkeypatch.setattr(glsl_source, "source",
-                        lambda name: PROBE if name == "glint_frag.glsl" else original(name))
-    shader.free()
-    yield
-    monkeypatch.undo()
-    shader.free()
+
+    def render_with(main, frame):
+        monkeypatch.setattr(glsl_source, "source",
+                            lambda name: main if name == "glint_frag.glsl" else original(name))
+        shader.free()
+        try:
+            return renderer.render_offscreen(frame)
+        finally:
+            monkeypatch.setattr(glsl_source, "source", original)
+            shader.free()
+
+    return render_with
 
 
-def numpy_counts(scene, settings, size):
-    """(valid, n, m) per pixel, as ``method.refine_cells`` computes them."""
+def numpy_lobe(scene, settings, size):
+    """(valid, rays, waves, lobe) of every pixel centre: ``method.shade_cell``'s."""
     cam = scene.camera(*size)
     rays = pixel_rays_of(ray_frame(cam, *pixel_centres(cam)))
     flat = {name: getattr(rays, name).reshape(-1, 3)
@@ -87,12 +106,18 @@ def numpy_counts(scene, settings, size):
     shot = Shot(waves, scene.light, scene.t0, scene.t1, settings, load_table(
         settings.table_shape), None, tuple(cam.position[:2]))
     lobe = shade_cell(shot, type(rays)(**flat, valid=valid))["lobe"]
+    return valid.reshape(size[::-1]), flat, waves, lobe
+
+
+def numpy_counts(scene, settings, size):
+    """(valid, n, m) per pixel, as ``method.refine_cells`` computes them."""
+    valid, flat, waves, lobe = numpy_lobe(scene, settings, size)
     _reflections, jacobians, _cov, fractions, _incident, view = lobe
     _l, alpha = light_cone(scene.light, flat["hit"], fractions[-1])
     n, m = rdf.cell_counts(waves.k, waves.amplitude, jacobians[-1], flat["dpdx"], flat["dpdy"],
                            view[0], view[1], rdf.refine_axis(flat["dpdx"], flat["dpdy"]),
                            alpha, settings.refine_cells, settings.refine_across)
-    return valid.reshape(size[::-1]), n.reshape(size[::-1]), m.reshape(size[::-1])
+    return valid, n.reshape(size[::-1]), m.reshape(size[::-1])
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
@@ -103,7 +128,7 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, probe, name):
     cam = scene.camera(*size)
     frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
                            cam.projection, *size)
-    data = renderer.render_offscreen(frame)
+    data = probe(COUNTS, frame)
     valid, n, m = numpy_counts(scene, settings, size)
     seen = valid & (data["fresnel"] > 0.5)  # the probe's flag: a pixel that sees the sea
     assert seen.sum() > 0.9 * valid.sum()
@@ -115,3 +140,28 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, probe, name):
     print(f"\n{name}: {len(np.unique(n[seen]))} counts along, {len(np.unique(m[seen]))} "
           f"across; {parted:.2%} of pixels part by one")
     assert parted <= 0.01
+
+
+@pytest.mark.parametrize("name", ["calm_lake", "grazing"])
+def test_view_spread_twins_agree(gpu_ready, probe, name):
+    """The reflection's own spread over the pixel: its covariance in a fixed frame and its
+    trace, within 1e-3 of the pixel's trace (float32; measured at most 9.3e-5)."""
+    scene = SCENES[name]()
+    settings = Settings("FULL_ELLIPTICAL")
+    cam = scene.camera(*SIZE)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
+                           cam.projection, *SIZE)
+    data = probe(SPREAD, frame)
+    valid, _flat, _waves, lobe = numpy_lobe(scene, settings, SIZE)
+    g_x, g_y = lobe[-1]
+    e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    cov = rdf.view_covariance(g_x, g_y, e1, e2).reshape((*SIZE[::-1], 2, 2))
+    trace = rdf.view_trace(g_x, g_y).reshape(SIZE[::-1])
+    seen = valid & (data["fresnel"] > 0.5)
+    assert seen.sum() > 0.9 * valid.sum() and trace[seen].min() > 0.0
+    scale = trace[seen]
+    pairs = ((data["coverage"], cov[..., 0, 0]), (data["variance"], cov[..., 0, 1]),
+             (data["glint"][..., 0], cov[..., 1, 1]), (data["glint"][..., 1], trace))
+    worst = max(float(np.max(np.abs(gpu[seen] - ref[seen]) / scale)) for gpu, ref in pairs)
+    print(f"\n{name}: view spread, worst {worst:.1e} of the pixel's trace")
+    assert worst <= 1e-3
