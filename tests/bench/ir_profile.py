@@ -68,18 +68,16 @@ ABLATIONS = {
                         "    blurred = 0.5 * exact;")]),
     "covariance": ("the lobe's covariance in reflection space (rdf_covariance at both ends, "
                    "and the view's spread)",
-                   [(M, "  mat2 cov = 0.5 * (rdf_covariance(ja0, ja1, slope_cov, e_along, axis)\n"
-                        "                    + rdf_covariance(jb0, jb1, slope_cov, e_along, "
+                   [(M, "  mat2 cov = 0.5 * (rdf_covariance(a.j0, a.j1, slope_cov, e_along, axis)\n"
+                        "                    + rdf_covariance(b.j0, b.j1, slope_cov, e_along, "
                         "axis))\n"
                         "             + view_covariance(g_x, g_y, e_along, axis);",
-                     "  mat2 cov = slope_cov * (ja0.x + jb1.y + e_along.x + g_x.y);")]),
-    "jacobians": ("the reflection's Jacobians at both ends (rdf_jacobian)",
-                  [(M, "    rdf_jacobian(incident_a, slopes_a, ja0, ja1);\n"
-                       "    rdf_jacobian(incident, slopes_b, jb0, jb1);\n  }\n"
-                       "  if (has_flag(FLAG_EARLY_OUT)) {",
-                    "    ja0 = incident * slopes_a.x; ja1 = incident * slopes_a.y;\n"
-                    "    jb0 = incident * slopes_b.x; jb1 = incident.yzx * slopes_b.y;\n  }\n"
-                    "  if (has_flag(FLAG_EARLY_OUT)) {")]),
+                     "  mat2 cov = slope_cov * (a.j0.x + b.j1.y + e_along.x + g_x.y);")]),
+    "jacobians": ("the reflection's Jacobian at each shutter end (rdf_jacobian, in "
+                  "shutter_end)",
+                  [(M, "  if (jacobian) {\n    rdf_jacobian(incident, slopes, end.j0, end.j1);",
+                    "  if (jacobian) {\n    end.j0 = incident * slopes.x;\n"
+                    "    end.j1 = incident.yzx * slopes.y;")]),
     "faint_test": ("the faint test before the lookup (an early-out)",
                    [(M, "  if (!(has_flag(FLAG_EARLY_OUT) && faint(h, u0, u1, s2, a_used))) {",
                      "  {")]),
