@@ -27,6 +27,7 @@ from addon.core.scenes import SCENES
 from addon.core.table import load_table
 from addon.render import renderer, shader
 from addon.render import source as glsl_source
+from tests.bench.ir_profile import patched_sources
 
 
 def crossed_ripples():
@@ -77,22 +78,16 @@ SPREAD = HEAD + """
 SIZE = (96, 54)
 
 
-@pytest.fixture
-def probe(monkeypatch):
-    """Renders with the data variant's fragment main replaced by the one given."""
-    original = glsl_source.source
-
-    def render_with(main, frame):
-        monkeypatch.setattr(glsl_source, "source",
-                            lambda name: main if name == "glint_frag.glsl" else original(name))
+def render_probe(main, frame):
+    """``frame`` rendered by the data variant with ``glint_frag.glsl``'s main replaced by
+    ``main`` (the shader cache dropped before and after)."""
+    whole = glsl_source.source("glint_frag.glsl")
+    with patched_sources([("glint_frag.glsl", whole, main)]):
         shader.free()
         try:
             return renderer.render_offscreen(frame)
         finally:
-            monkeypatch.setattr(glsl_source, "source", original)
             shader.free()
-
-    return render_with
 
 
 def numpy_lobe(scene, settings, size):
@@ -121,14 +116,14 @@ def numpy_counts(scene, settings, size):
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_cell_counts_twins_agree_count_for_count(gpu_ready, probe, name):
+def test_cell_counts_twins_agree_count_for_count(gpu_ready, name):
     make, size, along, across = CASES[name]
     scene = make()
     settings = Settings("FULL_ELLIPTICAL")
     cam = scene.camera(*size)
     frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
                            cam.projection, *size)
-    data = probe(COUNTS, frame)
+    data = render_probe(COUNTS, frame)
     valid, n, m = numpy_counts(scene, settings, size)
     seen = valid & (data["fresnel"] > 0.5)  # the probe's flag: a pixel that sees the sea
     assert seen.sum() > 0.9 * valid.sum()
@@ -143,7 +138,7 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, probe, name):
 
 
 @pytest.mark.parametrize("name", ["calm_lake", "grazing"])
-def test_view_spread_twins_agree(gpu_ready, probe, name):
+def test_view_spread_twins_agree(gpu_ready, name):
     """The reflection's own spread over the pixel: its covariance in a fixed frame and its
     trace, within 1e-3 of the pixel's trace (float32; measured at most 9.3e-5)."""
     scene = SCENES[name]()
@@ -151,7 +146,7 @@ def test_view_spread_twins_agree(gpu_ready, probe, name):
     cam = scene.camera(*SIZE)
     frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
                            cam.projection, *SIZE)
-    data = probe(SPREAD, frame)
+    data = render_probe(SPREAD, frame)
     valid, _flat, _waves, lobe = numpy_lobe(scene, settings, SIZE)
     g_x, g_y = lobe[-1]
     e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
