@@ -10,6 +10,7 @@ import argparse
 import sys
 
 from . import scene as glint_scene
+from .core.method import MOST_CELLS
 from .exr import CODECS
 from .scene import GlintInputError
 
@@ -74,7 +75,7 @@ def parser(prog="python -m addon") -> argparse.ArgumentParser:
                       help="override every ocean's antialiasing mode (for comparisons)")
     bake.add_argument("--refine-cells", type=cell_count, default=None, metavar="N",
                       help="override every ocean's render cells per lit pixel (Full "
-                           "Elliptical; 1 to 16, 1: none)")
+                           f"Elliptical; 1 to {MOST_CELLS}, 1: none)")
     bake.add_argument("--debug", action="store_true", help="show tracebacks")
     job = sub.add_parser("job-bundle", help="write an Open Job Description job bundle that "
                          "bakes a .blend in chunks of frames (openjd run, deadline bundle "
@@ -104,8 +105,9 @@ def cell_count(text: str) -> int:
         cells = int(text)
     except ValueError:
         cells = 0
-    if not 1 <= cells <= 16:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number from 1 to 16")
+    if not 1 <= cells <= MOST_CELLS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a whole number from 1 to {MOST_CELLS}")
     return cells
 
 

@@ -6,7 +6,7 @@ import bpy
 from bpy.app.handlers import persistent
 from bpy.props import EnumProperty, FloatProperty
 
-from .core.method import MODES
+from .core.method import MODES, MOST_CELLS
 from .core.spectrum import SpectrumSettings, generate_waves
 from .exr import CODECS as EXR_CODECS
 
@@ -184,7 +184,7 @@ class GLINT_OT_bake(bpy.types.Operator):
         items=[("OCEAN", "Each Ocean's", "Every ocean's own mode"),
                *[(m, m.replace("_", " ").title(), "") for m in MODES]], default="OCEAN")
     refine_cells: bpy.props.IntProperty(
-        name="Cells", min=0, max=16, default=0,
+        name="Cells", min=0, max=MOST_CELLS, default=0,
         description="Override every ocean's render cells per lit pixel (0: each ocean's own)")
     scene: bpy.props.StringProperty(
         name="Scene", description="The scene to bake, made the active one; empty: this one")

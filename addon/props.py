@@ -25,7 +25,7 @@ from bpy.props import (
     PointerProperty,
 )
 
-from .core.method import MODES, REFINE_CELLS, VIEWPORT_REFINE_CELLS
+from .core.method import MODES, MOST_CELLS, REFINE_CELLS, VIEWPORT_REFINE_CELLS
 
 ANTIALIASING_ITEMS = [
     ("OFF", "Off", "Point sampling: one ray through the pixel centre at the frame time"),
@@ -137,16 +137,16 @@ class GlintOcean(AttachedGroup):
     antialiasing: EnumProperty(name="Antialiasing", description="How the glint is antialiased",
                                items=ANTIALIASING_ITEMS, default="FULL_ELLIPTICAL")
     refine_cells: IntProperty(
-        name="Viewport Cells", default=VIEWPORT_REFINE_CELLS, min=1, max=16,
+        name="Viewport Cells", default=VIEWPORT_REFINE_CELLS, min=1, max=MOST_CELLS,
         description="Full Elliptical, in 3D views: cut each pixel the light reaches into "
-                    "up to this many cells along its footprint, and a quarter as many "
+                    "up to this many cells along its footprint, and an eighth as many "
                     "across, shaded apart (1: none); each pixel takes as many as its waves "
                     "and view ask for. More is sharper and truer where few waves alias, "
                     "and costs mostly where the glint is")
     render_refine_cells: IntProperty(
-        name="Render Cells", default=REFINE_CELLS, min=1, max=16,
+        name="Render Cells", default=REFINE_CELLS, min=1, max=MOST_CELLS,
         description="Full Elliptical, in bakes: the most cells along a lit pixel of the "
-                    "baked frames, a quarter as many across (1: none)")
+                    "baked frames, an eighth as many across (1: none)")
     water_color: FloatVectorProperty(
         name="Water Color", subtype="COLOR", size=3, min=0.0, max=1.0,
         default=(0.01, 0.035, 0.045),

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 
 from .core.geometry import Light, point_light_radiance, sun_radiance
-from .core.method import MODES, Settings
+from .core.method import MODES, MOST_CELLS, Settings
 from .core.waves import Waves
 from .render.frame import Frame
 
@@ -322,8 +322,8 @@ def overridden_settings(settings: Settings, antialiasing=None, refine_cells=None
         raise GlintInputError(f"unknown antialiasing mode {mode!r}; use one of "
                               f"{', '.join(MODES)}")
     cells = settings.refine_cells if refine_cells is None else int(refine_cells)
-    if not 1 <= cells <= 16:
-        raise GlintInputError(f"cells per lit pixel must be 1 to 16, not {cells}")
+    if not 1 <= cells <= MOST_CELLS:
+        raise GlintInputError(f"cells per lit pixel must be 1 to {MOST_CELLS}, not {cells}")
     return Settings(mode=mode, refine=cells if mode == "FULL_ELLIPTICAL" else None)
 
 

@@ -60,11 +60,15 @@ BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
 # what the early-out left out at a pixel: nothing, the table lookup, the whole lobe
 SKIPPED_NONE, SKIPPED_LOOKUP, SKIPPED_LOBE = 0, 1, 2
 # the most cells a lit pixel is cut into along its footprint in FULL_ELLIPTICAL
-# (``refine_cells``), as a bake's default; across it a quarter as many (``refine_across``);
-# a 3D view's default is fewer (each redraw pays for them)
-REFINE_CELLS = 16
+# (``refine_cells``), as a bake's default; across it an eighth as many
+# (``refine_across``); a 3D view's default is fewer (each redraw pays for them).  The
+# waves' phase runs along the footprint: at 320x180, 32 x 4 cells took the calm sea's
+# error from 0.036 to 0.016 and the dusk's from 0.098 to 0.070 (16 x 8: 0.036, 0.096, at
+# the same cost as 32 x 4; 32 x 8: 0.017, 0.066, at twice it)
+REFINE_CELLS = 32
 VIEWPORT_REFINE_CELLS = 4
-REFINE_ACROSS_RATIO = 4
+REFINE_ACROSS_RATIO = 8
+MOST_CELLS = 32  # the most any setting may ask for along a pixel
 SEGMENTS = 2  # shutter segments in FULL_ELLIPTICAL (the GPU's most)
 # the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
 # (``refine_weight``: why so low)
@@ -80,7 +84,7 @@ class Settings:
     TEMPORAL        every wave point-sampled, analytic arc over the interval
     FULL            the paper: band split, arc integral, circular RDF
     FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance, lit
-                    pixels cut into up to ``REFINE_CELLS`` cells along and a quarter
+                    pixels cut into up to ``REFINE_CELLS`` cells along and an eighth
                     as many across (``refine_cells``) and the shutter in two segments
     """
 
@@ -105,8 +109,8 @@ class Settings:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
         if self.segments is not None and not 1 <= int(self.segments) <= 64:
             raise ValueError("segments must be between 1 and 64")
-        if self.refine is not None and not 1 <= int(self.refine) <= 16:
-            raise ValueError("refine must be between 1 and 16 cells")
+        if self.refine is not None and not 1 <= int(self.refine) <= MOST_CELLS:
+            raise ValueError(f"refine must be between 1 and {MOST_CELLS} cells")
         if not 0.0 <= self.nyquist_lo < self.nyquist_hi:
             raise ValueError("need 0 <= nyquist_lo < nyquist_hi")
 
@@ -131,7 +135,7 @@ class Settings:
 
     @property
     def refine_across(self) -> int:
-        """The most cells across a lit pixel's footprint: a quarter of those along it (the
+        """The most cells across a lit pixel's footprint: an eighth of those along it (the
         waves' phase runs mostly along it), at least 1."""
         return max(1, self.refine_cells // REFINE_ACROSS_RATIO)
 
@@ -378,19 +382,19 @@ def refine_weight(coverage):
     is bright, so pixels that estimate too dark are the ones left uncut.  Those are
     mostly pixels whose centre misses the light while a part of them, a cell, catches it
     (the Gaussian's tail stands for a swing that is no Gaussian).  Measured on each
-    scene's first frame at 320x180 against the bench's references, 16 cells, light short
-    of the reference's and rel L2: cut from 1e-4 (wholly from 1e-3), the grazing sun
-    3.2 % and 0.290, the open sea 4.1 % and 0.275, the moving light 0.7 % and 0.052
+    scene's first frame at 320x180 against the bench's references, 16 x 4 cells, light
+    short of the reference's and rel L2: cut from 1e-4 (wholly from 1e-3), the grazing
+    sun 3.2 % and 0.290, the open sea 4.1 % and 0.275, the moving light 0.7 % and 0.052
     (the open sea's pixels under 1e-4 held 2.1 % of its light, Glint gave them 0.4 %);
     cut from 1e-5, 2.7 % and 0.238, 3.7 % and 0.261, 0.6 % and 0.044, at 1.0 to 1.2
     times numpy's time; the calm sea and the dusk unchanged, the calm lake 0.012 to
-    0.011.  From 1e-6 a little more
-    (1.5 % and 0.230, 3.3 % and 0.259, 0.5 % and 0.041), but there the whole pixel's
-    float32 coverage is as uncertain as the threshold: the GLSL stress grid's worst pixel
-    went from 0.025 to 0.055 off numpy (breaking waves, a sun half the sky wide).  The
-    rest is in pixels the early-out leaves at 0: cutting every pixel that the cells
-    could reach took the open sea to 2.1 % short, at 4 to 8 times the cost
-    (half the frame's sea is within reach of its waves' swing)."""
+    0.011.  From 1e-6 a little more (1.5 % and 0.230, 3.3 % and 0.259, 0.5 % and
+    0.041), but there the whole pixel's float32 coverage is as uncertain as the
+    threshold: the GLSL stress grid's worst pixel went from 0.025 to 0.055 off numpy
+    (breaking waves, a sun half the sky wide).  The rest is in pixels the early-out
+    leaves at 0: cutting every pixel that the cells could reach took the open sea to
+    2.1 % short, at 4 to 8 times the cost (half the frame's sea is within reach of its
+    waves' swing)."""
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
 
 

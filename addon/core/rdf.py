@@ -33,8 +33,13 @@ import numpy as np
 NYQUIST_LO = 0.2   # cycles per pixel where a wave starts leaving the point-sampled band
 NYQUIST_HI = 0.5   # cycles per pixel where it has left it
 ROUND = 1e-3  # relative spread of J^T J's eigenvalues below which a footprint is round
-# the reflection's sweep across one cell, in light radii, that ``cell_counts`` cuts down to
-REFINE_SWEEP = 0.125
+# the reflection's sweep across one cell, in light radii, that ``cell_counts`` cuts down to.
+# Measured at 320x180 with up to 32 x 4 cells, frame 0: from 1/8 to 1/16 the calm lake's
+# error went from 0.0114 to 0.0052 (its big moon's rim: within a cell the Gaussians
+# stand for a box's sweep, and the rim shows the difference) at 3.0 times its cells; the
+# calm sea's 0.0164 at 1.4 times its cells, the dusk's, the moving light's and the
+# grazing sun's unchanged (their lit pixels ask for the most cells either way)
+REFINE_SWEEP = 0.0625
 
 
 def smoothstep(lo, hi, x):

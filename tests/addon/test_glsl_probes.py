@@ -7,11 +7,11 @@ data variant with ``glint_frag.glsl``'s main replaced by ``PROBE``) writes each 
 numpy computes them as ``method.refine_cells`` does, on every pixel that sees the sea.
 A count is a ceiling, so where the estimate sits within float32's rounding of an
 integer the twins may part by one.  The busy scenes ask for more than the most cells
-everywhere (16 x 4 on every pixel: the dusk and the grazing sun even at 640x360, the
-open sea at 96x54), so the counts are compared where they vary: the calm sea and the calm lake at
-96x54 (5 and 12 counts along, 4 across everywhere: the moon's rim asks for it), and
-the lake's ripples turned across the view at 320x180 (15 counts along, 4 across).
-Measured on llvmpipe: every count equal.
+everywhere (32 x 4 on every pixel: the dusk and the grazing sun even at 640x360, the
+open sea at 96x54), so the counts are compared where they vary: the calm sea and the
+calm lake at 96x54 (9 and 24 counts along, 4 across everywhere: the moon's rim asks
+for it), and the lake's ripples turned across the view at 320x180 (30 counts along, 3
+across).  Measured on llvmpipe: every count equal but one in 10^4 of the ripples'.
 """
 
 from dataclasses import replace

@@ -28,7 +28,7 @@ def test_views_and_bakes_cut_lit_pixels_into_their_own_cells(empty_file):
     a 3D view's frame takes ``refine_cells``, a bake's ``render_refine_cells``."""
     from addon import bake
     ocean, _, _ = make_ocean_scene(empty_file, render_cells=None)  # the defaults
-    assert (ocean.glint.refine_cells, ocean.glint.render_refine_cells) == (4, 16)
+    assert (ocean.glint.refine_cells, ocean.glint.render_refine_cells) == (4, 32)
     ocean.glint.refine_cells, ocean.glint.render_refine_cells = 3, 7
     view, projection, w, h = glint_scene.camera_matrices(empty_file)
     frame = glint_scene.frame_for(ocean, empty_file, view, projection, w, h)

@@ -147,7 +147,7 @@ def broken(tmp_path_factory):
     ("missing", "no such .blend"), ("garbage", "cannot read it as a .blend"),
     ("camera", "no camera"), ("ocean", "no Glint ocean that renders"), ("light", "no light"),
     ("waves", "has no waves"), ("frames", "bad frame range"), ("output", "cannot"),
-    ("backend", "invalid choice"), ("cells", "not a whole number from 1 to 16"),
+    ("backend", "invalid choice"), ("cells", "not a whole number from 1 to 32"),
 ])
 def test_each_error_is_one_clear_line(blend, broken, tmp_path, case, message):
     args = ["bake", blend, "--frames", "1", "--out", tmp_path / "e_####.exr"]
@@ -163,7 +163,7 @@ def test_each_error_is_one_clear_line(blend, broken, tmp_path, case, message):
     elif case == "backend":
         args += ["--backend", "cuda"]
     elif case == "cells":
-        args += ["--refine-cells", "0"]
+        args += ["--refine-cells", "33"]
     out = run_cli(*args)
     assert out.returncode == 2, out.stdout + out.stderr
     errors = [li for li in out.stderr.splitlines() if li.startswith("glint: error")]

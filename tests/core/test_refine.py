@@ -124,8 +124,13 @@ def test_only_lit_pixels_are_cut():
 
 
 def test_the_cell_count_is_validated():
-    with pytest.raises(ValueError, match="between 1 and 16"):
+    with pytest.raises(ValueError, match="between 1 and 32"):
         Settings("FULL_ELLIPTICAL", refine=0).validate()
+    with pytest.raises(ValueError, match="between 1 and 32"):
+        Settings("FULL_ELLIPTICAL", refine=33).validate()
+    Settings("FULL_ELLIPTICAL", refine=32).validate()
+    assert Settings("FULL_ELLIPTICAL").refine_across == 4
+    assert Settings("FULL_ELLIPTICAL", refine=4).refine_across == 1
     assert Settings("FULL").refine_cells == 1 and Settings("OFF", refine=4).refine_cells == 1
 
 

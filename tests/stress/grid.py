@@ -18,7 +18,7 @@ from addon.core import Camera, Light, Settings, Waves
 from addon.core.geometry import look_at, orthographic, perspective
 
 SIZE = 8
-STRESS_CELLS = 8  # the most cells along a lit pixel in the default run (8 x 2 with across)
+STRESS_CELLS = 16  # the most cells along a lit pixel in the default run (16 x 2 with across)
 
 
 def stress_settings(mode, cells=STRESS_CELLS):

@@ -9,9 +9,9 @@ on suns that cover half the sky or more (SUN:grazing/half_sky, SUN:low/wide) ove
 still or a wave-less sea, where each half-arc is the light's own motion over half
 the shutter in float32.  A camera looking straight down has a round footprint, cut
 along the screen's y axis in both twins (rdf.refine_axis), else float32 and float64
-would pick different axes.  With the cells capped at 8 x 2 (``grid.STRESS_CELLS``) and
-cut from a coverage of 1e-5: 93.5 % within 1e-3, max 0.025, in 74 s (190 s at the bake's
-16 x 4 beside another job).  Cut from 1e-6 the worst was 0.055 (breaking waves under a
+would pick different axes.  With the cells capped at 8 x 2 and cut from a coverage of
+1e-5: 93.5 % within 1e-3, max 0.025, in 74 s; at 16 x 2 (``grid.STRESS_CELLS``), 93.7 %,
+max 0.023, in 70 s.  Cut from 1e-6 the worst was 0.055 (breaking waves under a
 sun half the sky wide, looking down): there the whole pixel's float32 coverage is as
 uncertain as the threshold (method.refine_weight).
 """

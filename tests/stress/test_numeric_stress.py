@@ -3,10 +3,10 @@
 Asserted everywhere: no NaN or Inf, coverage in [0, 1]; the antialiased
 output moves a little when time moves a little; the GLSL agrees with numpy.
 The default run takes every 7th case of the numpy grid and every 11th on the
-GPU, with FULL_ELLIPTICAL's lit pixels cut into at most 8 x 2 cells (``grid.STRESS_CELLS``: the
-cells' 2-D grid, a quarter of the bake's 16 x 4: the default run's two numpy sweeps took
-113 s alone here, 517 s at 16 x 4 beside another job); ``make test-slow`` runs all of it
-at the bake's cells (13,836 numpy cases, measured clean).
+GPU, with FULL_ELLIPTICAL's lit pixels cut into at most 16 x 2 cells (``grid.STRESS_CELLS``:
+the cells' 2-D grid, a quarter of the bake's 32 x 4: the default run's two numpy sweeps
+took 113 s alone here at 8 x 2, 280 s at 16 x 2 beside two reference workers); ``make
+test-slow`` runs all of it at the bake's cells (13,836 numpy cases, measured clean).
 """
 
 from __future__ import annotations
