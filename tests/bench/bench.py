@@ -1054,9 +1054,12 @@ def _bake_text(summary) -> list[str]:
     if "draw" in s:
         lines += ["", "Where a frame's time goes (medians, seconds; the write runs beside the "
                   "next frame's render, on the same cores):", "",
-                  "| inputs | GPU draw | read-back, depth, passes | write (ZIP, "
-                  f"{bt['megabytes_per_frame']:.1f} MB) |", "|---|---|---|---|",
-                  f"| {s['inputs']:.3f} | {s['draw']:.3f} | {s['render'] - s['draw']:.3f} | "
+                  "| inputs | render (the draw, read-back, depth, passes) | the draw alone, "
+                  f"timed apart | write (ZIP, {bt['megabytes_per_frame']:.1f} MB) |",
+                  "|---|---|---|---|",
+                  # the draw is timed after the bake, without a write beside it: the two
+                  # medians' difference is no read-back time (it came out below 0)
+                  f"| {s['inputs']:.3f} | {s['render']:.3f} | {s['draw']:.3f} | "
                   f"{s['write']:.3f} |"]
     if bt.get("codecs"):
         lines += ["", "| codec | write s | MB | lossless |", "|---|---|---|---|"]
