@@ -45,6 +45,7 @@ from addon.render.context import ensure_gpu
 from tests.bench import ir_profile, references
 from tests.bench.methods import (
     GLINT,
+    HALTON_BEYOND,
     HALTON_COUNTS,
     OVERHEAD_METHODS,
     PUBLISHED,
@@ -60,7 +61,8 @@ from tests.bench.methods import (
 
 CONFIGS = {
     "quick": dict(error=(96, 54), half=(48, 27), frames=3, ss=(1, 2, 4),
-                  halton=(1, 2, 4, 8, 16, 32, 64), timing=(320, 180),
+                  halton=(1, 2, 4, 8, 16, 32, 64), halton_beyond=(128, 256),
+                  timing=(320, 180),
                   ref=dict.fromkeys(SCENES, (48, 24, 6)),
                   # a sphere light, a sun and the lake: the quick run checks the pipeline
                   # the skips at the timing size, 3 runs: they were 270 of the run's 330 s
@@ -77,7 +79,8 @@ CONFIGS = {
     # rate (its glints are smaller than a stratum): at 220 strata it read 2.6 % on
     # frame 0.  The errors are also given with the noise removed.
     "full": dict(error=(320, 180), half=(160, 90), frames=8, ss=(1, 2, 4, 8),
-                 halton=HALTON_COUNTS, timing=(1280, 720), runs=5,
+                 halton=HALTON_COUNTS, halton_beyond=HALTON_BEYOND, timing=(1280, 720),
+                 runs=5,
                  scenes=tuple(SCENES), table=(64, 129, 257), overhead_runs=15, bake_frames=6,
                  cost_counts=(8, 16, 32, 64), workers=2,
                  ref={"calm": (64, 32, 6), "glitter": (312, 156, 26),
@@ -143,19 +146,49 @@ def equal_error(errors: dict, target: float) -> dict:
     return {"samples": float(np.exp(np.log(lo) + frac * np.log(hi / lo)))}
 
 
+class HaltonSeries:
+    """The Halton supersampler's passes of one frame at growing sample counts (``at``): its
+    samples are one sequence, so each count's image is the one before plus the passes
+    between, drawn once, and a series goes on from where it stopped."""
+
+    def __init__(self, shot, size, env=None):
+        self.frame = frame_of(shot, Settings("OFF"), size, env)
+        self.total, self.done = None, 0
+
+    def at(self, count: int) -> dict:
+        """The passes (``renderer.render_accumulated``'s dict) at ``count`` samples, at or
+        beyond the last count asked for."""
+        if count < self.done:
+            raise ValueError(f"the series is at {self.done} samples, past {count}")
+        if count > self.done:
+            chunk = renderer.render_accumulated(renderer.jittered_frames(
+                self.frame, count - self.done, self.done))
+            part = {k: v * (count - self.done) for k, v in chunk.items()}
+            self.total = part if self.total is None else {
+                k: self.total[k] + part[k] for k in part}
+            self.done = count
+        return {k: v / count for k, v in self.total.items()}
+
+
 def halton_series(shot, size, counts, env=None) -> dict:
-    """The Halton supersampler's passes (``renderer.render_accumulated``'s dict) at every
-    sample count of ``counts``: its samples are one sequence, so each count's image is
-    the one before plus the passes between, drawn once."""
-    frame = frame_of(shot, Settings("OFF"), size, env)
-    out, total, done = {}, None, 0
-    for count in sorted(counts):
-        chunk = renderer.render_accumulated(renderer.jittered_frames(frame, count - done,
-                                                                     done))
-        part = {k: v * (count - done) for k, v in chunk.items()}
-        total = part if total is None else {k: total[k] + part[k] for k in part}
-        done = count
-        out[count] = {k: v / count for k, v in total.items()}
+    """The Halton supersampler's passes at every sample count of ``counts``."""
+    series = HaltonSeries(shot, size, env)
+    return {count: series.at(count) for count in sorted(counts)}
+
+
+def halton_beyond(series, refs, error, target, counts) -> dict:
+    """Where Glint's error (``target``) is below the supersampler's at the largest regular
+    count (``error``), the series (one ``HaltonSeries`` a frame) goes on through
+    ``counts`` until its mean relative L2 over the frames against ``refs`` is at or below
+    ``target``: the samples Glint equals are then measured, not bounded.  {str(count):
+    error} of the counts it took; none where Glint does not beat the largest count."""
+    out = {}
+    for count in counts:
+        if error <= target:
+            break
+        error = float(np.mean([relative_l2(s.at(count)["coverage"], r)
+                               for s, r in zip(series, refs, strict=True)]))
+        out[str(count)] = error
     return out
 
 
@@ -286,11 +319,15 @@ def half_size_entry(scene_name, shots, cfg, refs) -> dict:
     size = cfg["half"]
     glint = [renderer.render_accumulated(method_frames(shot, "glint_full_elliptical", size))[
         "coverage"] for shot in shots]
-    series = [halton_series(shot, size, cfg["halton"]) for shot in shots]
+    series = [HaltonSeries(shot, size) for shot in shots]
     err = lambda images: float(np.mean([relative_l2(c, r[0]) for c, r in  # noqa: E731
                                         zip(images, refs, strict=True)]))
-    halton_err = {n: err([s[n]["coverage"] for s in series]) for n in cfg["halton"]}
-    out = {"size": list(size), "glint_rel_l2": err(glint),
+    halton_err = {n: err([s.at(n)["coverage"] for s in series]) for n in cfg["halton"]}
+    glint_err = err(glint)
+    beyond = halton_beyond(series, [r[0] for r in refs], halton_err[max(halton_err)],
+                           glint_err, cfg["halton_beyond"])
+    halton_err.update({int(n): e for n, e in beyond.items()})
+    out = {"size": list(size), "glint_rel_l2": glint_err,
            "halton_rel_l2": {str(n): e for n, e in halton_err.items()},
            "reference_noise": float(np.mean([r[2] for r in refs]))}
     out["equal_error"] = equal_error(halton_err, out["glint_rel_l2"])
@@ -546,7 +583,7 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
     device = ensure_gpu()
     methods = list(GLINT) + halton(cfg["halton"]) + supersampling(cfg["ss"])
     summary = {"config": config_name, "device": device, "code": code_state(),
-               "error_size": cfg["error"],
+               "error_size": cfg["error"], "halton_beyond_counts": list(cfg["halton_beyond"]),
                "timing_size": cfg["timing"], "frames": cfg["frames"], "scenes": {},
                "instruction_profile": instruction_profile(out_dir),
                "viewport_timing": viewport_timing(out_dir),
@@ -590,9 +627,9 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
         stage = time.perf_counter()
         outs = {name: [renderer.render_accumulated(method_frames(shot, name, cfg["error"]))
                        for shot in shots] for name in methods if not name.startswith("halton_")}
-        series = [halton_series(shot, cfg["error"], cfg["halton"]) for shot in shots]
+        series = [HaltonSeries(shot, cfg["error"]) for shot in shots]
         for n in cfg["halton"]:
-            outs[f"halton_{n}"] = [s[n] for s in series]
+            outs[f"halton_{n}"] = [s.at(n) for s in series]
         images = {}
         for name in methods:
             cov = [o["coverage"] for o in outs[name]]
@@ -614,6 +651,14 @@ def run(config_name: str, out_dir=RESULTS) -> dict:
                                       "flip_hdr": flip_err, "flicker_ratio": flick,
                                       "passes": passes_of(name)}
             images[name] = beauty[0]
+        beyond_stage = time.perf_counter()
+        largest = f"halton_{max(cfg['halton'])}"
+        entry["halton_beyond"] = halton_beyond(
+            series, refs, entry["methods"][largest]["rel_l2_coverage"],
+            entry["methods"]["glint_full_elliptical"]["rel_l2_coverage"],
+            cfg["halton_beyond"])
+        entry["halton_beyond_seconds"] = time.perf_counter() - beyond_stage
+        del series
         # times at the error size: the equal-error speedup is measured where its errors are
         entry["timing"] = methods_ms(shots[0], methods, cfg["error"], cfg["runs"])
         for name, ms in entry["timing"]["ms"].items():
@@ -717,11 +762,22 @@ def hdr_flip(test, ref):
     return float(flip.evaluate(rgb(ref), rgb(test), "HDR")[1])
 
 
+def halton_errors(entry) -> dict:
+    """A scene's Halton errors by sample count: the regular counts' and those the series
+    went on to (``halton_beyond``)."""
+    m = entry["methods"]
+    errors = {int(k.split("_")[1]): v["rel_l2_coverage"] for k, v in m.items()
+              if k.startswith("halton_")}
+    errors.update({int(n): e for n, e in entry.get("halton_beyond", {}).items()})
+    return errors
+
+
 def headline(summary) -> dict:
     """The headline figures.  ``overhead_vs_point`` is the median of the paired per-run
     ratios at the timing size (``overhead_entry``).  ``equal_error_speedup`` is against
     the Halton supersampler: the samples at which its error equals Glint's
-    (``equal_error``, at the error size and at half of it) times its pass's paired time
+    (``equal_error`` over ``halton_errors``, at the error size and at half of it: past
+    the regular counts where Glint beats them) times its pass's paired time
     over Glint's, both at the error size; ``grid`` names the cheapest regular grid at or
     below Glint's error, the weaker second row.  ``flicker_ratio`` is Glint's
     frame-to-frame change over the reference's, ``flicker_ratio_halton`` the largest
@@ -748,8 +804,7 @@ def headline(summary) -> dict:
         out["flicker_ratio"][scene] = glint["flicker_ratio"]
         counts = sorted(int(k.split("_")[1]) for k in m if k.startswith("halton_"))
         out["flicker_ratio_halton"][scene] = m[f"halton_{counts[-1]}"]["flicker_ratio"]
-        eq = equal_error({n: m[f"halton_{n}"]["rel_l2_coverage"] for n in counts},
-                         glint["rel_l2_coverage"])
+        eq = equal_error(halton_errors(entry), glint["rel_l2_coverage"])
         ratio = entry["timing"]["pass_ratio"]
         per_sample = ratio["halton_pass"]["median"] / ratio["glint_full_elliptical"]["median"]
         samples = eq.get("samples", eq.get("samples_at_least", eq.get("samples_at_most")))
@@ -787,8 +842,14 @@ def plot(summary, out_dir=RESULTS):
         for prefix, label in (("halton_", "Halton supersampling (the baseline)"),
                               ("ss_", "grid supersampling N x N x N")):
             keys = sorted((k for k in m if k.startswith(prefix)), key=lambda k: m[k]["passes"])
-            ax.loglog([m[k]["ms_per_frame"] for k in keys],
-                      [m[k]["rel_l2_coverage"] for k in keys], "o-", ms=3, label=label)
+            times = [m[k]["ms_per_frame"] for k in keys]
+            errors = [m[k]["rel_l2_coverage"] for k in keys]
+            if prefix == "halton_" and keys:  # the counts the series went on to
+                per_pass = times[-1] / m[keys[-1]]["passes"]
+                for n, e in summary["scenes"][scene].get("halton_beyond", {}).items():
+                    times.append(int(n) * per_pass)
+                    errors.append(e)
+            ax.loglog(times, errors, "o-", ms=3, label=label)
         for k, style in (("point", "kx"), ("glint_full", "bs"), ("glint_uncut", "ro"),
                          ("glint_full_elliptical", "r*"), ("glint_viewport", "kP"),
                          ("spatial_only", "g^"), ("temporal_only", "mv")):
@@ -889,6 +950,13 @@ def _main_table(summary) -> list[str]:
     return lines
 
 
+def beyond_text(summary) -> str:
+    """The Halton errors past the regular counts, scene by scene, for the report."""
+    parts = [f"{scene} " + ", ".join(f"{n}: {e:.4f}" for n, e in entry["halton_beyond"].items())
+             for scene, entry in summary["scenes"].items() if entry.get("halton_beyond")]
+    return (": " + "; ".join(parts)) if parts else ""
+
+
 def _baseline_text(summary) -> list[str]:
     """How the baseline and the speedup are measured."""
     lines = []
@@ -898,7 +966,11 @@ def _baseline_text(summary) -> list[str]:
               " every sample of a pixel has its own position and its own time, the 3-D Halton "
               "points in bases 2, 3 and 5 under a per-pixel toroidal shift, one sample a pass "
               "on the GPU. Its samples at Glint's error are interpolated in log-log between "
-              "the powers of two that bracket it; the speedup is those samples times the "
+              f"the powers of two that bracket it (where Glint beats {largest} samples, the "
+              "sequence goes on, doubling, until it reaches Glint's error or "
+              f"{summary.get('halton_beyond_counts', [largest])[-1]} samples"
+              f"{beyond_text(summary)}); the "
+              "speedup is those samples times the "
               "pass's time over Glint's, both paired with point sampling run by run at the "
               f"error size ({summary['error_size'][0]}x{summary['error_size'][1]}), where "
               "the errors are measured. The half size's samples come from references of "

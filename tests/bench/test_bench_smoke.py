@@ -48,6 +48,14 @@ def test_bench_quick_writes_summary_report_and_plots(tmp_path):
         errors = {int(k.split("_")[1]): v["rel_l2_coverage"] for k, v in methods.items()
                   if k.startswith("halton_")}
         target = glint["rel_l2_coverage"]
+        # past the regular counts only where Glint beats the largest, and on only until
+        # one reaches Glint's error
+        beyond = {int(n): e for n, e in entry["halton_beyond"].items()}
+        regular = bench.CONFIGS["quick"]["halton"]
+        assert (len(beyond) > 0) == (errors[max(regular)] > target), scene
+        assert list(beyond) == list(bench.CONFIGS["quick"]["halton_beyond"][:len(beyond)])
+        assert all(beyond[n] > target for n in list(beyond)[:-1]), scene
+        errors.update(beyond)
         if "samples" in speed:
             lo = max(n for n in errors if n < speed["samples"])
             hi = min(n for n in errors if n >= speed["samples"])
