@@ -968,7 +968,7 @@ def _baseline_text(summary) -> list[str]:
               "on the GPU. Its samples at Glint's error are interpolated in log-log between "
               f"the powers of two that bracket it (where Glint beats {largest} samples, the "
               "sequence goes on, doubling, until it reaches Glint's error or "
-              f"{summary.get('halton_beyond_counts', [largest])[-1]} samples"
+              f"{(summary.get('halton_beyond_counts') or [largest])[-1]} samples"
               f"{beyond_text(summary)}); the "
               "speedup is those samples times the "
               "pass's time over Glint's, both paired with point sampling run by run at the "
