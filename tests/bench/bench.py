@@ -762,12 +762,16 @@ def hdr_flip(test, ref):
     return float(flip.evaluate(rgb(ref), rgb(test), "HDR")[1])
 
 
+def halton_counts(methods) -> list[int]:
+    """The regular sample counts a scene's methods hold (``halton_N``), in order."""
+    return sorted(int(k.split("_")[1]) for k in methods if k.startswith("halton_"))
+
+
 def halton_errors(entry) -> dict:
     """A scene's Halton errors by sample count: the regular counts' and those the series
     went on to (``halton_beyond``)."""
     m = entry["methods"]
-    errors = {int(k.split("_")[1]): v["rel_l2_coverage"] for k, v in m.items()
-              if k.startswith("halton_")}
+    errors = {n: m[f"halton_{n}"]["rel_l2_coverage"] for n in halton_counts(m)}
     errors.update({int(n): e for n, e in entry.get("halton_beyond", {}).items()})
     return errors
 
@@ -802,8 +806,8 @@ def headline(summary) -> dict:
                 out[key]["rel_l2"][scene] = m[name]["rel_l2_coverage"]
         out["rel_l2"][scene] = glint["rel_l2_coverage"]
         out["flicker_ratio"][scene] = glint["flicker_ratio"]
-        counts = sorted(int(k.split("_")[1]) for k in m if k.startswith("halton_"))
-        out["flicker_ratio_halton"][scene] = m[f"halton_{counts[-1]}"]["flicker_ratio"]
+        out["flicker_ratio_halton"][scene] = m[f"halton_{halton_counts(m)[-1]}"][
+            "flicker_ratio"]
         eq = equal_error(halton_errors(entry), glint["rel_l2_coverage"])
         ratio = entry["timing"]["pass_ratio"]
         per_sample = ratio["halton_pass"]["median"] / ratio["glint_full_elliptical"]["median"]
@@ -960,8 +964,7 @@ def beyond_text(summary) -> str:
 def _baseline_text(summary) -> list[str]:
     """How the baseline and the speedup are measured."""
     lines = []
-    largest = max(int(k.split("_")[1]) for k in next(iter(summary["scenes"].values()))[
-        "methods"] if k.startswith("halton_"))
+    largest = halton_counts(next(iter(summary["scenes"].values()))["methods"])[-1]
     lines += ["", "The baseline is the strongest plain supersampler (`addon/core/supersample.py`):"
               " every sample of a pixel has its own position and its own time, the 3-D Halton "
               "points in bases 2, 3 and 5 under a per-pixel toroidal shift, one sample a pass "
