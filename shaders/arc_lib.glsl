@@ -104,3 +104,24 @@ void arc_coordinates(vec3 r0, vec3 axis, float theta, vec3 light,
   u0 = -phi_l;
   u1 = theta - phi_l;
 }
+
+/* The arc's end (u, -h) on the light's azimuthal equidistant map: its direction from the
+ * light's centre kept, its distance the true angle c, cos c = cos h cos u, taken from
+ * q = sin^2(c / 2) (arc.equidistant_ends: why) as an arctangent: llvmpipe's asin is
+ * good to 4e-4 only, its atan to 1e-6. */
+vec2 equidistant_end(float h, float u)
+{
+  float a = sin(0.5 * h), b = sin(0.5 * u);
+  a *= a;
+  b *= b;
+  float q = clamp(a + b - 2.0 * a * b, 0.0, 1.0);
+  float c = 2.0 * atan(sqrt(q), sqrt(1.0 - q));
+  float planar = length(vec2(u, h));
+  return vec2(u, -h) * (planar > 1e-12 ? c / planar : 1.0);
+}
+
+void equidistant_ends(float h, float u0, float u1, out vec2 p0, out vec2 p1)
+{
+  p0 = equidistant_end(h, u0);
+  p1 = equidistant_end(h, u1);
+}

@@ -49,7 +49,7 @@ bool faint(float h, float u0, float u1, float sigma2, float alpha)
 
 /* One end of a shutter segment: its mirror reflection, the light's cone there and, when
  * the pixel classifies, the mirror's Jacobian dr/ds (rdf_jacobian).  Each is computed
- * once where two segments meet (the split's middle), and reused by the cells' counts
+ * once where two segments meet (the split's inner ends), and reused by the cells' counts
  * and the environment pass. */
 struct ShutterEnd {
   vec3 r;
@@ -120,11 +120,12 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
              + view_covariance(g_x, g_y, e_along, axis); /* zero without FLAG_VIEW_SPREAD */
   variance = circular_variance(cov);
   float s2 = variance, a_used = alpha;
+  vec2 p0, p1; /* the table's plane: true distances at the ends */
+  equidistant_ends(h, u0, u1, p0, p1);
   if (has_flag(FLAG_ELLIPTICAL)) {
-    vec2 p0 = vec2(u0, -h), p1 = vec2(u1, -h);
     elliptical_rescale(cov, alpha, p0, p1, s2, a_used);
-    segment_coordinates(p0, p1, h, u0, u1);
   }
+  segment_coordinates(p0, p1, h, u0, u1);
   float blurred = 0.0; /* where faint: the lookup is skipped, its value below FAINT */
   if (!(has_flag(FLAG_EARLY_OUT) && faint(h, u0, u1, s2, a_used))) {
     blurred = line_integral(h, u0, u1, s2, a_used);
@@ -134,14 +135,33 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
   return exact + weight * (blurred - exact);
 }
 
+/* The shutter fraction of the first inner end: the middle (FLAG_SPLIT), or the first
+ * third (with FLAG_SPLIT3; the second is at 1 - inner_fraction()). */
+float inner_fraction()
+{
+  return has_flag(FLAG_SPLIT3) ? 1.0 / 3.0 : 0.5;
+}
+
+/* A wave's slope factor cos(phase + (1 - f) d) at shutter fraction f, by its turn t
+ * (tan((1 - f) d / 2)); with FLAG_VIEW_MOVES at the hit (1 - f) of start_shift on. */
+float turned_at(float f, float phase, float c, float s, float t, float start_shift)
+{
+  if (has_flag(FLAG_VIEW_MOVES)) {
+    c = cos(phase + (1.0 - f) * start_shift);
+    s = sin(phase + (1.0 - f) * start_shift);
+  }
+  return wave_turn_by(c, s, t);
+}
+
 /* One wave's point-sampled terms, amplitude a (times its weight): its slope at the
  * end of the shutter (phase) and at the start (phase + d, by the wave's turn; with
  * FLAG_VIEW_MOVES at the start's hit, start_shift = k . (start hit - hit) further on),
- * with FLAG_SPLIT at the middle (phase + d / 2, half the shift), and its Hessian at the
- * end for the footprint covariance. */
+ * with FLAG_SPLIT at the inner ends (the middle, phase + d / 2 and half the shift, or
+ * with FLAG_SPLIT3 the thirds, turn.y and turn.w), and its Hessian at the end for the
+ * footprint covariance. */
 void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
-                   inout vec2 slopes_a, inout vec2 slopes_m, inout vec2 slopes_b,
-                   inout mat2 hessian)
+                   inout vec2 slopes_a, inout vec2 slopes_m, inout vec2 slopes_n,
+                   inout vec2 slopes_b, inout mat2 hessian)
 {
   float c = cos(phase), s = sin(phase);
   float c_a = c, s_a = s;
@@ -151,17 +171,30 @@ void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
   }
   slopes_a += a * (has_flag(FLAG_STATIC) ? c_a : wave_turn(c_a, s_a, turn)) * k;
   if (has_flag(FLAG_SPLIT)) {
-    float c_m = c, s_m = s;
-    if (has_flag(FLAG_VIEW_MOVES)) {
-      c_m = cos(phase + 0.5 * start_shift);
-      s_m = sin(phase + 0.5 * start_shift);
+    float f = inner_fraction();
+    slopes_m += a * turned_at(f, phase, c, s, turn.y, start_shift) * k;
+    if (has_flag(FLAG_SPLIT3)) {
+      slopes_n += a * turned_at(1.0 - f, phase, c, s, turn.w, start_shift) * k;
     }
-    slopes_m += a * wave_turn_by(c_m, s_m, turn.y) * k;
   }
   slopes_b += a * c * k;
   if (has_flag(FLAG_FOOTPRINT)) {
     hessian -= a * s * outerProduct(k, k);
   }
+}
+
+/* The shutter's end at fraction f inside it (FLAG_SPLIT): the view ray between its ends,
+ * the point-sampled slopes there and the light's cone at that time.  The incident itself
+ * where the view holds: renormalised, its rounding alone would make a still pixel's
+ * arcs float32's few ulps long, not points. */
+ShutterEnd inner_end(PixelRay ray, float f, vec3 incident_a, vec3 incident, vec2 slopes,
+                     bool jacobians, ShutterEnd end_a)
+{
+  vec3 incident_f = has_flag(FLAG_VIEW_MOVES)
+                    ? normalize(incident_a + f * (incident - incident_a)) : incident;
+  vec3 l;
+  float alpha = cone_at(ray.hit, u_times.z + f * (u_times.w - u_times.z), end_a, l);
+  return shutter_end(incident_f, slopes, jacobians, l, alpha);
 }
 
 /* What the environment pass reuses of a pixel's lobe (method.shade_cell's "lobe"). */
@@ -183,7 +216,8 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   vec3 incident_a = has_flag(FLAG_VIEW_MOVES) ? normalize(ray.start_direction) : incident;
   vec2 start_offset = ray.start_hit.xy - local;
   bool classify = has_flag(FLAG_CLASSIFY);
-  vec2 slopes_a = vec2(0.0), slopes_m = vec2(0.0), slopes_b = vec2(0.0);
+  vec2 slopes_a = vec2(0.0), slopes_m = vec2(0.0), slopes_n = vec2(0.0);
+  vec2 slopes_b = vec2(0.0);
   mat2 slope_cov = mat2(0.0), hessian = mat2(0.0);
   /* With FLAG_CULL the waves come in increasing wavenumber and split in three runs at
    * the pixel's band edges (rdf.sharp_wavenumber, rdf.cut_wavenumber): weight 1 (the
@@ -206,7 +240,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
       break; /* the rest need their weights */
     }
     point_sampled(k, amplitude, local_phase(k, omega, phase0, local, SHUTTER_END), turn,
-                  dot(k, start_offset), slopes_a, slopes_m, slopes_b, hessian);
+                  dot(k, start_offset), slopes_a, slopes_m, slopes_n, slopes_b, hessian);
   }
   for (; i < u_wave_count; i++) {
     vec2 k;
@@ -219,7 +253,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
     float weight = nyquist_weight(screen_frequency(k, ray.dpdx, ray.dpdy), u_band.x, u_band.y);
     slope_cov += aliasing_covariance(k, amplitude, weight);
     point_sampled(k, weight * amplitude, local_phase(k, omega, phase0, local, SHUTTER_END),
-                  turn, dot(k, start_offset), slopes_a, slopes_m, slopes_b, hessian);
+                  turn, dot(k, start_offset), slopes_a, slopes_m, slopes_n, slopes_b, hessian);
   }
   if (i < u_wave_count) {
     slope_cov += wave_suffix(i);
@@ -230,7 +264,7 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   vec3 normal_b = surface_normal(slopes_b);
   /* the Jacobians: for the lobe, the cells' counts and the environment pass */
   bool jacobians = classify && (!has_flag(FLAG_NO_GLINT) || has_flag(FLAG_ENV));
-  vec3 l_a, l_b, l_m;
+  vec3 l_a, l_b;
   float alpha_a = light_cone(ray.hit, u_times.z, l_a);
   ShutterEnd end_a = shutter_end(incident_a, slopes_a, jacobians, l_a, alpha_a);
   float alpha_b = cone_at(ray.hit, u_times.w, end_a, l_b);
@@ -245,21 +279,26 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
                                    + view_trace(g_x, g_y)) > COVARIANCE_EPS;
   float variance = 0.0, coverage = 0.0;
   if (!has_flag(FLAG_NO_GLINT)) {
-    if (has_flag(FLAG_SPLIT)) { /* two arcs, met at the middle's reflection */
-      /* the incident itself where the view holds: renormalised, its rounding alone
-       * would make a still pixel's arcs float32's few ulps long, not points */
-      vec3 incident_m = has_flag(FLAG_VIEW_MOVES)
-                        ? normalize(incident_a + 0.5 * (incident - incident_a)) : incident;
-      float alpha_m = cone_at(ray.hit, 0.5 * (u_times.z + u_times.w), end_a, l_m);
-      ShutterEnd end_m = shutter_end(incident_m, slopes_m, jacobians, l_m, alpha_m);
-      float variance_b;
-      coverage = 0.5 * (segment_coverage(end_a, end_m, slope_cov, g_x, g_y, blurred_path,
-                                         variance)
-                        + segment_coverage(end_m, end_b, slope_cov, g_x, g_y, blurred_path,
-                                           variance_b));
+    if (has_flag(FLAG_SPLIT)) { /* two or three arcs, met at the inner ends' reflections */
+      float f = inner_fraction();
+      ShutterEnd end_m = inner_end(ray, f, incident_a, incident, slopes_m, jacobians, end_a);
+      float variance_m, variance_b = 0.0, variance_n = 0.0;
+      coverage = segment_coverage(end_a, end_m, slope_cov, g_x, g_y, blurred_path,
+                                  variance_m);
+      if (has_flag(FLAG_SPLIT3)) {
+        ShutterEnd end_n = inner_end(ray, 1.0 - f, incident_a, incident, slopes_n, jacobians,
+                                     end_a);
+        coverage += segment_coverage(end_m, end_n, slope_cov, g_x, g_y, blurred_path,
+                                     variance_n);
+        end_m = end_n;
+      }
+      coverage += segment_coverage(end_m, end_b, slope_cov, g_x, g_y, blurred_path,
+                                   variance_b);
+      coverage *= f; /* the mean over the segments, each f of the shutter */
       /* the mean over the segments whose lobe was evaluated (method.shade_cell) */
-      variance = (variance + variance_b)
-                 / max(float(variance > 0.0) + float(variance_b > 0.0), 1.0);
+      variance = (variance_m + variance_n + variance_b)
+                 / max(float(variance_m > 0.0) + float(variance_n > 0.0)
+                       + float(variance_b > 0.0), 1.0);
     }
     else {
       coverage = segment_coverage(end_a, end_b, slope_cov, g_x, g_y, blurred_path, variance);

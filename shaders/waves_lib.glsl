@@ -7,11 +7,13 @@
  *
  * Per wave, in the loop's order (increasing wavenumber when waves are culled),
  * renderer.pack_waves gives two rows:
- *   wave: (k.x, k.y, amplitude, phase0)     turn: (tan(d / 2), tan(d' / 2), omega, |k|)
+ *   wave: (k.x, k.y, amplitude, phase0)
+ *   turn: (tan(d / 2), tan(d' / 2), omega, tan(d'' / 2))
  * from the uniform block u_wavebuf (or, past shader.WAVE_SLOTS_MAX waves, rows 0
  * and 1 of the texture u_waves, WAVES_IN_TEXTURE).  d = omega (t_b - t_a) is the
  * phase a wave advances over the shutter: the start's cosine is the end's turned
- * by d (wave_turn), not a second cosine; the middle's by d' = d / 2 (FLAG_SPLIT).
+ * by d (wave_turn), not a second cosine; the inner ends' by d' and d'' (FLAG_SPLIT:
+ * d' = d / 2 at the middle; FLAG_SPLIT3: d' = 2 d / 3 and d'' = d / 3 at the thirds).
  * Row 2 of u_waves holds the suffix covariance rdf.aliasing_suffix (xx, xy, yy),
  * read once at a pixel's cut.
  * phase0 is fold_phases(): k . x0 - omega t_ref + phi reduced mod 2 pi in

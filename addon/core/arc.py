@@ -131,3 +131,28 @@ def arc_coordinates(r0, axis, theta, light):
     phi_l = phi_l + TWO_PI * np.round((centre - phi_l) / TWO_PI)
     h = np.arcsin(np.clip(d, -1.0, 1.0))
     return h, -phi_l, theta - phi_l
+
+
+def equidistant_ends(h, u0, u1):
+    """The ends of the arc ``arc_coordinates`` gives, (u0, -h) and (u1, -h), on the
+    light's azimuthal equidistant map: each end keeps its direction from the light's
+    centre in the tangent plane and moves to its true angular distance c from it.
+
+    The table's line integral sees a disk in a plane.  The arc's ends there at (u, -h)
+    lie sqrt(h^2 + u^2) from the centre, but on the sphere the right triangle with legs
+    h and u has hypotenuse c, cos c = cos h cos u: for a light a degree wide the two
+    agree to 1e-4 of its radius, for one 80 degrees wide the plane puts a reflection on
+    its rim 91 degrees from its centre, and the blurred disk misses a rim the exact arc
+    lights.  Here the segment between the moved ends meets the light's rim where the
+    arc's ends do, and for small lights it is the plane's.  c from
+    sin^2(c / 2) = sin^2(h / 2) + sin^2(u / 2) - 2 sin^2(h / 2) sin^2(u / 2), which
+    float32 keeps to its precision for arcs a sun's width from the light (1 - cos h cos u
+    would keep a quarter of a percent).  Returns the two ends, (..., 2) each."""
+    def moved(u):
+        a, b = np.sin(0.5 * h) ** 2, np.sin(0.5 * u) ** 2
+        q = np.clip(a + b - 2.0 * a * b, 0.0, 1.0)
+        c = 2.0 * np.arctan2(np.sqrt(q), np.sqrt(1.0 - q))
+        planar = np.hypot(u, h)
+        scale = np.where(planar > 1e-12, c / np.where(planar > 1e-12, planar, 1.0), 1.0)
+        return np.stack([u * scale, -h * scale], -1)
+    return moved(u0), moved(u1)

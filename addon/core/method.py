@@ -17,8 +17,8 @@ For each pixel (sections 3.1-3.3 of the paper):
    a grid of cells along its footprint's long axis and across it, as many as its
    own error estimate asks for (``rdf.cell_counts``), each shaded by steps 1-5 as
    a pixel of its own, and their mean replaces its coverage (``refine_cells``);
-   and the shutter is split at its middle (``segments`` = 2): the reflection's
-   path is two arcs, not one.
+   and the shutter is split at its thirds (``segments`` = 3): the reflection's
+   path is three arcs, not one.
 
 ``coverage`` is the fraction of pixel area x shutter interval whose mirror
 reflection hits the light; ``glint`` is coverage x Fresnel x light radiance.
@@ -69,7 +69,9 @@ REFINE_CELLS = 32
 VIEWPORT_REFINE_CELLS = 4
 REFINE_ACROSS_RATIO = 8
 MOST_CELLS = 32  # the most any setting may ask for along a pixel
-SEGMENTS = 2  # shutter segments in FULL_ELLIPTICAL (the GPU's most)
+# shutter segments in FULL_ELLIPTICAL, the GPU's most: a rim's arc is an arc only while
+# the normal turns steadily, and the calm lake's rim needed three (docs/accuracy.md)
+SEGMENTS = 3
 # the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
 # (``refine_weight``: why so low)
 REFINE_FROM, REFINE_FULL = 1e-5, 1e-4
@@ -85,7 +87,7 @@ class Settings:
     FULL            the paper: band split, arc integral, circular RDF
     FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance, lit
                     pixels cut into up to ``REFINE_CELLS`` cells along and an eighth
-                    as many across (``refine_cells``) and the shutter in two segments
+                    as many across (``refine_cells``) and the shutter in three segments
     """
 
     mode: str = "FULL"
@@ -231,14 +233,12 @@ def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, 
     if view is not None:  # the reflection's own spread over the pixel
         cov = cov + rdf.view_covariance(*view, e_along, axis)
     variance = rdf.circular_variance(cov)
+    p0, p1 = arc.equidistant_ends(h, u0, u1)  # the table's plane: true distances at the ends
     if settings.use_elliptical:
-        p0 = np.stack([u0, -h], -1)
-        p1 = np.stack([u1, -h], -1)
-        sigma2, alpha_e, q0, q1 = rdf.elliptical_rescale(cov, alpha, p0, p1)
-        h, u0, u1 = rdf.segment_coordinates(q0, q1)
-        s2, a_used = sigma2, alpha_e
+        s2, a_used, p0, p1 = rdf.elliptical_rescale(cov, alpha, p0, p1)
     else:
         s2, a_used = variance, alpha
+    h, u0, u1 = rdf.segment_coordinates(p0, p1)
     blurred = line_integral(table.values, h, u0, u1, s2, a_used)
     # where faint, the GLSL skips the lookup
     dim = faint(h, u0, u1, s2, a_used) if settings.early_out else np.zeros_like(far)

@@ -115,11 +115,13 @@ def rebase(view, origin):
     return view @ shift
 
 
-def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
+def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0, segments=2) -> np.ndarray:
     """(3, N, 4) float32 rows, in the loop's order: (k.x, k.y, a, phase0), the turn
-    (tan(d / 2), tan(d' / 2), omega, |k|) with d = omega ``turn_time`` the phase the wave
-    advances from the shutter's start to its end and d' = d / 2 the phase from its
-    middle, and the suffix covariance (xx, xy, yy, 0).
+    (tan(d / 2), tan(d' / 2), omega, tan(d'' / 2)) with d = omega ``turn_time`` the phase
+    the wave advances from the shutter's start to its end, d' and d'' the phase from the
+    shutter's inner ends to its end (``segments`` 2: d' = d / 2 from the middle, d'' = 0;
+    3: d' = 2 d / 3 and d'' = d / 3 from its thirds), and the suffix covariance
+    (xx, xy, yy, 0).
 
     The turn is one number, not (cos d, sin d): the GLSL rotates by it rationally
     (``wave_turn``), and a culled wave loop reads each float of a wave lane by lane on
@@ -127,18 +129,22 @@ def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0) -> np.ndarray:
     d' are each reduced to [-pi, pi] in float64 first (d / 2 is not the reduced d's half),
     and the half-angle tangent held within 1e18, whose square float32 still holds (at
     |t| = 1e18, near d = pi, it gives cos d = -1 and sin d = 2e-18)."""
+    if segments not in (1, 2, 3):
+        raise ValueError(f"the GPU renderer splits the shutter into 1 to 3 segments, not "
+                         f"{segments}")
     n = max(len(waves), 1)
     packed = np.zeros((3, n, 4), np.float32)
     if len(waves):
         def half_tangent(d):
             return np.clip(np.tan(0.5 * (np.remainder(d + np.pi, 2.0 * np.pi) - np.pi)),
                            -1e18, 1e18)
-        half = half_tangent(waves.omega * float(turn_time))
-        middle = half_tangent(waves.omega * 0.5 * float(turn_time))
+        d = waves.omega * float(turn_time)
+        inner = ((0.5, 0.0) if segments < 3 else (2.0 / 3.0, 1.0 / 3.0))
         packed[0, :, :2] = waves.k
         packed[0, :, 2] = waves.amplitude
         packed[0, :, 3] = fold_phases(waves, origin, t_ref)
-        packed[1] = np.stack([half, middle, waves.omega, waves.wavenumber], -1)
+        packed[1] = np.stack([half_tangent(d), half_tangent(inner[0] * d), waves.omega,
+                              half_tangent(inner[1] * d)], -1)
         packed[2, :, :3] = rdf.aliasing_suffix(waves.k, waves.amplitude)[:-1]
     return packed
 
@@ -220,8 +226,8 @@ def uniforms(frame: Frame):
     waves, their uniform block (None past ``source.WAVE_SLOTS_MAX``) and the quad's
     vertices for a frame.  Pure numpy: testable alone."""
     settings = frame.settings
-    if settings.segment_count not in (1, 2):
-        raise ValueError("the GPU renderer splits the shutter into 1 or 2 segments, not "
+    if settings.segment_count not in (1, 2, 3):
+        raise ValueError("the GPU renderer splits the shutter into 1 to 3 segments, not "
                          f"{settings.segment_count}")
     inv_view = np.linalg.inv(frame.view)
     origin = (float(inv_view[0, 3]), float(inv_view[1, 3]))
@@ -260,7 +266,9 @@ def uniforms(frame: Frame):
     flags |= FLAGS["jitter"] * (frame.jitter is not None)
     flags |= FLAGS["extent"] * (frame.extent is not None)
     flags |= FLAGS["view_moves"] * (frame.view_start is not None)
-    flags |= FLAGS["split"] * (len(times) == 3)  # two segments: the middle's reflection
+    # two or three segments: the inner ends' reflections (split3: the shutter's thirds)
+    flags |= FLAGS["split"] * (len(times) >= 3)
+    flags |= FLAGS["split3"] * (len(times) == 4)
     vp_start = (vp if frame.view_start is None
                 else frame.projection @ rebase(frame.view_start, origin))
     extent = (0.0, 0.0, 0.0, 0.0) if frame.extent is None else (
@@ -284,7 +292,7 @@ def uniforms(frame: Frame):
         extent,
         np.linalg.inv(vp_start).T.ravel(),
     ]).astype(np.float32)
-    packed = pack_waves(waves, origin, t_ref, t_b - t_a)
+    packed = pack_waves(waves, origin, t_ref, t_b - t_a, max(len(times) - 1, 1))
     slots = source.wave_slots(len(waves), flags if SWITCHES["specialize"] else None)
     return params, packed, wave_block(packed, slots) if slots else None, quad
 

@@ -59,7 +59,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "extent": 32768,  # the ocean is a rectangle (u_extent), not the whole plane
          "view_moves": 65536,  # the view at the shutter's start differs (u_inv_vp_start)
          "view_spread": 131072,  # the view ray's spread over the pixel in the lobe
-         "split": 262144}  # the shutter in two segments: two arcs, met at its middle
+         "split": 262144,  # the shutter in two segments: two arcs, met at its middle
+         "split3": 524288}  # with split: in three, met at its thirds
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512

@@ -109,6 +109,27 @@ def test_glsl_matches_numpy(gpu_ready, name, mode):
     assert_alphas_agree(gpu_out["alpha"], cpu_out["alpha"])
 
 
+@pytest.mark.parametrize("segments", [2, 3])
+@pytest.mark.parametrize("name", ["dusk", "moving_light"])
+def test_the_shutters_arcs_twins_agree(gpu_ready, name, segments):
+    """The shutter in two arcs (FLAG_SPLIT, met at its middle) and in three (FLAG_SPLIT3,
+    at its thirds: the bake's default), where the arcs bend most: the dusk's ripples and
+    a light that moves."""
+    scene = SCENES[name]()
+    cam = scene.camera(*SIZE)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1,
+                           Settings("FULL_ELLIPTICAL", segments=segments), cam.view,
+                           cam.projection, *SIZE)
+    gpu_out = renderer.render_offscreen(frame)
+    settings = device_settings(frame.settings)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, settings)
+    one = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                 Settings("FULL_ELLIPTICAL", segments=1))
+    assert relative_l2(cpu_out["coverage"], one["coverage"]) > 0.02  # the arcs bend: 0.045 to 0.052
+    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
+    assert_variances_agree(gpu_out, cpu_out)
+
+
 def assert_variances_agree(gpu_out, cpu_out):
     """The RDF's variance on the lit pixels (``lit_pixels``).  It is projected in the
     frame of the arc's foot point, which turns freely when the arc is a point: a float32
@@ -212,26 +233,33 @@ def test_block_counts_reads_the_slots_that_the_shader_reads():
     assert not flags & source.FLAGS["light_moves"]
 
 
-def test_the_packed_turn_gives_the_shutters_start():
-    """The turn row's one number, t = tan(d / 2), rotates a wave's phase by d as
-    waves_lib.glsl's wave_turn does it in float32: cos(phase + d) to 1e-6 for phase
+@pytest.mark.parametrize("segments", [1, 2, 3])
+def test_the_packed_turn_gives_the_shutters_start_and_inner_ends(segments):
+    """The turn row's numbers t = tan(d / 2) rotate a wave's phase as waves_lib.glsl's
+    wave_turn_by does it in float32: by d (x, the shutter's start), by (1 - f) d at the
+    inner ends' fractions f (y and w: the middle, or the thirds), to 1e-6 for phase
     advances of several turns, d = pi (where t is held finite) and d = 0 included."""
     from addon.core.waves import Waves
     from addon.render.frame import pack_waves
     waves = Waves.from_lists(np.full(9, 0.1), np.linspace(0.05, 80.0, 9), np.zeros(9))
     shutter = np.concatenate([[0.0, np.pi, 3.0 * np.pi, -np.pi], np.linspace(0.1, 40.0, 5)])
+    inner = {1: (0.5, 1.0), 2: (0.5, 1.0), 3: (1.0 / 3.0, 2.0 / 3.0)}[segments]
     for d in shutter:
         turn_time = d / waves.omega[0]
-        t = pack_waves(waves, (0.0, 0.0), 0.0, turn_time)[1, :, 0]
-        assert np.all(np.isfinite(t)) and np.all(np.abs(t) <= 1e18)
+        turn = pack_waves(waves, (0.0, 0.0), 0.0, turn_time, segments)[1]
         advance = waves.omega * turn_time
-        for phase in np.linspace(-3.0, 3.0, 7, dtype=np.float32):
-            c, s = np.cos(phase), np.sin(phase)
-            t2 = t * t
-            turned = (c * (1.0 - t2) - 2.0 * t * s) / (1.0 + t2)  # wave_turn, float32
-            assert turned.dtype == np.float32
-            np.testing.assert_allclose(turned, np.cos(phase + advance), atol=1e-6,
-                                       err_msg=f"d = {d}")
+        for column, share in ((0, 1.0), (1, 1.0 - inner[0]), (3, 1.0 - inner[1])):
+            t = turn[:, column]
+            assert np.all(np.isfinite(t)) and np.all(np.abs(t) <= 1e18)
+            for phase in np.linspace(-3.0, 3.0, 7, dtype=np.float32):
+                c, s = np.cos(phase), np.sin(phase)
+                t2 = t * t
+                turned = (c * (1.0 - t2) - 2.0 * t * s) / (1.0 + t2)  # wave_turn_by
+                assert turned.dtype == np.float32
+                np.testing.assert_allclose(turned, np.cos(phase + share * advance), atol=1e-6,
+                                           err_msg=f"d = {d}, column {column}")
+    with pytest.raises(ValueError, match="1 to 3 segments"):
+        pack_waves(waves, (0.0, 0.0), 0.0, 1.0, 4)
 
 
 def test_a_culled_shader_serves_every_wave_count_of_its_octave(gpu_ready):

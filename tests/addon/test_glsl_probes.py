@@ -1,5 +1,6 @@
-"""rdf.cell_counts against its GLSL twin, count for count, and the view's spread
-(rdf.view_spread, view_covariance, view_trace) against theirs.
+"""rdf.cell_counts against its GLSL twin, count for count, the view's spread
+(rdf.view_spread, view_covariance, view_trace) and the table's plane about a light
+(arc.equidistant_ends) against theirs.
 
 The frame's own shader compares only the cut pixels' coverage; here a probe shader (the
 data variant with ``glint_frag.glsl``'s main replaced by ``PROBE``) writes each pixel's
@@ -21,6 +22,7 @@ import numpy as np
 import pytest
 
 from addon.core import Settings, Waves, rdf
+from addon.core.arc import equidistant_ends
 from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame
 from addon.core.method import Shot, shade_cell
 from addon.core.scenes import SCENES
@@ -76,6 +78,26 @@ SPREAD = HEAD + """
 }
 """
 SIZE = (96, 54)
+# arc.equidistant_ends on a grid of arcs from each pixel's centre: the light's distance
+# from the great circle h to +-1.5 rad and the ends u0, u1 to +-3, as fifth powers so
+# that a tenth of them lie within a sun's width of the light
+ENDS_INPUTS = """
+  vec2 s = 2.0 * gl_FragCoord.xy / vec2(u_size) - 1.0;
+  vec2 s5 = s * s * s * s * s;
+  float h = 1.5 * s5.x, u0 = 3.0 * s5.y, u1 = u0 + s5.x;
+"""
+ENDS = """
+void main()
+{
+""" + ENDS_INPUTS + """
+  vec2 p0, p1;
+  equidistant_ends(h, u0, u1, p0, p1);
+  out_data = vec4(p0, 1.0, 1.0);
+  out_glint = vec4(p1, 0.0, 1.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+}
+"""
 
 
 def render_probe(main, frame):
@@ -160,3 +182,28 @@ def test_view_spread_twins_agree(gpu_ready, name):
     worst = max(float(np.max(np.abs(gpu[seen] - ref[seen]) / scale)) for gpu, ref in pairs)
     print(f"\n{name}: view spread, worst {worst:.1e} of the pixel's trace")
     assert worst <= 1e-3
+
+
+def test_equidistant_ends_twins_agree(gpu_ready):
+    """The table's segment ends about the light, on a grid of arcs from within a sun's
+    width of the light's centre to 150 degrees from it: within 1e-6 rad and 3e-5 of
+    their distance (llvmpipe's atan; measured at most 1.8e-5 of it)."""
+    scene = SCENES["calm"]()
+    cam = scene.camera(*SIZE)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
+                           cam.view, cam.projection, *SIZE)
+    data = render_probe(ENDS, frame)
+    x, y = np.meshgrid((np.arange(SIZE[0]) + 0.5) / SIZE[0], (np.arange(SIZE[1]) + 0.5)
+                       / SIZE[1])
+    sx, sy = 2.0 * x - 1.0, 2.0 * y - 1.0
+    h, u0 = 1.5 * sx ** 5, 3.0 * sy ** 5
+    p0, p1 = equidistant_ends(h, u0, u0 + sx ** 5)
+    gpu0 = np.stack([data["coverage"], data["variance"]], -1)
+    gpu1 = data["glint"][..., :2]
+    worst = 0.0  # the largest difference over its bound, 1e-6 rad + 3e-5 of the distance
+    for gpu, ref in ((gpu0, p0), (gpu1, p1)):
+        distance = np.linalg.norm(ref, axis=-1, keepdims=True)
+        assert (distance < 5e-3).mean() > 0.05 and distance.max() > 2.6  # small and huge
+        worst = max(worst, float(np.max(np.abs(gpu - ref) / (1e-6 + 3e-5 * distance))))
+    print(f"\nequidistant_ends: the worst difference {worst:.2f} of its bound")
+    assert worst <= 1.0

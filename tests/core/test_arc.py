@@ -9,6 +9,7 @@ from addon.core.arc import (
     arc_coordinates,
     arc_fraction,
     arc_from_endpoints,
+    equidistant_ends,
     relative_to_light,
     rotate_about,
 )
@@ -129,3 +130,35 @@ def test_float32_inputs_stay_finite():
     axis, theta = arc_from_endpoints(r, np.roll(r, 1, axis=0))
     got = arc_fraction(r, axis, theta, r[::-1], np.float32(1e-4))
     assert np.isfinite(got).all() and (got >= 0).all() and (got <= 1).all()
+
+
+@settings(max_examples=150, deadline=None)
+@given(unit, unit, unit, st.floats(0.0, 3.0))
+def test_equidistant_ends_lie_at_the_arcs_true_distances(r0, v, light, theta):
+    """Each end of the table's segment lies as far from the light's centre as the arc's
+    end does on the sphere (its angle, from the end rotated there), in the direction the
+    tangent plane gives it."""
+    assume(np.linalg.norm(np.cross(r0, v)) > 1e-3)
+    axis = perpendicular_axis(r0, v)
+    h, u0, u1 = arc_coordinates(r0, axis, theta, light)
+    p0, p1 = equidistant_ends(h, u0, u1)
+    for p, r, u in ((p0, r0, u0), (p1, rotate_about(r0, axis, theta), u1)):
+        angle = np.arctan2(np.linalg.norm(np.cross(r, light)), r @ light)
+        assert np.linalg.norm(p) == pytest.approx(angle, abs=1e-9)
+        planar = np.array([u, -h])
+        if np.linalg.norm(planar) > 1e-6:
+            np.testing.assert_allclose(p / np.linalg.norm(p), planar / np.linalg.norm(planar),
+                                       atol=1e-9)
+
+
+def test_equidistant_ends_keep_small_lights_planar_and_float32_exact():
+    """A sun's width from the light the map is the plane's to a part in 1e5, and float32
+    gives the float64 distance to its own precision (1 - cos h cos u would not)."""
+    h, u = np.meshgrid(np.linspace(-5e-3, 5e-3, 21), np.linspace(-5e-3, 5e-3, 21))
+    p, _ = equidistant_ends(h, u, u)
+    np.testing.assert_allclose(p, np.stack([u, -h], -1), rtol=1e-5, atol=1e-12)
+    p32, _ = equidistant_ends(h.astype(np.float32), u.astype(np.float32),
+                              u.astype(np.float32))
+    assert p32.dtype == np.float32
+    np.testing.assert_allclose(p32, p, rtol=1e-6, atol=1e-12)
+    assert np.all(equidistant_ends(np.zeros(1), np.zeros(1), np.zeros(1))[0] == 0.0)

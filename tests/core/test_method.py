@@ -6,7 +6,14 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 from addon.core import Camera, Light, Settings, Waves, rdf, render
-from addon.core.geometry import normalize, pixel_centres, pixel_rays, reflect_dir
+from addon.core.geometry import (
+    look_at,
+    normalize,
+    perspective,
+    pixel_centres,
+    pixel_rays,
+    reflect_dir,
+)
 from addon.core.method import MODES
 from addon.core.optics import facet_fresnel, fresnel_schlick, reflection_fresnel
 from addon.core.reference import reference, relative_l2
@@ -183,6 +190,29 @@ def test_bad_input_is_refused_with_a_message(kwargs, match):
     args = {"t0": scene.t0, "t1": scene.t1, **kwargs}
     with pytest.raises(ValueError, match=match):
         render(scene.waves, scene.camera(8, 8), scene.light, **args)
+
+
+@pytest.mark.parametrize("wave_amplitude, error", [(0.0, 0.11), (0.002, 0.016)])
+def test_a_light_ninety_degrees_wide_meets_its_rim_where_the_sphere_does(wave_amplitude,
+                                                                         error):
+    """A sphere light 92 degrees wide over flat and rippled water, seen low: the blurred
+    disk's plane keeps the arcs' true distances from the light (arc.equidistant_ends).
+    Measured against a seeded reference (16^2 x 8 samples a lit pixel, 142 and 260 lit
+    pixels of 32 x 32): light 0.986 and 1.001 of the reference's, relative L2 0.104 and
+    0.0135; in the tangent plane's coordinates 0.961 and 0.985, 0.118 and 0.0198."""
+    eye = np.array([0.0, 0.0, 5.0])
+    e = np.radians(10.0)
+    view = look_at(eye, eye + np.array([np.cos(e), 0.0, -np.sin(e)]), (0.0, 0.0, 1.0))
+    cam = Camera(view, perspective(np.radians(40.0), 1.0), 32, 32)
+    waves = Waves.from_lists([wave_amplitude, 1.5 * wave_amplitude], [0.3, 0.7], [0.0, 1.0],
+                             [0.0, 0.0])
+    light = Light("POINT", (60.0, 0.0, 100.0), 100.0 * np.sin(0.8), (1.0, 1.0, 1.0))
+    t0, t1 = 10.0 - 1.0 / 24.0, 10.0
+    ref = reference(waves, cam, light, t0, t1, spatial=16, temporal=8, seed=0)
+    got = render(waves, cam, light, t0, t1, Settings("FULL_ELLIPTICAL"))["coverage"]
+    assert (ref.coverage > 0.01).sum() > 100
+    assert got.sum() / ref.coverage.sum() == pytest.approx(1.0, abs=0.02)
+    assert relative_l2(got, ref.coverage) <= error
 
 
 # Glint's relative L2 against the seeded coarse reference below (96 x 54, 24^2 x 4
