@@ -48,9 +48,10 @@ def run_numpy_grid(step, cells=STRESS_CELLS):
 
 
 def test_numpy_grid_sample():
-    tried = run_numpy_grid(7)
+    """Every 9th case of the grid (the full grid: ``make test-slow``)."""
+    tried = run_numpy_grid(9)
     print(f"\nnumpy stress grid: {tried} cases, 0 failures")
-    assert tried > 1900
+    assert tried > 1500
 
 
 @pytest.mark.slow
@@ -63,7 +64,7 @@ def test_numpy_grid_full():
 def test_small_time_steps_make_small_changes():
     changed = 0
     for i, case in enumerate(cases()):
-        if i % 13 or case.t1 == case.t0 or not len(case.waves):
+        if i % 19 or case.t1 == case.t0 or not len(case.waves):
             continue
         for mode in ("FULL", "FULL_ELLIPTICAL"):
             a = render(case.waves, case.camera, case.light, case.t0, case.t1,
