@@ -1,5 +1,5 @@
 /* Twin of addon/core/arc.py: the non-aliasing band's exact arc integral.  Needs:
- * ZERO_ARC (from Python). */
+ * ZERO_ARC (from Python) and geometry_lib (precise_asin). */
 
 vec3 perpendicular(vec3 v)
 {
@@ -100,7 +100,7 @@ void arc_coordinates(vec3 r0, vec3 axis, float theta, vec3 light,
   float phi_l, d;
   arc_light_frame(r0, axis, light, phi_l, d);
   phi_l += 2.0 * M_PI * round((0.5 * theta - phi_l) / (2.0 * M_PI));
-  h = asin(clamp(d, -1.0, 1.0));
+  h = precise_asin(clamp(d, -1.0, 1.0));
   u0 = -phi_l;
   u1 = theta - phi_l;
 }
@@ -108,7 +108,7 @@ void arc_coordinates(vec3 r0, vec3 axis, float theta, vec3 light,
 /* The arc's end (u, -h) on the light's azimuthal equidistant map: its direction from the
  * light's centre kept, its distance the true angle c, cos c = cos h cos u, taken from
  * q = sin^2(c / 2) (arc.equidistant_ends: why) as an arctangent: llvmpipe's asin is
- * good to 4e-4 only, its atan to 1e-6. */
+ * good to 4e-4 only, its atan to 1.8e-5 (median 1.3e-6; measured with a probe). */
 vec2 equidistant_end(float h, float u)
 {
   float a = sin(0.5 * h), b = sin(0.5 * u);

@@ -8,13 +8,13 @@
  * the arithmetic of the core's hand-made one (float weights on llvmpipe; a GPU's
  * 8-bit weights move a lookup by at most 1/512 of a texel step).
  * u_env_info = (levels, sigma0, yaw, 0).  Needs: u_env, u_env_info, u_water, u_sky,
- * u_radiance, MAX_TAPS (from Python), optics_lib and arc_lib. */
+ * u_radiance, MAX_TAPS (from Python), geometry_lib, optics_lib and arc_lib. */
 
 
 vec2 env_uv(vec3 direction, float yaw)
 {
   float u = (M_PI - atan(direction.y, direction.x) - yaw) / (2.0 * M_PI);
-  float v = (0.5 * M_PI - asin(clamp(direction.z, -1.0, 1.0))) / M_PI;
+  float v = (0.5 * M_PI - precise_asin(clamp(direction.z, -1.0, 1.0))) / M_PI;
   return vec2(u, v);
 }
 

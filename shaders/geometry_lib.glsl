@@ -15,6 +15,14 @@ vec3 reflect_dir(vec3 incident, vec3 normal)
   return incident - 2.0 * dot(incident, normal) * normal;
 }
 
+/* asin as an arctangent: llvmpipe's asin is off by up to 7e-4 of small arguments (4e-4
+ * rad near 1), this by 2e-5 of them (2e-6 rad), measured with a probe on a grid of
+ * 1e-4 .. 1.  The numpy twin's np.arcsin. */
+float precise_asin(float x)
+{
+  return atan(x, sqrt(max(1.0 - x * x, 0.0)));
+}
+
 vec3 unproject(vec2 ndc, float z)
 {
   vec4 p = u_inv_vp * vec4(ndc, z, 1.0);

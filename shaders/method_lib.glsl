@@ -22,7 +22,7 @@ float light_cone(vec3 point, float s, out vec3 direction)
   float dist = length(delta);
   float ratio = size / max(dist, 1e-30);
   direction = delta / max(dist, 1e-30);
-  return ratio < 1.0 ? asin(ratio) : M_PI;
+  return ratio < 1.0 ? precise_asin(ratio) : M_PI;
 }
 
 float lobe_trace(vec3 c0, vec3 c1, mat2 slope_cov)
@@ -48,19 +48,51 @@ bool faint(float h, float u0, float u1, float sigma2, float alpha)
 }
 
 /* One end of a shutter segment: its mirror reflection, the light's cone there and, when
- * the pixel classifies, the mirror's Jacobian dr/ds (rdf_jacobian).  Each is computed
- * once where two segments meet (the split's inner ends), and reused by the cells' counts
- * and the environment pass. */
+ * the pixel classifies, the mirror's Jacobian dr/ds (rdf_jacobian) and the lobe's centre
+ * and Jacobian (lobe_centre; the reflection's and dr/ds without FLAG_LOBE_CENTRE).  Each
+ * is computed once where two segments meet (the split's inner ends), and reused by the
+ * cells' counts and the environment pass. */
 struct ShutterEnd {
   vec3 r;
   vec3 l;
   float alpha;
   vec3 j0;
   vec3 j1;
+  vec3 q;
+  vec3 k0;
+  vec3 k1;
 };
 
-/* The end of view ray incident and point-sampled slopes, the light's cone there given. */
-ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float alpha)
+vec3 safe_normalize(vec3 v)
+{
+  float n = length(v);
+  return v / (n > 0.0 ? n : 1.0);
+}
+
+/* Where the lobe is centred and the Jacobian that shapes it, linearised at the slope that
+ * mirrors the view into the product of the lobe (variance sigma2) and the light's disk
+ * (method.lobe_centre, which derives it). */
+void lobe_centre(vec3 incident, vec2 slopes, float sigma2, inout ShutterEnd end)
+{
+  vec3 target = safe_normalize(sigma2 * end.l + 0.25 * end.alpha * end.alpha * end.r);
+  vec3 half_dir = safe_normalize(target - incident);
+  float up = smoothstep(CENTRE_FROM, CENTRE_FULL, half_dir.z);
+  vec2 s_star = -half_dir.xy / max(half_dir.z, CENTRE_FROM);
+  vec3 k0, k1;
+  rdf_jacobian(incident, s_star, k0, k1);
+  vec2 ds = slopes - s_star;
+  vec3 step = k0 * ds.x + k1 * ds.y; /* in the plane tangent at the target: its arc */
+  float len = length(step);
+  vec3 centre = cos(len) * target + (len > 0.0 ? sin(len) / len : 1.0) * step;
+  end.q = safe_normalize(end.r + up * (centre - end.r));
+  end.k0 = end.j0 + up * (k0 - end.j0);
+  end.k1 = end.j1 + up * (k1 - end.j1);
+}
+
+/* The end of view ray incident and point-sampled slopes, the light's cone there given;
+ * slope_cov and the view's spread (its trace) for the lobe's centre. */
+ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float alpha,
+                       mat2 slope_cov, float spread)
 {
   ShutterEnd end;
   end.r = reflect_dir(incident, surface_normal(slopes));
@@ -70,6 +102,12 @@ ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float 
   end.j1 = vec3(0.0);
   if (jacobian) {
     rdf_jacobian(incident, slopes, end.j0, end.j1);
+  }
+  end.q = end.r;
+  end.k0 = end.j0;
+  end.k1 = end.j1;
+  if (jacobian && has_flag(FLAG_LOBE_CENTRE) && !has_flag(FLAG_NO_GLINT)) {
+    lobe_centre(incident, slopes, 0.5 * (lobe_trace(end.j0, end.j1, slope_cov) + spread), end);
   }
   return end;
 }
@@ -91,33 +129,37 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
                        bool blurred_path, out float variance)
 {
   variance = 0.0;
-  vec3 r_a = a.r, r_b = b.r, l_a = a.l;
+  vec3 r_a = a.r, r_b = b.r, l_a = a.l, q_a = a.q, q_b = b.q;
   if (has_flag(FLAG_LIGHT_MOVES)) {
     r_b = relative_to_light(r_b, l_a, b.l);
+    q_b = relative_to_light(q_b, l_a, b.l);
   }
   float alpha = 0.5 * (a.alpha + b.alpha);
   vec3 axis;
   float theta;
   arc_from_endpoints(r_a, r_b, axis, theta);
-  if (has_flag(FLAG_EARLY_OUT)) {
-    float trace = blurred_path ? max(lobe_trace(a.j0, a.j1, slope_cov),
-                                     lobe_trace(b.j0, b.j1, slope_cov)) + view_trace(g_x, g_y)
-                               : 0.0;
-    if (unreachable(r_a, r_b, theta, l_a, alpha, trace)) {
+  bool far = has_flag(FLAG_EARLY_OUT) && unreachable(r_a, r_b, theta, l_a, alpha, 0.0);
+  if (!blurred_path) {
+    return far ? 0.0 : arc_fraction(r_a, axis, theta, l_a, alpha);
+  }
+  vec3 axis_q; /* the lobe's arc: from centre to centre */
+  float theta_q;
+  arc_from_endpoints(q_a, q_b, axis_q, theta_q);
+  if (far) { /* out of the exact arc's reach: is the lobe out of its own too? */
+    float trace = max(lobe_trace(a.k0, a.k1, slope_cov), lobe_trace(b.k0, b.k1, slope_cov))
+                  + view_trace(g_x, g_y);
+    if (unreachable(q_a, q_b, theta_q, l_a, alpha, trace)) {
       return 0.0; /* variance 0 too, in both twins: the lobe is not evaluated */
     }
   }
   float exact = arc_fraction(r_a, axis, theta, l_a, alpha);
-  if (!blurred_path) {
-    return exact;
-  }
   float h, u0, u1;
-  arc_coordinates(r_a, axis, theta, l_a, h, u0, u1);
-  vec3 foot = arc_foot(r_a, axis, l_a);
-  vec3 e_along = cross(axis, foot);
-  mat2 cov = 0.5 * (rdf_covariance(a.j0, a.j1, slope_cov, e_along, axis)
-                    + rdf_covariance(b.j0, b.j1, slope_cov, e_along, axis))
-             + view_covariance(g_x, g_y, e_along, axis); /* zero without FLAG_VIEW_SPREAD */
+  arc_coordinates(q_a, axis_q, theta_q, l_a, h, u0, u1);
+  vec3 foot = arc_foot(q_a, axis_q, l_a);
+  vec3 e_along = cross(axis_q, foot);
+  mat2 cov = 0.5 * (rdf_covariance(a.k0, a.k1, slope_cov, e_along, axis_q)
+                    + rdf_covariance(b.k0, b.k1, slope_cov, e_along, axis_q))
+             + view_covariance(g_x, g_y, e_along, axis_q); /* 0 without FLAG_VIEW_SPREAD */
   variance = circular_variance(cov);
   float s2 = variance, a_used = alpha;
   vec2 p0, p1; /* the table's plane: true distances at the ends */
@@ -136,10 +178,11 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
 }
 
 /* The shutter fraction of the first inner end: the middle (FLAG_SPLIT), or the first
- * third (with FLAG_SPLIT3; the second is at 1 - inner_fraction()). */
+ * third (with FLAG_SPLIT3; the second is at 1 - inner_fraction()): equal segments, as
+ * method.sample_times and frame.pack_waves cut the shutter. */
 float inner_fraction()
 {
-  return has_flag(FLAG_SPLIT3) ? 1.0 / 3.0 : 0.5;
+  return 1.0 / (has_flag(FLAG_SPLIT3) ? 3.0 : 2.0);
 }
 
 /* A wave's slope factor cos(phase + (1 - f) d) at shutter fraction f, by its turn t
@@ -188,13 +231,13 @@ void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
  * where the view holds: renormalised, its rounding alone would make a still pixel's
  * arcs float32's few ulps long, not points. */
 ShutterEnd inner_end(PixelRay ray, float f, vec3 incident_a, vec3 incident, vec2 slopes,
-                     bool jacobians, ShutterEnd end_a)
+                     bool jacobians, ShutterEnd end_a, mat2 slope_cov, float spread)
 {
   vec3 incident_f = has_flag(FLAG_VIEW_MOVES)
                     ? normalize(incident_a + f * (incident - incident_a)) : incident;
   vec3 l;
   float alpha = cone_at(ray.hit, u_times.z + f * (u_times.w - u_times.z), end_a, l);
-  return shutter_end(incident_f, slopes, jacobians, l, alpha);
+  return shutter_end(incident_f, slopes, jacobians, l, alpha, slope_cov, spread);
 }
 
 /* What the environment pass reuses of a pixel's lobe (method.shade_cell's "lobe"). */
@@ -264,30 +307,34 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
   vec3 normal_b = surface_normal(slopes_b);
   /* the Jacobians: for the lobe, the cells' counts and the environment pass */
   bool jacobians = classify && (!has_flag(FLAG_NO_GLINT) || has_flag(FLAG_ENV));
-  vec3 l_a, l_b;
-  float alpha_a = light_cone(ray.hit, u_times.z, l_a);
-  ShutterEnd end_a = shutter_end(incident_a, slopes_a, jacobians, l_a, alpha_a);
-  float alpha_b = cone_at(ray.hit, u_times.w, end_a, l_b);
-  ShutterEnd end_b = shutter_end(incident, slopes_b, jacobians, l_b, alpha_b);
   vec3 g_x = vec3(0.0), g_y = vec3(0.0);
   if (classify && has_flag(FLAG_VIEW_SPREAD)) {
     float distance = length(ray.hit - ray.origin);
     view_spread(incident, normal_b, ray.dpdx, ray.dpdy, distance > 0.0 ? distance : 1.0,
                 g_x, g_y);
   }
-  bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1]
-                                   + view_trace(g_x, g_y)) > COVARIANCE_EPS;
+  float spread = view_trace(g_x, g_y);
+  vec3 l_a, l_b;
+  float alpha_a = light_cone(ray.hit, u_times.z, l_a);
+  ShutterEnd end_a = shutter_end(incident_a, slopes_a, jacobians, l_a, alpha_a, slope_cov,
+                                 spread);
+  float alpha_b = cone_at(ray.hit, u_times.w, end_a, l_b);
+  ShutterEnd end_b = shutter_end(incident, slopes_b, jacobians, l_b, alpha_b, slope_cov,
+                                 spread);
+  bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1] + spread)
+                                  > COVARIANCE_EPS;
   float variance = 0.0, coverage = 0.0;
   if (!has_flag(FLAG_NO_GLINT)) {
     if (has_flag(FLAG_SPLIT)) { /* two or three arcs, met at the inner ends' reflections */
       float f = inner_fraction();
-      ShutterEnd end_m = inner_end(ray, f, incident_a, incident, slopes_m, jacobians, end_a);
+      ShutterEnd end_m = inner_end(ray, f, incident_a, incident, slopes_m, jacobians, end_a,
+                                   slope_cov, spread);
       float variance_m, variance_b = 0.0, variance_n = 0.0;
       coverage = segment_coverage(end_a, end_m, slope_cov, g_x, g_y, blurred_path,
                                   variance_m);
       if (has_flag(FLAG_SPLIT3)) {
         ShutterEnd end_n = inner_end(ray, 1.0 - f, incident_a, incident, slopes_n, jacobians,
-                                     end_a);
+                                     end_a, slope_cov, spread);
         coverage += segment_coverage(end_m, end_n, slope_cov, g_x, g_y, blurred_path,
                                      variance_n);
         end_m = end_n;

@@ -141,7 +141,7 @@ def equidistant_ends(h, u0, u1):
     The table's line integral sees a disk in a plane.  The arc's ends there at (u, -h)
     lie sqrt(h^2 + u^2) from the centre, but on the sphere the right triangle with legs
     h and u has hypotenuse c, cos c = cos h cos u: for a light a degree wide the two
-    agree to 1e-4 of its radius, for one 80 degrees wide the plane puts a reflection on
+    agree to 3e-6 of its radius on its rim, for one 80 degrees wide the plane puts a reflection on
     its rim 91 degrees from its centre, and the blurred disk misses a rim the exact arc
     lights.  Here the segment between the moved ends meets the light's rim where the
     arc's ends do, and for small lights it is the plane's.  c from

@@ -75,6 +75,9 @@ SEGMENTS = 3
 # the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
 # (``refine_weight``: why so low)
 REFINE_FROM, REFINE_FULL = 1e-5, 1e-4
+# the half vector's height over the plane from which the lobe is linearised at its centre
+# (``lobe_centre``), and wholly from: below, a facet that steep stands for nothing lit
+CENTRE_FROM, CENTRE_FULL = 0.05, 0.1
 
 
 @dataclass(frozen=True)
@@ -87,7 +90,8 @@ class Settings:
     FULL            the paper: band split, arc integral, circular RDF
     FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance, lit
                     pixels cut into up to ``REFINE_CELLS`` cells along and an eighth
-                    as many across (``refine_cells``) and the shutter in three segments
+                    as many across (``refine_cells``), the shutter in three segments
+                    and the lobe linearised where it meets the light (``lobe_centre``)
     """
 
     mode: str = "FULL"
@@ -105,6 +109,9 @@ class Settings:
     hidden_light: bool = True  # a light below the horizon: no glint at all
     # beyond the paper (#25): the view ray's own spread over the pixel in the lobe
     view_spread: bool = True
+    # beyond the paper (#25): the lobe linearised where it meets the light, not at its mean
+    # (None: in FULL_ELLIPTICAL)
+    lobe_centre: bool | None = None
 
     def validate(self) -> None:
         if self.mode not in MODES:
@@ -148,6 +155,11 @@ class Settings:
         if self.segments is not None:
             return int(self.segments)
         return SEGMENTS if self.mode == "FULL_ELLIPTICAL" else 1
+
+    @property
+    def use_lobe_centre(self) -> bool:
+        on = self.mode == "FULL_ELLIPTICAL" if self.lobe_centre is None else self.lobe_centre
+        return on and self.classify
 
     @property
     def use_footprint(self) -> bool:
@@ -202,36 +214,86 @@ def faint(h, u0, u1, sigma2, alpha):
     return 0.5 * alpha * alpha / s2 * np.exp(-0.5 * gap * gap / s2) < FAINT
 
 
+def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha):
+    """(centre, Jacobian): where the lobe's Gaussian in reflection space is centred and
+    the mirror's Jacobian dr/ds that shapes it, at one shutter end (beyond the paper, #25).
+
+    The slopes are a Gaussian N(s, Sigma) around the point-sampled band's ``slopes``; the
+    lobe is its image through r(s), linearised.  The paper linearises at the mean, r(s)
+    and J(s); where the lobe is wide against the light (far glitter: tenths of a radian
+    against a few thousandths) the light is met by facets far from the mean, and at a
+    grazing view J changes threefold between them.  Linearised instead at the slope s*
+    that mirrors the view into a target t, r(s') ~ t + J(s*) (s' - s*), the lobe is
+    centred on t + J(s*) (s - s*) with covariance J(s*) Sigma J(s*)^T, and its density at
+    t is the Gaussian's exact density of mirrored directions there.  The target is the
+    product of the lobe (variance ``sigma2`` a direction) and the light's disk taken as
+    a Gaussian of its variance alpha^2 / 4: (sigma2 l + alpha^2 / 4 r) normalised, the
+    light's centre for a lobe much wider than it, the mean itself for one much narrower
+    (then s* = s and nothing changes).  s* is the half vector's slope; where the half
+    vector lies within ``CENTRE_FULL`` of the plane (facets steeper than 84 degrees, or
+    facing away) the mean's linearisation takes over, wholly below ``CENTRE_FROM``.
+
+    The centre is the point at the distance |J(s*) (s - s*)| from t along that step, so
+    that where t is the light's centre the table's plane (true angles from the light,
+    ``arc.equidistant_ends``) sees that exact offset (``tests/core/test_lobe_centre.py``).
+
+    Measured on each scene's first frame at 320x180 in numpy against the bench's
+    references (docs/accuracy.md): the open sea's light 0.963 -> 0.985 of the
+    reference's and its relative L2 0.198 -> 0.156, the grazing sun's 0.968 -> 1.000 and
+    0.178 -> 0.119, the dusk's 0.996 -> 1.002 and 0.067 -> 0.058; the calm sea, the
+    moving light and the calm lake unchanged (to 0.0002)."""
+    a2 = 0.25 * alpha * alpha
+    target = normalize(sigma2[..., None] * light_dir + a2[..., None] * reflection)
+    half = normalize(target - incident)
+    up = rdf.smoothstep(CENTRE_FROM, CENTRE_FULL, half[..., 2])[..., None]
+    s_star = -half[..., :2] / np.maximum(half[..., 2:], CENTRE_FROM)
+    jac = rdf.rdf_jacobian(incident, s_star)
+    # t + J(s*) (s - s*) lies in the plane tangent at t: the point at that distance from t
+    # along it (the table's plane puts the ends at their true angles, arc.equidistant_ends)
+    step = (jac @ (slopes - s_star)[..., None])[..., 0]
+    length = np.linalg.norm(step, axis=-1, keepdims=True)
+    centre = np.cos(length) * target + np.sinc(length / np.pi) * step
+    return (normalize(reflection + up * (centre - reflection)),
+            jacobian + up[..., None] * (jac - jacobian))
+
+
 def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table,
-                     view=None):
+                     view=None, centres=None):
     """Time fraction in the light over one segment and the RDF variance, per pixel, and
-    how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out)."""
+    how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out).  The
+    exact arc runs from r_a to r_b; the lobe from ``centres`` (q_a, q_b, their Jacobians:
+    ``lobe_centre``; None: the reflections and ``jac_a``, ``jac_b``)."""
     l_a, alpha_a = light_cone(light, point, s_a)
+    q_a, q_b, k_a, k_b = (r_a, r_b, jac_a, jac_b) if centres is None else centres
     # a light that stays put has one cone (its ends within np.allclose: Light.moves)
     l_b, alpha_b = l_a, alpha_a
     if light.moves:
         l_b, alpha_b = light_cone(light, point, s_b)
         r_b = arc.relative_to_light(r_b, l_a, l_b)
+        q_b = arc.relative_to_light(q_b, l_a, l_b)
     alpha = 0.5 * (alpha_a + alpha_b)
     axis, theta = arc.arc_from_endpoints(r_a, r_b)
     far = np.zeros(np.shape(theta), bool)  # the lobe out of reach: skipped, no variance
     spread = 0.0 if view is None else rdf.view_trace(*view)
-    if settings.early_out:
-        trace = 0.0 if slope_cov is None else np.maximum(lobe_trace(jac_a, slope_cov),
-                                                         lobe_trace(jac_b, slope_cov))
-        trace = trace + spread
-        far = unreachable(r_a, r_b, theta, l_a, alpha, trace)
-    exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
     if slope_cov is None:
+        if settings.early_out:
+            far = unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
+        exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
         skipped = np.where(far, SKIPPED_LOBE, SKIPPED_NONE).astype(np.int8)
         return np.where(far, 0.0, exact), np.zeros_like(exact), skipped
-    h, u0, u1 = arc.arc_coordinates(r_a, axis, theta, l_a)
-    foot = arc.arc_foot(r_a, axis, l_a)
-    e_along = np.cross(axis, foot)
-    cov = 0.5 * (rdf.rdf_covariance(jac_a, slope_cov, e_along, axis)
-                 + rdf.rdf_covariance(jac_b, slope_cov, e_along, axis))
+    axis_q, theta_q = arc.arc_from_endpoints(q_a, q_b)
+    if settings.early_out:  # out of the exact arc's reach and of the lobe's
+        trace = np.maximum(lobe_trace(k_a, slope_cov), lobe_trace(k_b, slope_cov)) + spread
+        far = (unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
+               & unreachable(q_a, q_b, theta_q, l_a, alpha, trace))
+    exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
+    h, u0, u1 = arc.arc_coordinates(q_a, axis_q, theta_q, l_a)
+    foot = arc.arc_foot(q_a, axis_q, l_a)
+    e_along = np.cross(axis_q, foot)
+    cov = 0.5 * (rdf.rdf_covariance(k_a, slope_cov, e_along, axis_q)
+                 + rdf.rdf_covariance(k_b, slope_cov, e_along, axis_q))
     if view is not None:  # the reflection's own spread over the pixel
-        cov = cov + rdf.view_covariance(*view, e_along, axis)
+        cov = cov + rdf.view_covariance(*view, e_along, axis_q)
     variance = rdf.circular_variance(cov)
     p0, p1 = arc.equidistant_ends(h, u0, u1)  # the table's plane: true distances at the ends
     if settings.use_elliptical:
@@ -319,7 +381,7 @@ def shade_cell(shot: Shot, rays):
     else:
         weight = np.ones((n_pix, len(waves)))
         slope_cov = None
-    reflections, jacobians = [], []
+    reflections, jacobians, ray_dirs, mean_slopes = [], [], [], []
     spatial = local @ k.T if len(waves) else np.zeros((n_pix, 0))
     moves = rays.start_hit is not None
     if moves:  # the view moves: the pixel's ray at shutter fraction f, between its ends
@@ -335,6 +397,8 @@ def shade_cell(shot: Shot, rays):
         slopes = (weight * amp * np.cos(phase)) @ k if len(waves) else np.zeros((n_pix, 2))
         normal = surface_normal(slopes)
         reflections.append(reflect_dir(ray_dir, normal))
+        ray_dirs.append(ray_dir)
+        mean_slopes.append(slopes)
         if slope_cov is not None:
             jacobians.append(rdf.rdf_jacobian(ray_dir, slopes))
     if settings.use_footprint and len(waves):
@@ -343,6 +407,7 @@ def shade_cell(shot: Shot, rays):
     if len(times) == 1:
         reflections.append(reflections[0])
         jacobians = jacobians + jacobians
+        ray_dirs, mean_slopes = ray_dirs + ray_dirs, mean_slopes + mean_slopes
         fractions = np.array([fractions[0], fractions[0]])
     hidden = settings.hidden_light and light.below_horizon  # coverage and variance stay 0
     skipped = np.full(n_pix, SKIPPED_LOBE, np.int8)
@@ -351,12 +416,21 @@ def shade_cell(shot: Shot, rays):
         distance = np.linalg.norm(rays.hit - rays.origin, axis=-1, keepdims=True)
         view = rdf.view_spread(incident, normal, rays.dpdx, rays.dpdy,
                                np.where(distance > 0, distance, 1.0))
+    centres = None
+    if settings.use_lobe_centre and slope_cov is not None and not hidden:
+        spread = 0.0 if view is None else rdf.view_trace(*view)
+        centres = [lobe_centre(d, s, r, jac, 0.5 * (lobe_trace(jac, slope_cov) + spread),
+                               *light_cone(light, rays.hit, f))
+                   for d, s, r, jac, f in zip(ray_dirs, mean_slopes, reflections, jacobians,
+                                              fractions, strict=True)]
     reported = np.zeros(n_pix)
     for j in range(0 if hidden else len(reflections) - 1):
         cov_j, var_j, skip_j = segment_coverage(
             reflections[j], reflections[j + 1], fractions[j], fractions[j + 1], rays.hit, light,
             slope_cov, jacobians[j] if jacobians else None,
-            jacobians[j + 1] if jacobians else None, settings, table, view)
+            jacobians[j + 1] if jacobians else None, settings, table, view,
+            None if centres is None else (centres[j][0], centres[j + 1][0], centres[j][1],
+                                          centres[j + 1][1]))
         coverage += cov_j
         variance += var_j
         reported += var_j > 0.0

@@ -139,7 +139,10 @@ def pack_waves(waves: Waves, origin, t_ref, turn_time=0.0, segments=2) -> np.nda
             return np.clip(np.tan(0.5 * (np.remainder(d + np.pi, 2.0 * np.pi) - np.pi)),
                            -1e18, 1e18)
         d = waves.omega * float(turn_time)
-        inner = ((0.5, 0.0) if segments < 3 else (2.0 / 3.0, 1.0 / 3.0))
+        # the shares of the shutter left after its inner ends: equal segments, as
+        # core.method.sample_times cuts it (and the GLSL's inner_fraction)
+        left = 1.0 - np.linspace(0.0, 1.0, max(segments, 2) + 1)[1:-1]
+        inner = (left[0], left[1] if len(left) > 1 else 0.0)
         packed[0, :, :2] = waves.k
         packed[0, :, 2] = waves.amplitude
         packed[0, :, 3] = fold_phases(waves, origin, t_ref)
@@ -226,9 +229,6 @@ def uniforms(frame: Frame):
     waves, their uniform block (None past ``source.WAVE_SLOTS_MAX``) and the quad's
     vertices for a frame.  Pure numpy: testable alone."""
     settings = frame.settings
-    if settings.segment_count not in (1, 2, 3):
-        raise ValueError("the GPU renderer splits the shutter into 1 to 3 segments, not "
-                         f"{settings.segment_count}")
     inv_view = np.linalg.inv(frame.view)
     origin = (float(inv_view[0, 3]), float(inv_view[1, 3]))
     times, fractions = sample_times(frame.t0, frame.t1, settings, frame.frame_time)
@@ -250,6 +250,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["footprint"] * settings.use_footprint
     flags |= FLAGS["fresnel"] * settings.fresnel
     flags |= FLAGS["view_spread"] * settings.view_spread
+    flags |= FLAGS["lobe_centre"] * settings.use_lobe_centre
     flags |= FLAGS["light_moves"] * light.moves
     flags |= FLAGS["sun"] * (light.kind == "SUN")
     flags |= FLAGS["env"] * (frame.env is not None)

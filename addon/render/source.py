@@ -60,7 +60,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "view_moves": 65536,  # the view at the shutter's start differs (u_inv_vp_start)
          "view_spread": 131072,  # the view ray's spread over the pixel in the lobe
          "split": 262144,  # the shutter in two segments: two arcs, met at its middle
-         "split3": 524288}  # with split: in three, met at its thirds
+         "split3": 524288,  # with split: in three, met at its thirds
+         "lobe_centre": 1048576}  # the lobe linearised where it meets the light
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512
@@ -129,6 +130,7 @@ def constants() -> str:
               "OVERLAY_GAMMA": display.OVERLAY_GAMMA,
               "REFINE_FROM": method.REFINE_FROM, "REFINE_FULL": method.REFINE_FULL,
               "COVARIANCE_EPS": method.COVARIANCE_EPS, "WATER_F0": optics.WATER_F0,
+              "CENTRE_FROM": method.CENTRE_FROM, "CENTRE_FULL": method.CENTRE_FULL,
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,
               "REFINE_SWEEP": rdf.REFINE_SWEEP,

@@ -1,6 +1,6 @@
 """rdf.cell_counts against its GLSL twin, count for count, the view's spread
 (rdf.view_spread, view_covariance, view_trace) and the table's plane about a light
-(arc.equidistant_ends) against theirs.
+(arc.equidistant_ends) and the lobe's centre (method.lobe_centre) against theirs.
 
 The frame's own shader compares only the cut pixels' coverage; here a probe shader (the
 data variant with ``glint_frag.glsl``'s main replaced by ``PROBE``) writes each pixel's
@@ -23,10 +23,11 @@ import pytest
 
 from addon.core import Settings, Waves, rdf
 from addon.core.arc import equidistant_ends
-from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame
-from addon.core.method import Shot, shade_cell
+from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame, reflect_dir
+from addon.core.method import Shot, lobe_centre, shade_cell
 from addon.core.scenes import SCENES
 from addon.core.table import load_table
+from addon.core.waves import surface_normal
 from addon.render import renderer, shader
 from addon.render import source as glsl_source
 from tests.bench.ir_profile import patched_sources
@@ -206,4 +207,84 @@ def test_equidistant_ends_twins_agree(gpu_ready):
         assert (distance < 5e-3).mean() > 0.05 and distance.max() > 2.6  # small and huge
         worst = max(worst, float(np.max(np.abs(gpu - ref) / (1e-6 + 3e-5 * distance))))
     print(f"\nequidistant_ends: the worst difference {worst:.2f} of its bound")
+    assert worst <= 1.0
+
+
+# method.lobe_centre on a grid of ends: views 1 to 35 degrees below the horizon, slopes to
+# +-0.3, lights 3 to 20 degrees up and the lobe's variance from a thousandth of the
+# light's to a thousand times it, so that the centre runs from the mean to the light
+CENTRE_INPUTS = """
+  vec2 s = 2.0 * gl_FragCoord.xy / vec2(u_size) - 1.0;
+  float grazing = 0.02 + 0.3 * (s.x + 1.0), elevation = 0.05 + 0.15 * (s.y + 1.0);
+  vec3 incident = normalize(vec3(cos(grazing), 0.3 * s.y * cos(grazing), -sin(grazing)));
+  vec2 slopes = vec2(0.3 * s.y, 0.2 * s.x);
+  ShutterEnd end;
+  end.l = vec3(cos(elevation) * cos(0.2 * s.x), cos(elevation) * sin(0.2 * s.x),
+               sin(elevation));
+  end.alpha = 0.005 + 0.01 * (s.y + 1.0);
+  float sigma2 = 0.25 * end.alpha * end.alpha * pow(10.0, 3.0 * s.x + 0.5 * s.y);
+  end.r = reflect_dir(incident, surface_normal(slopes));
+  rdf_jacobian(incident, slopes, end.j0, end.j1);
+  lobe_centre(incident, slopes, sigma2, end);
+"""
+CENTRE = """
+void main()
+{
+""" + CENTRE_INPUTS + """
+  out_data = vec4(end.q.xy, 1.0, 1.0);
+  out_glint = vec4(end.q.z, end.k0.x, end.k1.z, 1.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+}
+"""
+
+
+def centre_inputs(size):
+    x, y = np.meshgrid((np.arange(size[0]) + 0.5) / size[0], (np.arange(size[1]) + 0.5)
+                       / size[1])
+    sx, sy = 2.0 * x - 1.0, 2.0 * y - 1.0
+    grazing, elevation = 0.02 + 0.3 * (sx + 1.0), 0.05 + 0.15 * (sy + 1.0)
+    incident = np.stack([np.cos(grazing), 0.3 * sy * np.cos(grazing), -np.sin(grazing)], -1)
+    incident /= np.linalg.norm(incident, axis=-1, keepdims=True)
+    slopes = np.stack([0.3 * sy, 0.2 * sx], -1)
+    light = np.stack([np.cos(elevation) * np.cos(0.2 * sx),
+                      np.cos(elevation) * np.sin(0.2 * sx), np.sin(elevation)], -1)
+    alpha = 0.005 + 0.01 * (sy + 1.0)
+    sigma2 = 0.25 * alpha * alpha * 10.0 ** (3.0 * sx + 0.5 * sy)
+    return incident, slopes, light, alpha, sigma2
+
+
+def test_lobe_centre_twins_agree(gpu_ready):
+    """The lobe's centre and Jacobian (method.lobe_centre) on a grid of ends, from lobes
+    a thousandth of the light's to a thousand times it: the centre (rad) and the Jacobian
+    (of its size) within 1e-5 + 1e-6 / |target - incident| (measured: 4.5e-6 where that
+    gap is over 0.05, at most 3.8e-7 / gap)."""
+    scene = SCENES["calm"]()
+    cam = scene.camera(*SIZE)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
+                           cam.view, cam.projection, *SIZE)
+    data = render_probe(CENTRE, frame)
+    incident, slopes, light, alpha, sigma2 = centre_inputs(SIZE)
+    reflection = reflect_dir(incident, surface_normal(slopes))
+    jacobian = rdf.rdf_jacobian(incident, slopes)
+    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, sigma2, light, alpha)
+    moved = np.degrees(np.arccos(np.clip(np.sum(centre * reflection, -1), -1.0, 1.0)))
+    assert (moved < 1e-3).mean() > 0.15 and (moved > 5.0).mean() > 0.15  # the mean and far
+    gpu_q = np.concatenate([data["coverage"][..., None], data["variance"][..., None],
+                            data["glint"][..., :1]], -1)
+    # the half vector is the normalised target - incident: where the two nearly cancel
+    # (a facet seen edge on mirrors the view into itself, and the lobe is narrow) float32
+    # rounds it by 6e-8 over their gap
+    target = (sigma2[..., None] * light + 0.25 * (alpha * alpha)[..., None] * reflection)
+    target /= np.linalg.norm(target, axis=-1, keepdims=True)
+    gap = np.linalg.norm(target - incident, axis=-1)
+    q_off = np.linalg.norm(gpu_q - centre, axis=-1)
+    size = np.linalg.norm(jac, axis=(-2, -1))
+    k_off = np.maximum(np.abs(data["glint"][..., 1] - jac[..., 0, 0]),
+                       np.abs(data["glint"][..., 2] - jac[..., 2, 1])) / size
+    bound = 1e-5 + 1e-6 / gap
+    worst = max(float(np.max(q_off / bound)), float(np.max(k_off / bound)))
+    print(f"\nlobe_centre: centre {q_off[gap > 0.05].max():.1e} rad and Jacobian "
+          f"{k_off[gap > 0.05].max():.1e} of its size where the gap is over 0.05; the worst "
+          f"{worst:.2f} of the bound")
     assert worst <= 1.0

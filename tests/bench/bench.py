@@ -1054,6 +1054,7 @@ ABLATION = (("glint_full", "the paper (circular lobe, one cell, one arc)"),
             ("glint_viewport", "a 3D view's cells"),
             ("glint_unsplit", "one arc over the shutter"),
             ("glint_no_view_spread", "no view spread"),
+            ("glint_mean_centre", "the lobe linearised at its mean (the paper's)"),
             ("glint_full_elliptical", "Glint at a bake's defaults"))
 
 

@@ -68,10 +68,11 @@ ABLATIONS = {
                         "    blurred = 0.5 * exact;")]),
     "covariance": ("the lobe's covariance in reflection space (rdf_covariance at both ends, "
                    "and the view's spread)",
-                   [(M, "  mat2 cov = 0.5 * (rdf_covariance(a.j0, a.j1, slope_cov, e_along, axis)\n"
-                        "                    + rdf_covariance(b.j0, b.j1, slope_cov, e_along, "
-                        "axis))\n"
-                        "             + view_covariance(g_x, g_y, e_along, axis);",
+                   [(M, "  mat2 cov = 0.5 * (rdf_covariance(a.k0, a.k1, slope_cov, e_along, "
+                        "axis_q)\n"
+                        "                    + rdf_covariance(b.k0, b.k1, slope_cov, e_along, "
+                        "axis_q))\n"
+                        "             + view_covariance(g_x, g_y, e_along, axis_q);",
                      "  mat2 cov = slope_cov * (a.j0.x + b.j1.y + e_along.x + g_x.y);")]),
     "jacobians": ("the reflection's Jacobian at each shutter end (rdf_jacobian, in "
                   "shutter_end)",
@@ -82,9 +83,9 @@ ABLATIONS = {
                    [(M, "  if (!(has_flag(FLAG_EARLY_OUT) && faint(h, u0, u1, s2, a_used))) {",
                      "  {")]),
     "arc_coordinates": ("the light's coordinates along the arc and the arc's foot",
-                        [(M, "  arc_coordinates(r_a, axis, theta, l_a, h, u0, u1);",
-                          "  h = theta * 0.1; u0 = l_a.y; u1 = l_a.z;"),
-                         (M, "  vec3 foot = arc_foot(r_a, axis, l_a);", "  vec3 foot = l_a;")]),
+                        [(M, "  arc_coordinates(q_a, axis_q, theta_q, l_a, h, u0, u1);",
+                          "  h = theta_q * 0.1; u0 = l_a.y; u1 = l_a.z;"),
+                         (M, "  vec3 foot = arc_foot(q_a, axis_q, l_a);", "  vec3 foot = l_a;")]),
 }
 PIECES = ("cells", "elliptical", *ABLATIONS)
 JIT_LINE = re.compile(r"^\s*([\d,]+)\s.*\?\?\?:0x[0-9a-fA-F]+ \[\?\?\?\]\s*$")

@@ -220,8 +220,8 @@ def test_a_light_ninety_degrees_wide_meets_its_rim_where_the_sphere_does(wave_am
 # repeats exactly and moves only with the method.  Its own noise is large (0.05 to
 # 0.34; another seed moves Glint's figure by up to 0.03), which is why the guard is
 # the figure, not an absolute accuracy: a regression of 15 % fails.
-QUICK_ERRORS = {"calm": 0.0898, "glitter": 0.334, "moving_light": 0.147, "grazing": 0.399,
-                "dusk": 0.172, "calm_lake": 0.0082}  # 0.7.0: three arcs, 32 x 4 cells
+QUICK_ERRORS = {"calm": 0.0893, "glitter": 0.305, "moving_light": 0.147, "grazing": 0.365,
+                "dusk": 0.155, "calm_lake": 0.0082}  # 0.8.0: the lobe's centre
 QUICK_MARGIN = 1.15
 
 

@@ -1,25 +1,25 @@
 """The stress grid on the GLSL: finite, bounded, and agreeing with numpy.
 
-Measured on llvmpipe over every 11th case (840 draws): no NaN or Inf, every coverage
-in [0, 1]; 94.3 % of cases within 1e-3 of numpy, all within 1.0e-2 and asserted
-within 2e-2 (0.7.0: the shutter in three arcs, the table's plane at the arcs' true
-distances from the light, arc.equidistant_ends; in the tangent plane, three arcs
-parted by 0.12 on a sphere light 80 degrees in radius, where only the exact arc's
-step at its rim lit the pixel and float32 and float64 crossed it apart). Before,
-with two arcs: 93.2 % within 1e-3, all within 3e-2. The worst were FULL_ELLIPTICAL's
-two arcs over the shutter: without the split 96.2 % within 1e-3, worst 5.4e-3 (a
-sphere light covering half the sky, moving for 5 s, where float32 accumulates in the
-moving-light frame); with it 88.8 %, worst 0.025, on suns that cover half the sky or
-more (SUN:grazing/half_sky, SUN:low/wide) over a still or a wave-less sea, where
-each half-arc is the light's own motion over half the shutter in float32. A camera
-looking straight down has a round footprint, cut along the screen's y axis in both
-twins (rdf.refine_axis), else float32 and float64 would pick different axes. With
-the cells capped at 8 x 2 and cut from a coverage of 1e-5: 93.5 % within 1e-3, max
-0.025, in 74 s; at 16 x 2 (``grid.STRESS_CELLS``), 93.7 %, max 0.023, in 70 s. Cut
-from 1e-6 the worst was 0.055 (breaking waves under a sun half the sky wide, looking
-down): there the whole pixel's float32 coverage is as uncertain as the threshold
-(method.refine_weight).
-"""
+Measured on llvmpipe over every 11th case (840 draws): no NaN or Inf, every coverage in
+[0, 1]; 95.4 % of cases within 1e-3 of numpy, all within 1.0e-2 and asserted within 2e-2
+(0.8.0: the lobe linearised where it meets the light, method.lobe_centre, 93.7 % with
+llvmpipe's asin, 95.4 % with precise_asin; 0.7.0, 94.3 % within 1e-3: the shutter in
+three arcs, the table's plane at the arcs' true distances from the light,
+arc.equidistant_ends; in the tangent plane, three arcs parted by 0.12 on a sphere light
+80 degrees in radius, where only the exact arc's step at its rim lit the pixel and
+float32 and float64 crossed it apart). Before, with two arcs: 93.2 % within 1e-3, all
+within 3e-2. The worst were FULL_ELLIPTICAL's two arcs over the shutter: without the
+split 96.2 % within 1e-3, worst 5.4e-3 (a sphere light covering half the sky, moving for
+5 s, where float32 accumulates in the moving-light frame); with it 88.8 %, worst 0.025,
+on suns that cover half the sky or more (SUN:grazing/half_sky, SUN:low/wide) over a
+still or a wave-less sea, where each half-arc is the light's own motion over half the
+shutter in float32. A camera looking straight down has a round footprint, cut along the
+screen's y axis in both twins (rdf.refine_axis), else float32 and float64 would pick
+different axes. With the cells capped at 8 x 2 and cut from a coverage of 1e-5: 93.5 %
+within 1e-3, max 0.025, in 74 s; at 16 x 2 (``grid.STRESS_CELLS``), 93.7 %, max 0.023,
+in 70 s. Cut from 1e-6 the worst was 0.055 (breaking waves under a sun half the sky
+wide, looking down): there the whole pixel's float32 coverage is as uncertain as the
+threshold (method.refine_weight)."""
 
 import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
 import numpy as np
