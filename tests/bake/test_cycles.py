@@ -15,8 +15,9 @@ What agreement to expect, and why (measured here, 64x36):
   test looks from 30 degrees.
 - the bake itself (Glint's method, Schlick Fresnel, the bake's defaults: up to
   32 x 4 cells per lit pixel and the shutter in three arcs) against Cycles with the
-  exact Fresnel of water: the sum is 0.941x Cycles' here (#25's light still missing;
-  two arcs: 0.939x). With 16 x 4 cells it was 0.949x, with 8 cells and one arc
+  exact Fresnel of water: the sum is 0.941x Cycles' here (two arcs: 0.939x; 0.8.0's
+  lobe centre leaves it at 0.941: with a sun 30 degrees up and a view 30 degrees down
+  the lobe meets the light near its mean). With 16 x 4 cells it was 0.949x, with 8 cells and one arc
   1.001x, with 4 cells 1.09x, uncut (1 cell) 1.3x: the Gaussian model of few
   aliasing waves over a whole pixel over-spreads the glint (README, accuracy), and
   the cells take that out; per pixel the method's error dominates. Cutting from a
