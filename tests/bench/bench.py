@@ -139,9 +139,7 @@ def equal_error(errors: dict, target: float) -> dict:
     if hi == counts[0]:
         return {"samples_at_most": hi}
     lo = counts[counts.index(hi) - 1]
-    e_lo, e_hi = errors[lo], errors[hi]
-    if e_hi >= e_lo:
-        return {"samples": float(hi)}
+    e_lo, e_hi = errors[lo], errors[hi]  # e_lo > target >= e_hi: lo is above, hi the first below
     frac = np.log(e_lo / target) / np.log(e_lo / e_hi)
     return {"samples": float(np.exp(np.log(lo) + frac * np.log(hi / lo)))}
 
