@@ -162,8 +162,8 @@ def test_environment_pass_against_the_brute_force_reference():
 # Measured (96x54, reference 32^2 a pixel, noise about 1 %): point sampling /
 # full elliptical = calm 0.29 / 0.16, glitter 0.51 / 0.15, moving light 0.40 /
 # 0.10, grazing 0.45 / 0.11, dusk 0.36 / 0.097, calm lake 0.033 / 0.0093.  What is
-# left is the Gaussian model of few aliasing waves near the horizon and the lobe's
-# Fresnel (docs/accuracy.md).
+# left is the whole pixel's Gaussian slope model far out and, in the light, the lobe's
+# linearisation at the mean (docs/accuracy.md, the environment pass).
 BOUNDS = {"calm": 0.2, "glitter": 0.2, "moving_light": 0.15, "grazing": 0.15, "dusk": 0.15,
           "calm_lake": 0.03}
 
