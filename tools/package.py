@@ -62,11 +62,16 @@ def fetch_wheel(entry: str, folder: Path = WHEEL_DIR) -> Path:
     return target
 
 
+def zip_name(info: dict) -> str:
+    """The extension zip's file name, from the manifest: id-version.zip."""
+    return f"{info['id']}-{info['version']}.zip"
+
+
 def build(out_dir: Path, wheel_dir: Path = WHEEL_DIR) -> Path:
     info = manifest()
     wheels = [fetch_wheel(entry, wheel_dir) for entry in info.get("wheels", ())]
     out_dir.mkdir(parents=True, exist_ok=True)
-    target = out_dir / f"{info['id']}-{info['version']}.zip"
+    target = out_dir / zip_name(info)
     tmp = target.with_suffix(".zip.tmp")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
         for relative in runtime_files():

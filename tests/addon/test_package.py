@@ -54,6 +54,12 @@ def test_version_and_minimum_blender_have_one_value_everywhere():
     pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert info["version"] == __version__ == pyproject["project"]["version"]
     assert tuple(int(p) for p in info["blender_version_min"].split(".")) == MIN_BLENDER
+    # the README's install steps name the zip make package builds and the oldest Blender
+    readme = (ROOT / "README.md").read_text()
+    zips = set(re.findall(r"\b[\w-]+-\d[\w.]*\.zip\b", readme))
+    assert zips == {package.zip_name(info)}, zips
+    oldest = ".".join(info["blender_version_min"].split(".")[:2])
+    assert set(re.findall(r"Blender (\d+\.\d+) or newer", readme)) == {oldest}
 
 
 def test_zip_ships_runtime_code_shaders_and_wheels_only(zip_path):
