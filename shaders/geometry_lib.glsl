@@ -10,6 +10,14 @@ bool has_flag(int flag)
   return (u_flags & flag) != 0;
 }
 
+/* geometry.normalize (GLSL's normalize is a built-in, and gives NaN for a zero vector,
+ * which stays zero here) */
+vec3 safe_normalize(vec3 v)
+{
+  float n = length(v);
+  return v / (n > 0.0 ? n : 1.0);
+}
+
 vec3 reflect_dir(vec3 incident, vec3 normal)
 {
   return incident - 2.0 * dot(incident, normal) * normal;

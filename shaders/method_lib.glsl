@@ -63,12 +63,6 @@ struct ShutterEnd {
   vec3 k1;
 };
 
-vec3 safe_normalize(vec3 v)
-{
-  float n = length(v);
-  return v / (n > 0.0 ? n : 1.0);
-}
-
 /* Where the lobe is centred and the Jacobian that shapes it, linearised at the slope that
  * mirrors the view into the product of the lobe (variance sigma2) and the light's disk
  * (method.lobe_centre, which derives it). */
@@ -351,7 +345,8 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
       coverage = segment_coverage(end_a, end_b, slope_cov, g_x, g_y, blurred_path, variance);
     }
   }
-  float fres = has_flag(FLAG_FRESNEL) ? facet_fresnel(incident, normal_b) : 1.0;
+  /* the glint's Fresnel factor: the facet's that mirrors the view into the light */
+  float fres = has_flag(FLAG_FRESNEL) ? reflection_fresnel(incident, end_b.l) : 1.0;
   lobe = Lobe(incident, slope_cov, end_a, end_b, g_x, g_y);
   return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
 }
@@ -363,14 +358,17 @@ float refine_weight(float coverage)
 
 /* The whole pixel (shade_cell) and, where its lobe lights it (refine_weight), the mean
  * of its grid of cells in its coverage, n along the footprint's axis and m across it
- * as its estimate asks (rdf.cell_counts; method.refine_cells).  One loop runs both:
- * pass 0 is the whole pixel (offset 0, no squeeze: its own ray), passes 1 .. n m its
- * cells, row by row along the axis.  A lane pays for a loop's later passes only if it
- * or a neighbour needs them (llvmpipe's 8 pixels, a GPU's warp), but llvmpipe runs the
- * body of an if, and a loop's first pass, for every lane: the cells after the whole
- * pixel's shading, in a loop of their own, would cost a whole pass everywhere.  A
- * do-while, not a for: a for's test at the top of the loop masks the whole body, pass 0
- * too. */
+ * as its estimate asks (rdf.cell_counts; method.refine_cells).  With a coarse run
+ * (u_grid.w > 0 cells, fewer than n) the cells come in runs of that many along, all
+ * across: each run is first shaded as one cell, and its own cells only where that cell
+ * is lit (refine_weight, as the pixel's own; the last run may be shorter).  One loop runs it all: pass 0 is
+ * the whole pixel (offset 0, no squeeze: its own ray), then run after run its coarse
+ * cell and, if lit, its cells, row by row along the axis.  A lane pays for a loop's
+ * later passes only if it or a neighbour needs them (llvmpipe's 8 pixels, a GPU's
+ * warp), but llvmpipe runs the body of an if, and a loop's first pass, for every lane:
+ * the cells after the whole pixel's shading, in a loop of their own, would cost a whole
+ * pass everywhere.  A do-while, not a for: a for's test at the top of the loop masks
+ * the whole body, pass 0 too. */
 vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 {
   Lobe cell_lobe;
@@ -380,16 +378,28 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
   vec2 axis = vec2(0.0), across = vec2(0.0);
   /* before the loop: in it, the q == 0 branch's work runs again in every cell's pass */
   vec2 cut_axis = refine_axis(ray.dpdx, ray.dpdy);
-  int passes = 1, q = 0, along = 1;
+  int passes = 1, q = 0, along = 1, over = 1;
+  /* the run being shaded: its first cell along, its cells along (run: a whole run's),
+   * its next cell (-1: the run as one coarse cell), and how far its cells replace it */
+  int run = 1, first = 0, width = 1, next = 0;
+  float blend = 1.0;
   do {
-    int c = q - 1, j = c / along; /* pass 0: c = -1, offsets 0 (axis and across are 0) */
-    vec2 at = pixel + cell_offset(float(c - j * along), counts.x) * axis
-              + cell_offset(float(j), counts.y) * across;
+    /* this pass's cell: its index and the cells along, its index and the cells across;
+     * pass 0 the whole pixel (axis and across are 0 there) */
+    vec4 index = vec4(0.0, 1.0, 0.0, 1.0);
+    if (q > 0) {
+      int j = next / width;
+      index = next < 0 ? vec4(float(first) / float(width), counts.x / float(width), 0.0, 1.0)
+                       : vec4(float(first + next - j * width), counts.x, float(j), counts.y);
+    }
+    vec2 at = pixel + cell_offset(index.x, index.y) * axis + cell_offset(index.z, index.w)
+                      * across;
     PixelRay cell = pixel_ray(at, ray.dpdx, ray.dpdy);
     with_start(cell, at);
-    cell_footprint(cell.dpdx, cell.dpdy, axis, counts.x);
-    cell_footprint(cell.dpdx, cell.dpdy, across, counts.y);
+    cell_footprint(cell.dpdx, cell.dpdy, axis, index.y);
+    cell_footprint(cell.dpdx, cell.dpdy, across, index.w);
     vec3 shade = shade_cell(cell, cell_lobe);
+    float value = cell.valid ? shade.x : 0.0; /* a cell past the horizon sees no sea */
     if (q == 0) {
       whole = shade;
       lobe = cell_lobe;
@@ -398,13 +408,37 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
         counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
                              cut_axis, lobe.b.alpha, u_grid.y, u_grid.z);
         along = int(counts.x);
-        passes = 1 + along * int(counts.y);
+        over = int(counts.y);
+        run = int(u_grid.w) > 0 && along > int(u_grid.w) ? int(u_grid.w) : along;
+        width = run;
+        next = run < along ? -1 : 0; /* method.coarse_runs */
+        passes = 1 + (next < 0 ? 1 : along * over);
         axis = cut_axis;
         across = vec2(-cut_axis.y, cut_axis.x);
       }
     }
     else {
-      total += cell.valid ? shade.x : 0.0; /* a cell past the horizon sees no sea */
+      bool run_done = false;
+      if (next < 0) { /* the run's coarse cell, which stands for width x over cells */
+        blend = refine_weight(value);
+        total += (1.0 - blend) * float(width * over) * value;
+        run_done = !(blend > 0.0);
+        if (!run_done) {
+          next = 0;
+          passes += width * over;
+        }
+      }
+      else {
+        total += blend * value;
+        next++;
+        run_done = next == width * over;
+      }
+      if (run_done) { /* the next run, if any: its coarse cell first */
+        first += width;
+        width = min(run, along - first);
+        next = -1;
+        passes += first < along ? 1 : 0;
+      }
     }
     q++;
   } while (q < passes);
@@ -433,7 +467,9 @@ vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
                               lobe.b.j1, lobe.slope_cov, has_flag(FLAG_CLASSIFY),
                               !has_flag(FLAG_ELLIPTICAL), lobe.incident,
                               has_flag(FLAG_FRESNEL));
-    water = water_radiance(whole.z, lobe.b.l, lobe.b.alpha);
+    /* the body shows through the mean surface's facet: 1 minus its Fresnel factor */
+    float surface = has_flag(FLAG_FRESNEL) ? reflection_fresnel(lobe.incident, lobe.b.r) : 1.0;
+    water = water_radiance(surface, lobe.b.l, lobe.b.alpha);
   }
   return vec3(clamp(whole.x, 0.0, 1.0), whole.y, whole.z);
 }

@@ -49,7 +49,7 @@ from .geometry import (
     reflect_dir,
     with_start,
 )
-from .optics import facet_fresnel
+from .optics import reflection_fresnel
 from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table
 from .waves import Waves, fold_phases, surface_normal
 
@@ -75,6 +75,8 @@ SEGMENTS = 3
 # the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
 # (``refine_weight``: why so low)
 REFINE_FROM, REFINE_FULL = 1e-5, 1e-4
+# the cells along a lit pixel's footprint that a coarse cell stands for (``refine_cells``)
+COARSE = 4
 # the half vector's height over the plane from which the lobe is linearised at its centre
 # (``lobe_centre``), and wholly from: below, a facet that steep stands for nothing lit
 CENTRE_FROM, CENTRE_FULL = 0.05, 0.1
@@ -90,8 +92,10 @@ class Settings:
     FULL            the paper: band split, arc integral, circular RDF
     FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance, lit
                     pixels cut into up to ``REFINE_CELLS`` cells along and an eighth
-                    as many across (``refine_cells``), the shutter in three segments
-                    and the lobe linearised where it meets the light (``lobe_centre``)
+                    as many across (``refine_cells``; runs of ``COARSE`` along shaded
+                    first as one cell, their own cells only where lit), the shutter in
+                    three segments and the lobe linearised where it meets the light
+                    (``lobe_centre``)
     """
 
     mode: str = "FULL"
@@ -112,6 +116,9 @@ class Settings:
     # beyond the paper (#25): the lobe linearised where it meets the light, not at its mean
     # (None: in FULL_ELLIPTICAL)
     lobe_centre: bool | None = None
+    # beyond the paper (#25): a lit pixel's cells first shaded in runs of ``COARSE`` along
+    # it, each run's own cells only where the run sees light (``refine_cells``)
+    coarse: bool = True
 
     def validate(self) -> None:
         if self.mode not in MODES:
@@ -257,24 +264,24 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
             jacobian + up[..., None] * (jac - jacobian))
 
 
-def segment_coverage(r_a, r_b, s_a, s_b, point, light, slope_cov, jac_a, jac_b, settings, table,
-                     view=None, centres=None):
+def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, settings, table,
+                     view=None, spread=0.0, centres=None):
     """Time fraction in the light over one segment and the RDF variance, per pixel, and
     how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out).  The
     exact arc runs from r_a to r_b; the lobe from ``centres`` (q_a, q_b, their Jacobians:
-    ``lobe_centre``; None: the reflections and ``jac_a``, ``jac_b``)."""
-    l_a, alpha_a = light_cone(light, point, s_a)
+    ``lobe_centre``; None: the reflections and ``jac_a``, ``jac_b``).  ``cone_a``,
+    ``cone_b`` are the light's (direction, angular radius) at the two ends
+    (``light_cone``; one cone where the light stays put: ``moves`` False, Light.moves),
+    ``view`` the view's spread over the pixel (``rdf.view_spread``) and ``spread`` its
+    trace, as shade_cell computed them once for every segment (the GLSL's ShutterEnd)."""
+    (l_a, alpha_a), (l_b, alpha_b) = cone_a, cone_b
     q_a, q_b, k_a, k_b = (r_a, r_b, jac_a, jac_b) if centres is None else centres
-    # a light that stays put has one cone (its ends within np.allclose: Light.moves)
-    l_b, alpha_b = l_a, alpha_a
-    if light.moves:
-        l_b, alpha_b = light_cone(light, point, s_b)
+    if moves:
         r_b = arc.relative_to_light(r_b, l_a, l_b)
         q_b = arc.relative_to_light(q_b, l_a, l_b)
     alpha = 0.5 * (alpha_a + alpha_b)
     axis, theta = arc.arc_from_endpoints(r_a, r_b)
     far = np.zeros(np.shape(theta), bool)  # the lobe out of reach: skipped, no variance
-    spread = 0.0 if view is None else rdf.view_trace(*view)
     if slope_cov is None:
         if settings.early_out:
             far = unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
@@ -416,19 +423,21 @@ def shade_cell(shot: Shot, rays):
         distance = np.linalg.norm(rays.hit - rays.origin, axis=-1, keepdims=True)
         view = rdf.view_spread(incident, normal, rays.dpdx, rays.dpdy,
                                np.where(distance > 0, distance, 1.0))
+    spread = 0.0 if view is None else rdf.view_trace(*view)
+    # the light's cone at each end: one where it stays put (Light.moves), as the GLSL
+    cones = ([light_cone(light, rays.hit, f) for f in fractions] if light.moves
+             else [light_cone(light, rays.hit, fractions[0])] * len(fractions))
     centres = None
     if settings.use_lobe_centre and slope_cov is not None and not hidden:
-        spread = 0.0 if view is None else rdf.view_trace(*view)
-        centres = [lobe_centre(d, s, r, jac, 0.5 * (lobe_trace(jac, slope_cov) + spread),
-                               *light_cone(light, rays.hit, f))
-                   for d, s, r, jac, f in zip(ray_dirs, mean_slopes, reflections, jacobians,
-                                              fractions, strict=True)]
+        centres = [lobe_centre(d, s, r, jac, 0.5 * (lobe_trace(jac, slope_cov) + spread), *cone)
+                   for d, s, r, jac, cone in zip(ray_dirs, mean_slopes, reflections, jacobians,
+                                                 cones, strict=True)]
     reported = np.zeros(n_pix)
     for j in range(0 if hidden else len(reflections) - 1):
         cov_j, var_j, skip_j = segment_coverage(
-            reflections[j], reflections[j + 1], fractions[j], fractions[j + 1], rays.hit, light,
+            reflections[j], reflections[j + 1], cones[j], cones[j + 1], light.moves,
             slope_cov, jacobians[j] if jacobians else None,
-            jacobians[j + 1] if jacobians else None, settings, table, view,
+            jacobians[j + 1] if jacobians else None, settings, table, view, spread,
             None if centres is None else (centres[j][0], centres[j + 1][0], centres[j][1],
                                           centres[j + 1][1]))
         coverage += cov_j
@@ -439,7 +448,9 @@ def shade_cell(shot: Shot, rays):
     coverage /= segments
     # the mean over the segments whose lobe was evaluated (the early-out reports none)
     variance /= np.maximum(reported, 1)
-    fres = facet_fresnel(incident, normal) if settings.fresnel else np.ones(n_pix)
+    # the glint's Fresnel factor: the facet's that mirrors the view into the light's centre
+    # (optics), not the mean surface's, which mirrors it elsewhere wherever the lobe is wide
+    fres = reflection_fresnel(incident, cones[-1][0]) if settings.fresnel else np.ones(n_pix)
     valid = rays.valid
     return {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
             "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0),
@@ -470,6 +481,31 @@ def refine_weight(coverage):
     2.1 % short, at 4 to 8 times the cost (half the frame's sea is within reach of its
     waves' swing)."""
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
+
+
+def coarse_runs(along, run):
+    """(first cell, cells) of each run of ``run`` cells along a pixel cut into ``along``,
+    the last one shorter where ``run`` does not divide it; one run of all of them where
+    ``run`` is 0 or ``along`` is at most ``run`` (a run would be the whole pixel)."""
+    if run <= 0 or along <= run:
+        return [(0, along)]
+    return [(first, min(run, along - first)) for first in range(0, along, run)]
+
+
+def _cell_coverage(shot, camera, pixels, dpdx, dpdy, axis, across, which, at_along,
+                   cells_along, at_across, cells_across):
+    """The coverage of the pixels ``which``'s cell of ``cells_along`` x ``cells_across``
+    (in pixels along ``axis`` and ``across``) at those indices (``rdf.cell_offset``):
+    shaded as a pixel of its own through its centre, the pixels' footprints squeezed
+    (``rdf.cell_footprint``)."""
+    e, p = axis[which], across[which]
+    shift = (rdf.cell_offset(at_along, cells_along) * e
+             + rdf.cell_offset(at_across, cells_across) * p)
+    x, y = pixels[which, 0] + shift[:, 0], pixels[which, 1] + shift[:, 1]
+    footprint = rdf.cell_footprint(*rdf.cell_footprint(dpdx[which], dpdy[which], e,
+                                                       cells_along), p, cells_across)
+    rays = with_start(pixel_ray(camera, x, y, *footprint), shot.start, x, y)
+    return shade_cell(shot, rays)["coverage"]
 
 
 def refine_cells(shot: Shot, rays, pixels, camera, coverage, lobe):
@@ -504,20 +540,28 @@ def refine_cells(shot: Shot, rays, pixels, camera, coverage, lobe):
                            g_x, g_y, axis, alpha, shot.settings.refine_cells,
                            shot.settings.refine_across)
     cell_shot = replace(shot, settings=replace(shot.settings, refine=1))
+    run = COARSE if shot.settings.coarse else 0
     mean = np.zeros(len(lit))
     for along, over in sorted(set(zip(n.tolist(), m.tolist(), strict=True))):
         group = np.nonzero((n == along) & (m == over))[0]
         e, p = axis[group], across[group]
-        footprint = rdf.cell_footprint(*rdf.cell_footprint(dpdx[group], dpdy[group], e, along),
-                                       p, over)
+        cell = (cell_shot, camera, pixels[lit[group]], dpdx[group], dpdy[group], e, p)
+        everyone = np.arange(len(group))
         total = np.zeros(len(group))
-        for j in range(over):
-            for i in range(along):
-                shift = rdf.cell_offset(i, along) * e + rdf.cell_offset(j, over) * p
-                x = pixels[lit[group], 0] + shift[:, 0]
-                y = pixels[lit[group], 1] + shift[:, 1]
-                sub = with_start(pixel_ray(camera, x, y, *footprint), shot.start, x, y)
-                total += shade_cell(cell_shot, sub)["coverage"]
+        for first, width in coarse_runs(along, run):
+            fine = np.zeros(len(group))
+            if width < along:  # the run as one cell, all across: its cells only where lit
+                rough = width * over * _cell_coverage(*cell, everyone, first / width,
+                                                      along / width, 0, 1)
+                blend = refine_weight(rough / (width * over))  # as the pixel's own
+            else:
+                rough, blend = np.zeros(len(group)), np.ones(len(group))
+            seen = np.nonzero(blend > 0.0)[0]
+            if len(seen):
+                for j in range(over):
+                    for i in range(first, first + width):
+                        fine[seen] += _cell_coverage(*cell, seen, i, along, j, over)
+            total += rough + blend * (fine - rough)
         mean[group] = total / (along * over)
     out = coverage.copy()
     out[lit] += weight[lit] * (mean - coverage[lit])
@@ -552,7 +596,10 @@ def shade_points(shot: Shot, rays, env=None, water_color=(0.0, 0.0, 0.0), camera
                                               not settings.use_elliptical,
                                               incident if settings.fresnel else None)
         l_dir, l_alpha = light_cone(light, rays.hit, fractions[-1])
-        water = environment.water_radiance(env, water_color, out["fresnel"], l_dir, l_alpha,
+        # the body shows through the mean surface's facet: 1 minus its Fresnel factor
+        surface = (reflection_fresnel(incident, reflections[-1]) if settings.fresnel
+                   else np.ones(len(l_alpha)))
+        water = environment.water_radiance(env, water_color, surface, l_dir, l_alpha,
                                            light.radiance)
         out["env"] = np.where(valid[:, None], sky, 0.0)
         out["water"] = np.where(valid[:, None], water, 0.0)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core import environment, rdf, supersample
-from ..core.method import BLEND_SIGMA, Settings, sample_times
+from ..core.method import BLEND_SIGMA, COARSE, Settings, sample_times
 from ..core.waves import Waves, fold_phases
 from . import source
 from .source import FLAGS
@@ -285,7 +285,8 @@ def uniforms(frame: Frame):
         [*end, light.size],
         [settings.nyquist_lo, settings.nyquist_hi, BLEND_SIGMA, frame.displacement],
         [*light.radiance, 1.0],
-        [grid_cell(frame), settings.refine_cells, settings.refine_across, 0.0],
+        [grid_cell(frame), settings.refine_cells, settings.refine_across,
+         COARSE * settings.coarse],
         [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],

@@ -129,7 +129,7 @@ def constants() -> str:
               "SHAPER_MAX": display.SHAPER_MAX, "SHAPER_SPAN": display.SPAN,
               "OVERLAY_GAMMA": display.OVERLAY_GAMMA,
               "REFINE_FROM": method.REFINE_FROM, "REFINE_FULL": method.REFINE_FULL,
-              "COVARIANCE_EPS": method.COVARIANCE_EPS, "WATER_F0": optics.WATER_F0,
+              "COVARIANCE_EPS": method.COVARIANCE_EPS, "WATER_INDEX": optics.WATER_INDEX,
               "CENTRE_FROM": method.CENTRE_FROM, "CENTRE_FULL": method.CENTRE_FULL,
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,

@@ -152,7 +152,7 @@ def assert_alphas_agree(a, b):
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-3)
 
 
-@pytest.mark.parametrize("cells", [1, 2, 8])
+@pytest.mark.parametrize("cells", [1, 2, 8, 32])
 @pytest.mark.parametrize("name", ["calm", "grazing"])
 def test_glsl_cuts_lit_pixels_as_numpy_does(gpu_ready, name, cells):
     frame, cam = core_frame(SCENES[name](), "FULL_ELLIPTICAL")
@@ -166,6 +166,34 @@ def test_glsl_cuts_lit_pixels_as_numpy_does(gpu_ready, name, cells):
         horizon = horizon_pixels(cam)
         assert (horizon & (cpu_out["coverage"] > 0)).any()
         assert np.abs(gpu_out["coverage"] - cpu_out["coverage"])[horizon].max() <= 1e-4
+
+
+# at 96x54 the runs move these scenes' most: by 3 % and 12 % of the peak (dusk: 0.5 %)
+@pytest.mark.parametrize("name", ["moving_light", "grazing"])
+def test_the_coarse_runs_twins_agree_where_they_decide(gpu_ready, monkeypatch, name):
+    """The coarse pass (method.refine_cells, shade_refined's loop) on its own: with the
+    cells' thresholds raised until it changes the image (a pixel's, and a run's, own
+    cells only where it is 0.1 % to 0.3 % lit: refine_weight), both twins change it alike."""
+    from addon.core import method
+    from addon.render import shader
+    frame, cam = core_frame(SCENES[name](), "FULL_ELLIPTICAL")
+    settings = device_settings(frame.settings)
+    with monkeypatch.context() as patch:
+        patch.setattr(method, "REFINE_FROM", 1e-3)
+        patch.setattr(method, "REFINE_FULL", 3e-3)
+        shader.free()  # compiled with the raised thresholds
+        try:
+            gpu_out = renderer.render_offscreen(frame)
+            cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, settings)
+        finally:
+            shader.free()
+        full = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                      dataclasses.replace(settings, coarse=False))["coverage"]
+    moved = np.abs(cpu_out["coverage"] - full)
+    print(f"\ncoarse runs, {name}: {(moved > 2e-3 * full.max()).sum()} pixels moved, up to "
+          f"{moved.max() / full.max():.3f} of the peak")
+    assert moved.max() > 0.02 * full.max() and (moved > 2e-3 * full.max()).sum() >= 10
+    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
 
 
 def test_glsl_stays_accurate_far_from_the_origin_and_late(gpu_ready):
@@ -407,7 +435,8 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "waves": {"from_lists", "empty", "validate", "fold_phases", "wave_arrays", "wave_slopes",
               "wave_normal"},  # CPU set-up; the GLSL accumulates slopes inside shade_points
     "geometry": {"look_at", "perspective", "orthographic", "looking_at", "at", "validate",
-                 "normalize", "point_light_radiance", "sun_radiance",
+                 "point_light_radiance", "sun_radiance",
+                 "normalize",  # safe_normalize: GLSL's normalize is a built-in
                  "pixel_centres",  # the GLSL has gl_FragCoord
                  "ocean_edges",  # the GLSL evaluates each edge inside ocean_coverage
                  "plane_depth",  # the bake's Z pass: affine in the pixel, on the CPU
@@ -416,7 +445,9 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
                # the GLSL runs the cells in shade_refined's loop, after the whole
                # pixel in the same loop (a lane pays for a loop's later passes only if
                # it or a neighbour needs them, for an if's body always)
-               "refine_cells"},
+               "refine_cells",
+               # the loop walks the runs itself, a run at a time (its first, width)
+               "coarse_runs"},
     "rdf": {"smoothstep", "sym2",  # GLSL built-ins: smoothstep, mat2
             "aliasing_suffix"},  # per frame on the CPU; the GLSL reads it with the waves
     # the map is built on the CPU, once per World; the GLSL only looks it up

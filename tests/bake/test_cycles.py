@@ -13,22 +13,17 @@ What agreement to expect, and why (measured here, 64x36):
   would dive under the geometric surface, where the reference and Glint see a
   miss (a 1.6-pixel shift of the glint's centroid at a 6 degree sun), so the
   test looks from 30 degrees.
-- the bake itself (Glint's method, Schlick Fresnel, the bake's defaults: up to
-  32 x 4 cells per lit pixel and the shutter in three arcs) against Cycles with the
-  exact Fresnel of water: the sum is 0.941x Cycles' here (two arcs: 0.939x; 0.8.0's
-  lobe centre leaves it at 0.941: with a sun 30 degrees up and a view 30 degrees down
-  the lobe meets the light near its mean). With 16 x 4 cells it was 0.949x, with 8 cells and one arc
-  1.001x, with 4 cells 1.09x, uncut (1 cell) 1.3x: the Gaussian model of few
-  aliasing waves over a whole pixel over-spreads the glint (README, accuracy), and
-  the cells take that out; per pixel the method's error dominates. Cutting from a
-  coverage of 1e-5 (was 1e-4: 0.955x) took the coverage's error against a 96^2
-  reference from 0.144 to 0.121 and its sum from 0.965 to 0.968 of the reference's,
-  but the cells it added took light out of pixels the reference leaves dark
-  (whole-pixel coverage 2.7e-4, cells' 0), where the view is steeper and Fresnel
-  higher. From 16 x 4 to 32 x 4 cells the same: the error against a 96^2 x 8
-  reference 0.120 to 0.115, the sum 0.973 to 0.970 and the beauty's sum (Glint's
-  Fresnel on both) 0.982 to 0.972 of the reference's. So the bound is 7 %: the
-  bake's units, with #25's missing light."""
+- the bake itself (Glint's method at the bake's defaults: up to 32 x 4 cells per lit
+  pixel, the shutter in three arcs) against Cycles with its Fresnel node: the sum is
+  0.988x Cycles' here.  Both take the exact dielectric reflectance of water (n = 1.333),
+  and Glint at the facet that mirrors the view into the light, as a mirror ray that
+  reaches the light does.  Up to 0.8.0 Glint took Schlick's polynomial at the pixel's
+  mean normal: 0.941x, two errors partly cancelling (here Schlick's factor at the
+  mirroring facet is 0.86 of the exact one, and the mean normal's factor higher again:
+  docs/accuracy.md, against Cycles).  What is left is the method's coverage: against a
+  96^2 x 8 reference, 32 x 4 cells hold the sum to 0.97 of the reference's, the error
+  0.115, the Gaussian model of few aliasing waves over a cell (README, accuracy).  So
+  the bound is 3 %."""
 
 import bpy
 import numpy as np
@@ -109,4 +104,4 @@ def test_wavy_sea_against_cycles(sea):
     print(f"\nCycles: mirror sum {mirror.sum():.0f} vs exact {exact.sum():.0f} "
           f"(rel L2 {relative_l2(mirror, exact):.3f}, reference noise {ref.noise:.3f}); "
           f"bake / Cycles with Fresnel {ratio:.3f}")
-    assert 0.93 < ratio < 1.07  # the defaults: 0.941; 16 x 4: 0.949; 4: 1.09; uncut: 1.3
+    assert 0.97 < ratio < 1.03  # 0.988 (0.8.0, Schlick at the mean normal: 0.941)

@@ -1053,6 +1053,7 @@ ABLATION = (("glint_full", "the paper (circular lobe, one cell, one arc)"),
             ("glint_unsplit", "one arc over the shutter"),
             ("glint_no_view_spread", "no view spread"),
             ("glint_mean_centre", "the lobe linearised at its mean (the paper's)"),
+            ("glint_no_coarse", "every cell shaded (no coarse pass)"),
             ("glint_full_elliptical", "Glint at a bake's defaults"))
 
 

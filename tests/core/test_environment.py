@@ -8,7 +8,7 @@ from addon.core import environment as env_mod
 from addon.core import render, scenes
 from addon.core.arc import perpendicular, rotate_about
 from addon.core.method import Settings
-from addon.core.optics import fresnel_schlick, reflection_fresnel
+from addon.core.optics import fresnel_dielectric, reflection_fresnel
 from addon.core.reference import environment_reference, relative_l2
 from addon.core.scenes import SCENES, sky, sun
 
@@ -120,7 +120,7 @@ def test_fresnel_of_a_reflection_is_that_of_its_facet():
     v = np.array([0.8, 0.0, -0.6])
     n = np.array([0.1, 0.2, 1.0]) / np.linalg.norm([0.1, 0.2, 1.0])
     r = v - 2 * np.dot(v, n) * n
-    assert reflection_fresnel(v, r) == pytest.approx(fresnel_schlick(-np.dot(v, n)))
+    assert reflection_fresnel(v, r) == pytest.approx(fresnel_dielectric(-np.dot(v, n)))
 
 
 def test_water_radiance_closed_form():

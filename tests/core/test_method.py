@@ -5,7 +5,7 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from addon.core import Camera, Light, Settings, Waves, rdf, render
+from addon.core import Camera, Light, Settings, Waves, method, rdf, render
 from addon.core.geometry import (
     look_at,
     normalize,
@@ -15,7 +15,7 @@ from addon.core.geometry import (
     reflect_dir,
 )
 from addon.core.method import MODES
-from addon.core.optics import facet_fresnel, fresnel_schlick, reflection_fresnel
+from addon.core.optics import facet_fresnel, fresnel_dielectric, reflection_fresnel
 from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES, sun
 
@@ -108,9 +108,49 @@ def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light(monkeypatch
              for q in (np.arange(across) + 0.5) / across - 0.5]
     expected = np.where(lit, np.mean(cells, axis=0), 0.0)
     out = render(Waves.empty(), cam, light, 0.0, 0.04,
-                 Settings("FULL_ELLIPTICAL", view_spread=False))
+                 Settings("FULL_ELLIPTICAL", view_spread=False, coarse=False))
     np.testing.assert_allclose(out["coverage"], expected, atol=1e-12)
     assert ((expected > 0) & (expected < 1)).sum() >= 4  # the rim is really cut
+
+
+@pytest.mark.parametrize("along, across", [(8, 4), (10, 2)])
+def test_a_coarse_pass_counts_the_cells_of_the_runs_it_finds_lit(monkeypatch, along, across):
+    """With the coarse pass, each run of ``COARSE`` cells along (the last one shorter),
+    all across, is first shaded as one cell through its centre; its own cells count only
+    where that cell is lit.  On a flat sea without the view's spread a cell's coverage is
+    the mirror at its centre, 0 or 1: the pixel's coverage is then the fraction of its
+    cells in the light that lie in runs whose centre mirrors into the light."""
+    monkeypatch.setattr(rdf, "cell_counts", lambda *a, **k: (
+        np.full(a[3].shape[0], along), np.full(a[3].shape[0], across)))
+    light, cam = flat_sea_scene()
+    lit = mirror_hits(cam, light)
+    rays = pixel_rays(cam)
+    px, py = pixel_centres(cam)
+    jac = np.stack([rays.dpdx[..., :2], rays.dpdy[..., :2]], -1)
+    axis = np.linalg.svd(jac)[2][..., 0, :]
+    perp = np.stack([-axis[..., 1], axis[..., 0]], -1)
+
+    def hits(o, q):
+        return mirror_hits(cam, light, px + o * axis[..., 0] + q * perp[..., 0],
+                           py + o * axis[..., 1] + q * perp[..., 1])
+
+    total = np.zeros(lit.shape)
+    runs = 0
+    for first in range(0, along, method.COARSE):
+        width = min(method.COARSE, along - first)
+        centre = (first + 0.5 * width) / along - 0.5
+        cells = sum(hits((i + 0.5) / along - 0.5, (j + 0.5) / across - 0.5)
+                    for i in range(first, first + width) for j in range(across))
+        total += hits(centre, 0.0) * cells
+        runs += 1
+    assert runs == -(-along // method.COARSE)
+    expected = np.where(lit, total / (along * across), 0.0)
+    out = render(Waves.empty(), cam, light, 0.0, 0.04,
+                 Settings("FULL_ELLIPTICAL", view_spread=False))
+    np.testing.assert_allclose(out["coverage"], expected, atol=1e-12)
+    full = render(Waves.empty(), cam, light, 0.0, 0.04,
+                  Settings("FULL_ELLIPTICAL", view_spread=False, coarse=False))["coverage"]
+    assert (np.abs(out["coverage"] - full) > 0.01).sum() >= 2  # the runs really decide
 
 
 def test_zero_shutter_makes_temporal_integration_a_point_sample(scene):
@@ -151,7 +191,8 @@ def test_glint_is_coverage_times_fresnel_times_radiance():
     light = Light("POINT", scene.light.position, scene.light.size, (2.0, 1.0, 0.5))
     out = render(scene.waves, scene.camera(*SMALL), light, scene.t0, scene.t1)
     cov, fres = out["coverage"], out["fresnel"]
-    assert ((fres >= 0.0204) | (out["alpha"] == 0)).all() and (fres <= 1).all()
+    head_on = fresnel_dielectric(1.0)  # the least water reflects: 0.0204
+    assert ((fres >= head_on * (1 - 1e-12)) | (out["alpha"] == 0)).all() and (fres <= 1).all()
     np.testing.assert_allclose(out["glint"], (cov * fres)[..., None] * [2.0, 1.0, 0.5])
     no_fresnel = render(scene.waves, scene.camera(*SMALL), light, scene.t0, scene.t1,
                         Settings(fresnel=False))
@@ -164,13 +205,13 @@ def test_glint_is_coverage_times_fresnel_times_radiance():
 def test_a_facets_fresnel_is_that_of_the_reflection_it_makes(vx, vy, vz, sx, sy):
     """Front- or back-facing, a facet's Fresnel factor is the one its reflection's
     half-angle gives (the angle between -v and r is twice the angle of incidence), the
-    environment pass's convention; front-facing it is Schlick's at -v . n."""
+    environment pass's convention; front-facing it is the dielectric's at -v . n."""
     v = normalize(np.array([vx, vy, vz]))
     n = normalize(np.array([-sx, -sy, 1.0]))
     r = reflect_dir(v, n)
     assert facet_fresnel(v, n) == pytest.approx(reflection_fresnel(v, r), abs=1e-9)
     if np.dot(v, n) < 0:
-        assert facet_fresnel(v, n) == pytest.approx(fresnel_schlick(-np.dot(v, n)))
+        assert facet_fresnel(v, n) == pytest.approx(fresnel_dielectric(-np.dot(v, n)))
 
 
 def test_camera_below_the_water_sees_no_glint():
@@ -221,7 +262,7 @@ def test_a_light_ninety_degrees_wide_meets_its_rim_where_the_sphere_does(wave_am
 # 0.34; another seed moves Glint's figure by up to 0.03), which is why the guard is
 # the figure, not an absolute accuracy: a regression of 15 % fails.
 QUICK_ERRORS = {"calm": 0.0893, "glitter": 0.305, "moving_light": 0.147, "grazing": 0.365,
-                "dusk": 0.155, "calm_lake": 0.0082}  # 0.8.0: the lobe's centre
+                "dusk": 0.155, "calm_lake": 0.0082}  # 0.8.0; 0.9.0 the same to 4 digits
 QUICK_MARGIN = 1.15
 
 

@@ -23,7 +23,7 @@ def test_every_flag_and_shared_value_is_emitted_as_python_holds_it():
     values = dict(re.findall(r"^#define (\w+) (.+)$", text, re.M))
     for name, bit in source.FLAGS.items():
         assert int(values[f"FLAG_{name.upper()}"]) == bit
-    for name, value in (("WATER_F0", optics.WATER_F0), ("SUPPORT_K", table.SUPPORT_K),
+    for name, value in (("WATER_INDEX", optics.WATER_INDEX), ("SUPPORT_K", table.SUPPORT_K),
                         ("REFINE_FROM", method.REFINE_FROM), ("FAINT", method.FAINT),
                         ("REFINE_FULL", method.REFINE_FULL), ("ROUND", rdf.ROUND),
                         ("COVARIANCE_EPS", method.COVARIANCE_EPS), ("ZERO_ARC", arc.ZERO_ARC),

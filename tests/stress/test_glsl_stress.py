@@ -1,12 +1,14 @@
 """The stress grid on the GLSL: finite, bounded, and agreeing with numpy.
 
 Measured on llvmpipe over every 11th case (840 draws): no NaN or Inf, every coverage in
-[0, 1]; 95.4 % of cases within 1e-3 of numpy, all within 1.0e-2 and asserted within 2e-2
-(0.8.0: the lobe linearised where it meets the light, method.lobe_centre, 93.7 % with
-llvmpipe's asin, 95.4 % with precise_asin; 0.7.0, 94.3 % within 1e-3: the shutter in
-three arcs, the table's plane at the arcs' true distances from the light,
-arc.equidistant_ends; in the tangent plane, three arcs parted by 0.12 on a sphere light
-80 degrees in radius, where only the exact arc's step at its rim lit the pixel and
+[0, 1]; 95.2 % of cases within 1e-3 of numpy, all within 1.0e-2 and asserted within 2e-2
+(0.9.0: the cells' coarse runs, lit from the pixel's own threshold, method.refine_weight;
+lit from a tenth of it, 1e-6, this test failed, the coarse cell's float32 coverage as
+uncertain there as below.  0.8.0, 95.4 %: the lobe linearised where it meets the light,
+method.lobe_centre, 93.7 % with llvmpipe's asin, 95.4 % with precise_asin; 0.7.0, 94.3 %
+within 1e-3: the shutter in three arcs, the table's plane at the arcs' true distances
+from the light, arc.equidistant_ends; in the tangent plane, three arcs parted by 0.12 on
+a sphere light 80 degrees in radius, where only the exact arc's step at its rim lit the pixel and
 float32 and float64 crossed it apart). Before, with two arcs: 93.2 % within 1e-3, all
 within 3e-2. The worst were FULL_ELLIPTICAL's two arcs over the shutter: without the
 split 96.2 % within 1e-3, worst 5.4e-3 (a sphere light covering half the sky, moving for
