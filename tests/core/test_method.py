@@ -85,6 +85,28 @@ def test_the_views_spread_antialiases_a_flat_mirrors_light():
         assert ((out["coverage"] > 0.02) & (out["coverage"] < 0.98)).sum() > 0.5 * rim.sum()
 
 
+def flat_sea_cells(monkeypatch, along, across):
+    """The flat sea's light and camera with every lit pixel cut into ``along`` x
+    ``across`` cells (``rdf.cell_counts`` set here; it chooses them in
+    tests/core/test_refine.py), the pixels whose centre mirrors into the light, and
+    ``hits(o, q)``: whether the point ``o`` pixels along the footprint's largest singular
+    vector (from an SVD) and ``q`` across it mirrors into the light, per pixel."""
+    monkeypatch.setattr(rdf, "cell_counts", lambda *a, **k: (
+        np.full(a[3].shape[0], along), np.full(a[3].shape[0], across)))
+    light, cam = flat_sea_scene()
+    rays = pixel_rays(cam)
+    px, py = pixel_centres(cam)
+    jac = np.stack([rays.dpdx[..., :2], rays.dpdy[..., :2]], -1)
+    axis = np.linalg.svd(jac)[2][..., 0, :]  # right singular vector of s_max
+    perp = np.stack([-axis[..., 1], axis[..., 0]], -1)
+
+    def hits(o, q):
+        return mirror_hits(cam, light, px + o * axis[..., 0] + q * perp[..., 0],
+                           py + o * axis[..., 1] + q * perp[..., 1])
+
+    return light, cam, mirror_hits(cam, light), hits
+
+
 @pytest.mark.parametrize("along, across", [(4, 1), (3, 2), (8, 4)])
 def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light(monkeypatch, along,
                                                                         across):
@@ -93,18 +115,8 @@ def test_a_refined_pixel_on_a_flat_sea_counts_its_cells_in_the_light(monkeypatch
     centre mirrors into the light.  The counts are set here (``rdf.cell_counts`` chooses
     them: tests/core/test_refine.py); without the view's spread, a flat sea's cell is
     the mirror at its centre."""
-    monkeypatch.setattr(rdf, "cell_counts", lambda *a, **k: (
-        np.full(a[3].shape[0], along), np.full(a[3].shape[0], across)))
-    light, cam = flat_sea_scene()
-    lit = mirror_hits(cam, light)
-    rays = pixel_rays(cam)
-    px, py = pixel_centres(cam)
-    jac = np.stack([rays.dpdx[..., :2], rays.dpdy[..., :2]], -1)
-    axis = np.linalg.svd(jac)[2][..., 0, :]  # right singular vector of s_max
-    perp = np.stack([-axis[..., 1], axis[..., 0]], -1)
-    cells = [mirror_hits(cam, light, px + o * axis[..., 0] + q * perp[..., 0],
-                         py + o * axis[..., 1] + q * perp[..., 1])
-             for o in (np.arange(along) + 0.5) / along - 0.5
+    light, cam, lit, hits = flat_sea_cells(monkeypatch, along, across)
+    cells = [hits(o, q) for o in (np.arange(along) + 0.5) / along - 0.5
              for q in (np.arange(across) + 0.5) / across - 0.5]
     expected = np.where(lit, np.mean(cells, axis=0), 0.0)
     out = render(Waves.empty(), cam, light, 0.0, 0.04,
@@ -120,20 +132,7 @@ def test_a_coarse_pass_counts_the_cells_of_the_runs_it_finds_lit(monkeypatch, al
     where that cell is lit.  On a flat sea without the view's spread a cell's coverage is
     the mirror at its centre, 0 or 1: the pixel's coverage is then the fraction of its
     cells in the light that lie in runs whose centre mirrors into the light."""
-    monkeypatch.setattr(rdf, "cell_counts", lambda *a, **k: (
-        np.full(a[3].shape[0], along), np.full(a[3].shape[0], across)))
-    light, cam = flat_sea_scene()
-    lit = mirror_hits(cam, light)
-    rays = pixel_rays(cam)
-    px, py = pixel_centres(cam)
-    jac = np.stack([rays.dpdx[..., :2], rays.dpdy[..., :2]], -1)
-    axis = np.linalg.svd(jac)[2][..., 0, :]
-    perp = np.stack([-axis[..., 1], axis[..., 0]], -1)
-
-    def hits(o, q):
-        return mirror_hits(cam, light, px + o * axis[..., 0] + q * perp[..., 0],
-                           py + o * axis[..., 1] + q * perp[..., 1])
-
+    light, cam, lit, hits = flat_sea_cells(monkeypatch, along, across)
     total = np.zeros(lit.shape)
     runs = 0
     for first in range(0, along, method.COARSE):
