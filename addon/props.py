@@ -146,7 +146,8 @@ class GlintOcean(AttachedGroup):
     render_refine_cells: IntProperty(
         name="Render Cells", default=REFINE_CELLS, min=1, max=MOST_CELLS,
         description="Full Elliptical, in bakes: the most cells along a lit pixel of the "
-                    "baked frames, an eighth as many across (1: none)")
+                    "baked frames, an eighth as many across, a quarter where the water "
+                    "mirrors the light's rim sharply (1: none)")
     water_color: FloatVectorProperty(
         name="Water Color", subtype="COLOR", size=3, min=0.0, max=1.0,
         default=(0.01, 0.035, 0.045),

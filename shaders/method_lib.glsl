@@ -244,9 +244,9 @@ struct Lobe {
   vec3 g_y;
 };
 
-/* The coverage, RDF variance and Fresnel factor of a pixel or of one of its cells
- * (method.shade_cell), and its lobe. */
-vec3 shade_cell(PixelRay ray, out Lobe lobe)
+/* The coverage and RDF variance of a pixel or of one of its cells (method.shade_cell),
+ * and its lobe. */
+vec2 shade_cell(PixelRay ray, out Lobe lobe)
 {
   vec3 incident = normalize(ray.direction);
   vec2 local = ray.hit.xy;
@@ -345,10 +345,8 @@ vec3 shade_cell(PixelRay ray, out Lobe lobe)
       coverage = segment_coverage(end_a, end_b, slope_cov, g_x, g_y, blurred_path, variance);
     }
   }
-  /* the glint's Fresnel factor: the facet's that mirrors the view into the light */
-  float fres = has_flag(FLAG_FRESNEL) ? reflection_fresnel(incident, end_b.l) : 1.0;
   lobe = Lobe(incident, slope_cov, end_a, end_b, g_x, g_y);
-  return vec3(clamp(coverage, 0.0, 1.0), variance, fres);
+  return vec2(clamp(coverage, 0.0, 1.0), variance);
 }
 
 float refine_weight(float coverage)
@@ -361,18 +359,18 @@ float refine_weight(float coverage)
  * as its estimate asks (rdf.cell_counts; method.refine_cells).  With a coarse run
  * (u_grid.w > 0 cells, fewer than n) the cells come in runs of that many along, all
  * across: each run is first shaded as one cell, and its own cells only where that cell
- * is lit (refine_weight, as the pixel's own; the last run may be shorter).  One loop runs it all: pass 0 is
- * the whole pixel (offset 0, no squeeze: its own ray), then run after run its coarse
- * cell and, if lit, its cells, row by row along the axis.  A lane pays for a loop's
- * later passes only if it or a neighbour needs them (llvmpipe's 8 pixels, a GPU's
- * warp), but llvmpipe runs the body of an if, and a loop's first pass, for every lane:
- * the cells after the whole pixel's shading, in a loop of their own, would cost a whole
- * pass everywhere.  A do-while, not a for: a for's test at the top of the loop masks
- * the whole body, pass 0 too. */
-vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
+ * is lit (refine_weight, as the pixel's own; the last run may be shorter).  One loop
+ * runs it all: pass 0 is the whole pixel (offset 0, no squeeze: its own ray), then run
+ * after run its coarse cell and, if lit, its cells, row by row along the axis.  A lane
+ * pays for a loop's later passes only if it or a neighbour needs them (llvmpipe's 8
+ * pixels, a GPU's warp), but llvmpipe runs the body of an if, and a loop's first pass,
+ * for every lane: the cells after the whole pixel's shading, in a loop of their own,
+ * would cost a whole pass everywhere.  A do-while, not a for: a for's test at the top
+ * of the loop masks the whole body, pass 0 too. */
+vec2 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
 {
   Lobe cell_lobe;
-  vec3 whole = vec3(0.0);
+  vec2 whole = vec2(0.0);
   float total = 0.0, weight = 0.0;
   vec2 counts = vec2(1.0);
   vec2 axis = vec2(0.0), across = vec2(0.0);
@@ -398,7 +396,7 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
     with_start(cell, at);
     cell_footprint(cell.dpdx, cell.dpdy, axis, index.y);
     cell_footprint(cell.dpdx, cell.dpdy, across, index.w);
-    vec3 shade = shade_cell(cell, cell_lobe);
+    vec2 shade = shade_cell(cell, cell_lobe);
     float value = cell.valid ? shade.x : 0.0; /* a cell past the horizon sees no sea */
     if (q == 0) {
       whole = shade;
@@ -406,7 +404,9 @@ vec3 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
       weight = has_flag(FLAG_REFINE) ? refine_weight(shade.x) : 0.0;
       if (weight > 0.0) {
         counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
-                             cut_axis, lobe.b.alpha, u_grid.y, u_grid.z);
+                             cut_axis, lobe.b.alpha, u_grid.y, u_grid.z,
+                             lobe_trace(lobe.b.j0, lobe.b.j1, lobe.slope_cov)
+                             + view_trace(lobe.g_x, lobe.g_y));
         along = int(counts.x);
         over = int(counts.y);
         run = int(u_grid.w) > 0 && along > int(u_grid.w) ? int(u_grid.w) : along;
@@ -455,11 +455,14 @@ vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
 {
   Lobe lobe;
 #ifdef GLINT_GENERIC
-  vec3 whole = shade_refined(ray, pixel, lobe); /* flags unknown: one path, not both */
+  vec2 whole = shade_refined(ray, pixel, lobe); /* flags unknown: one path, not both */
 #else
-  vec3 whole = has_flag(FLAG_REFINE) ? shade_refined(ray, pixel, lobe)
+  vec2 whole = has_flag(FLAG_REFINE) ? shade_refined(ray, pixel, lobe)
                                      : shade_cell(ray, lobe);
 #endif
+  /* the glint's Fresnel factor, once a pixel: the facet's that mirrors the view into
+   * the light at the shutter's end (optics.reflection_fresnel) */
+  float fres = has_flag(FLAG_FRESNEL) ? reflection_fresnel(lobe.incident, lobe.b.l) : 1.0;
   env = vec3(0.0);
   water = vec3(0.0);
   if (has_flag(FLAG_ENV)) {
@@ -471,5 +474,5 @@ vec3 shade_points(PixelRay ray, vec2 pixel, out vec3 env, out vec3 water)
     float surface = has_flag(FLAG_FRESNEL) ? reflection_fresnel(lobe.incident, lobe.b.r) : 1.0;
     water = water_radiance(surface, lobe.b.l, lobe.b.alpha);
   }
-  return vec3(clamp(whole.x, 0.0, 1.0), whole.y, whole.z);
+  return vec3(clamp(whole.x, 0.0, 1.0), whole.y, fres);
 }

@@ -347,8 +347,8 @@ class Shot:
 
 
 def shade_cell(shot: Shot, rays):
-    """Coverage, RDF variance and Fresnel factor for flattened rays (P, 3) that each stand
-    for a pixel or a cell of one (their footprints dpdx, dpdy), what the early-out skipped
+    """Coverage and RDF variance for flattened rays (P, 3) that each stand for a pixel or
+    a cell of one (their footprints dpdx, dpdy), what the early-out skipped
     (``skipped``: ``SKIPPED_*``) and, under ``"lobe"``, what the environment pass reuses.
     With ``settings.cull`` the waves come in increasing wavenumber and each pixel's
     fully aliasing ones (``rdf.cut_wavenumber`` on) count as one precomputed suffix
@@ -448,12 +448,9 @@ def shade_cell(shot: Shot, rays):
     coverage /= segments
     # the mean over the segments whose lobe was evaluated (the early-out reports none)
     variance /= np.maximum(reported, 1)
-    # the glint's Fresnel factor: the facet's that mirrors the view into the light's centre
-    # (optics), not the mean surface's, which mirrors it elsewhere wherever the lobe is wide
-    fres = reflection_fresnel(incident, cones[-1][0]) if settings.fresnel else np.ones(n_pix)
     valid = rays.valid
     return {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
-            "variance": np.where(valid, variance, 0.0), "fresnel": np.where(valid, fres, 0.0),
+            "variance": np.where(valid, variance, 0.0),
             "skipped": np.where(valid, skipped, SKIPPED_LOBE),  # off the sea: no shading
             "lobe": (reflections, jacobians, slope_cov, fractions, incident, view)}
 
@@ -512,8 +509,9 @@ def refine_cells(shot: Shot, rays, pixels, camera, coverage, lobe):
     """The pixels' coverage with the lit ones cut into a grid of cells: n along the
     footprint's long axis (``rdf.refine_axis``) and m across it, as many as the pixel's
     error estimate asks for (``rdf.cell_counts``, from the whole pixel's ``lobe``: the
-    mirror's Jacobian at the shutter's end and the view's spread), at most
-    ``settings.refine_cells`` and ``settings.refine_across``.  Each cell is shaded as a
+    mirror's Jacobian at the shutter's end, the view's spread and the lobe's variance),
+    at most ``settings.refine_cells`` and ``settings.refine_across`` (where the lobe is
+    sharp against the light, a quarter of the former across).  Each cell is shaded as a
     pixel of its own through its centre, with the pixel's footprint squeezed n times
     along and m times across (``rdf.cell_footprint``).  A cell's own footprint differs
     from it only by the perspective across a pixel, so the pixel's is taken: the GLSL
@@ -529,16 +527,18 @@ def refine_cells(shot: Shot, rays, pixels, camera, coverage, lobe):
     lit = np.nonzero(weight > 0.0)[0]
     if not len(lit):
         return coverage
-    _reflections, jacobians, _cov, fractions, _incident, view = lobe
+    _reflections, jacobians, slope_cov, fractions, _incident, view = lobe
     dpdx, dpdy = rays.dpdx[lit], rays.dpdy[lit]
     axis = rdf.refine_axis(dpdx, dpdy)
     across = np.stack([-axis[:, 1], axis[:, 0]], -1)
     zero = np.zeros((len(lit), 3))
     g_x, g_y = (zero, zero) if view is None else (view[0][lit], view[1][lit])
     _l, alpha = light_cone(shot.light, rays.hit[lit], fractions[-1])
+    trace = (lobe_trace(jacobians[-1][lit], slope_cov[lit])
+             + (0.0 if view is None else rdf.view_trace(g_x, g_y)))
     n, m = rdf.cell_counts(shot.waves.k, shot.waves.amplitude, jacobians[-1][lit], dpdx, dpdy,
                            g_x, g_y, axis, alpha, shot.settings.refine_cells,
-                           shot.settings.refine_across)
+                           shot.settings.refine_across, trace)
     cell_shot = replace(shot, settings=replace(shot.settings, refine=1))
     run = COARSE if shot.settings.coarse else 0
     mean = np.zeros(len(lit))
@@ -579,6 +579,13 @@ def shade_points(shot: Shot, rays, env=None, water_color=(0.0, 0.0, 0.0), camera
     out = shade_cell(shot, rays)
     lobe = out.pop("lobe")
     reflections, jacobians, slope_cov, fractions, incident, _view = lobe
+    valid = rays.valid
+    l_dir, l_alpha = light_cone(light, rays.hit, fractions[-1])
+    # the glint's Fresnel factor, once a pixel (its cells share it): the facet's that
+    # mirrors the view into the light's centre at the shutter's end (optics), not the
+    # mean surface's, which mirrors it elsewhere wherever the lobe is wide
+    fres = reflection_fresnel(incident, l_dir) if settings.fresnel else np.ones(len(l_alpha))
+    out["fresnel"] = np.where(valid, fres, 0.0)
     if settings.refine_cells > 1:
         if camera is None or pixels is None:
             raise ValueError("refinement needs the camera and the pixels' positions")
@@ -588,14 +595,12 @@ def shade_points(shot: Shot, rays, env=None, water_color=(0.0, 0.0, 0.0), camera
         # the World along the whole shutter's one arc, from its first reflection to its
         # last: the prefiltered sky changes too slowly for the split's bend to show
         # (the split is for the light's sharp rim)
-        valid = rays.valid
         ends = [None, None] if slope_cov is None else [
             (lambda e1, e2, jac=jac: rdf.rdf_covariance(jac, slope_cov, e1, e2))
             for jac in (jacobians[0], jacobians[-1])]
         sky = environment.environment_segment(env, reflections[0], reflections[-1], *ends,
                                               not settings.use_elliptical,
                                               incident if settings.fresnel else None)
-        l_dir, l_alpha = light_cone(light, rays.hit, fractions[-1])
         # the body shows through the mean surface's facet: 1 minus its Fresnel factor
         surface = (reflection_fresnel(incident, reflections[-1]) if settings.fresnel
                    else np.ones(len(l_alpha)))

@@ -4,14 +4,14 @@
 The exact reflectance of unpolarised light at a dielectric of index n = 1.333 (water)
 seen from air, as Cycles' Fresnel node takes it (``fresnel_dielectric``): 0.0204 at
 normal incidence, 1 at grazing.  Schlick's polynomial, which Glint took before 0.9, is
-off by up to 15 % over the angles a glint is seen at (0.86 of it at 40 degrees, 1.14 at
-80: docs/accuracy.md, against Cycles).  Every factor is taken at the facet that makes
-the reflection: the glint's at the facet that mirrors the view into the light
-(``reflection_fresnel`` with the light's direction: the half vector), the environment's
-at the facet that mirrors it into each direction it looks up, the supersampler's at
-each sample's own facet (``facet_fresnel``); the two are one number for one facet
-(tests/core/test_method.py).  The water body's transmitted share is 1 minus the factor
-at the mean surface's facet.
+0.77 to 1.14 of it over the angles a glint is seen at (0.86 at 40 degrees, 0.77 at 50,
+0.85 at 60, 1.14 at 80: docs/accuracy.md, against Cycles).  Every factor is taken at
+the facet that makes the reflection: the glint's at the facet that mirrors the view
+into the light (``reflection_fresnel`` with the light's direction: the half vector),
+the environment's at the facet that mirrors it into each direction it looks up, the
+supersampler's at each sample's own facet (``facet_fresnel``); the two are one number
+for one facet (tests/core/test_method.py).  The water body's transmitted share is 1
+minus the factor at the mean surface's facet.
 """
 
 from __future__ import annotations

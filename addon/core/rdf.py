@@ -40,6 +40,20 @@ ROUND = 1e-3  # relative spread of J^T J's eigenvalues below which a footprint i
 # calm sea's 0.0164 at 1.4 times its cells, the dusk's, the moving light's and the
 # grazing sun's unchanged (their lit pixels ask for the most cells either way)
 REFINE_SWEEP = 0.0625
+# a lit pixel whose whole lobe (the waves' Gaussian and the view's spread, its standard
+# deviation sqrt(trace)) is narrower than SHARP_LOBE light radii sees the light's rim as
+# an edge: within a cell the Gaussian stands for the cell's box, and rounds off the
+# share of it beyond the edge by up to 0.04 of the cell (at the box's end, Phi(-sqrt(3))),
+# which no sweep against the radius measures.  There ``cell_counts`` asks for at least
+# the most cells along over SHARP_SHARES[0] and over SHARP_SHARES[1] across.  Measured on
+# the calm lake at 320x180 (its lobe 0.14 to 0.56 radii, its moon's rim the error), 8
+# frames against the bench's references: relative L2 0.0056 -> 0.0027 (frame 0: 0.0049
+# -> 0.0024) at 2.8 times its cells; a floor of 16 x 16 gave 0.0023, of 8 across alone
+# 0.0029, of 6 across alone 0.0036.
+# The other scenes' lobes are wider (tenth percentile 1.2 radii): the calm sea's cells
+# 1 % more, the moving light's 3 %, errors the same to 4 digits.
+SHARP_LOBE = 1.0
+SHARP_SHARES = (2.0, 4.0)
 
 
 def smoothstep(lo, hi, x):
@@ -247,7 +261,7 @@ def cell_offset(cell, cells):
 
 
 def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_along,
-                most_across, sweep=REFINE_SWEEP):
+                most_across, trace, sweep=REFINE_SWEEP):
     """(n, m): the cells along ``axis`` and across it that a lit pixel is cut into, each
     count the least that brings the reflection's sweep across one cell within ``sweep``
     light radii (``alpha``), and at most ``most_along``, ``most_across``.
@@ -264,11 +278,17 @@ def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_alo
     ray's own turn across the pixel (``view_spread``'s g) asks for ``|g e| / (sweep
     alpha)``.  The count is the largest any of them asks for: it follows the pixel's
     scale, so the same scene at 4x the resolution is cut about 4x less along each axis.
+    Where the whole pixel's lobe is sharp (``trace``, its variance with the view's, under
+    ``SHARP_LOBE`` radii squared) the light's rim is an edge whose share of a cell the
+    Gaussian rounds off: at least ``most_along / SHARP_SHARES`` cells each way, across
+    beyond ``most_across`` if need be.
     ``k`` (W, 2) and ``amplitude`` (W,); the rest per pixel, ``jac_r`` (..., 3, 2)."""
     across = np.stack([-axis[..., 1], axis[..., 0]], -1)
     alpha = np.maximum(np.asarray(alpha, np.float64), 1e-12)
+    sharp = np.asarray(trace) < (SHARP_LOBE * alpha) ** 2
     counts = []
-    for e, most in ((axis, most_along), (across, most_across)):
+    for e, most, share in ((axis, most_along, SHARP_SHARES[0]),
+                           (across, most_across, SHARP_SHARES[1])):
         step = e[..., 0:1] * dpdx[..., :2] + e[..., 1:2] * dpdy[..., :2]  # J e
         view = np.linalg.norm(e[..., 0:1] * g_x + e[..., 1:2] * g_y, axis=-1)
         need = view / (sweep * alpha)
@@ -277,7 +297,9 @@ def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_alo
             phase = np.abs(step @ k.T)                                  # |k . J e|
             ask = np.where(2.0 * turn > sweep * alpha[..., None], phase * turn, 0.0)
             need = np.maximum(need, ask.max(-1) / (sweep * alpha))
-        counts.append(np.clip(np.ceil(need), 1, most).astype(np.int64))
+        count = np.clip(np.ceil(need), 1, most)
+        least = max(1.0, float(np.floor(most_along / share)))
+        counts.append(np.where(sharp, np.maximum(count, least), count).astype(np.int64))
     return tuple(counts)
 
 

@@ -133,7 +133,8 @@ def constants() -> str:
               "CENTRE_FROM": method.CENTRE_FROM, "CENTRE_FULL": method.CENTRE_FULL,
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,
-              "REFINE_SWEEP": rdf.REFINE_SWEEP,
+              "REFINE_SWEEP": rdf.REFINE_SWEEP, "SHARP_LOBE": rdf.SHARP_LOBE,
+              "SHARP_ALONG": rdf.SHARP_SHARES[0], "SHARP_ACROSS": rdf.SHARP_SHARES[1],
               "HASH_SCALE": supersample.HASH_SCALE,
               **{f"FLAG_{name.upper()}": bit for name, bit in FLAGS.items()}}
     return "".join(f"#define {name} {value!r}\n" for name, value in values.items())

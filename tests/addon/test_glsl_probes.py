@@ -10,9 +10,10 @@ A count is a ceiling, so where the estimate sits within float32's rounding of an
 integer the twins may part by one.  The busy scenes ask for more than the most cells
 everywhere (32 x 4 on every pixel: the dusk and the grazing sun even at 640x360, the
 open sea at 96x54), so the counts are compared where they vary: the calm sea and the
-calm lake at 96x54 (9 and 24 counts along, 4 across everywhere: the moon's rim asks
-for it), and the lake's ripples turned across the view at 320x180 (30 counts along, 3
-across).  Measured on llvmpipe: every count equal but one in 10^4 of the ripples'.
+calm lake at 96x54 (9 and 17 counts along; the lake's lobe is sharp everywhere, so 8
+across, its floor, rdf.SHARP_LOBE), and the lake's ripples turned across the view at
+320x180 with that floor off (30 counts along, 3 across).  Measured on llvmpipe: every
+count equal but one in 10^4 of the ripples'.
 """
 
 from dataclasses import replace
@@ -24,7 +25,7 @@ import pytest
 from addon.core import Settings, Waves, rdf
 from addon.core.arc import equidistant_ends
 from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame, reflect_dir
-from addon.core.method import Shot, lobe_centre, shade_cell
+from addon.core.method import Shot, lobe_centre, lobe_trace, shade_cell
 from addon.core.scenes import SCENES
 from addon.core.table import load_table
 from addon.core.waves import surface_normal
@@ -41,10 +42,12 @@ def crossed_ripples():
                                                 [np.pi / 2, np.pi / 2 + 0.4, 0.3]))
 
 
-# scene, size, least distinct counts along and across
-CASES = {"calm": (lambda: SCENES["calm"](), (96, 54), 3, 1),
-         "calm_lake": (lambda: SCENES["calm_lake"](), (96, 54), 3, 1),
-         "crossed_ripples": (crossed_ripples, (320, 180), 3, 3)}
+# scene, size, least distinct counts along and across, the sharp lobe's edge in radii
+# (the lake's lobe is sharp everywhere: its floor of 8 across; the ripples with it off,
+# so that the sweep's own counts across are compared)
+CASES = {"calm": (lambda: SCENES["calm"](), (96, 54), 3, 1, rdf.SHARP_LOBE),
+         "calm_lake": (lambda: SCENES["calm_lake"](), (96, 54), 3, 1, rdf.SHARP_LOBE),
+         "crossed_ripples": (crossed_ripples, (320, 180), 3, 3, 0.0)}
 
 HEAD = """
 void main()
@@ -66,7 +69,8 @@ void main()
 COUNTS = HEAD + """
   vec2 counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
                             refine_axis(ray.dpdx, ray.dpdy), lobe.b.alpha, u_grid.y,
-                            u_grid.z);
+                            u_grid.z, lobe_trace(lobe.b.j0, lobe.b.j1, lobe.slope_cov)
+                                      + view_trace(lobe.g_x, lobe.g_y));
   out_data = vec4(counts, 1.0, 1.0);
 }
 """
@@ -130,17 +134,21 @@ def numpy_lobe(scene, settings, size):
 def numpy_counts(scene, settings, size):
     """(valid, n, m) per pixel, as ``method.refine_cells`` computes them."""
     valid, flat, waves, lobe = numpy_lobe(scene, settings, size)
-    _reflections, jacobians, _cov, fractions, _incident, view = lobe
+    _reflections, jacobians, slope_cov, fractions, _incident, view = lobe
     _l, alpha = light_cone(scene.light, flat["hit"], fractions[-1])
+    trace = lobe_trace(jacobians[-1], slope_cov) + rdf.view_trace(*view)
     n, m = rdf.cell_counts(waves.k, waves.amplitude, jacobians[-1], flat["dpdx"], flat["dpdy"],
                            view[0], view[1], rdf.refine_axis(flat["dpdx"], flat["dpdy"]),
-                           alpha, settings.refine_cells, settings.refine_across)
-    return valid, n.reshape(size[::-1]), m.reshape(size[::-1])
+                           alpha, settings.refine_cells, settings.refine_across, trace)
+    # where the lobe's width is within float32's reach of the sharp edge, either side holds
+    edge = np.abs(np.sqrt(trace) / (rdf.SHARP_LOBE * alpha) - 1.0) < 1e-4
+    return valid & ~edge.reshape(size[::-1]), n.reshape(size[::-1]), m.reshape(size[::-1])
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_cell_counts_twins_agree_count_for_count(gpu_ready, name):
-    make, size, along, across = CASES[name]
+def test_cell_counts_twins_agree_count_for_count(gpu_ready, monkeypatch, name):
+    make, size, along, across, sharp = CASES[name]
+    monkeypatch.setattr(rdf, "SHARP_LOBE", sharp)  # both twins: the GLSL's is emitted
     scene = make()
     settings = Settings("FULL_ELLIPTICAL")
     cam = scene.camera(*size)

@@ -85,6 +85,29 @@ def test_the_views_spread_antialiases_a_flat_mirrors_light():
         assert ((out["coverage"] > 0.02) & (out["coverage"] < 0.98)).sum() > 0.5 * rim.sum()
 
 
+def test_a_sharp_lobe_cuts_a_flat_mirrors_rim_finer(monkeypatch):
+    """On flat water the lobe is the view's spread alone, far narrower than the light:
+    the rim is an edge, and each cell's Gaussian rounds off its share of the cell.  The
+    sharp lobe's floor of cells (``rdf.SHARP_LOBE``) against the same render without it,
+    both against 32 x 32 mirror rays a pixel (measured: 0.0109 against 0.0228 at 16
+    cells, the floor 8 x 4 where the sweep asked for 4 x 4 and the cap allowed 2
+    across; sums within 1.1 %)."""
+    light, cam = flat_sea_scene()
+    px, py = pixel_centres(cam)
+    n = 32
+    area = np.mean([mirror_hits(cam, light, px + (i + 0.5) / n - 0.5, py + (j + 0.5) / n - 0.5)
+                    for i in range(n) for j in range(n)], axis=0)
+    settings = Settings("FULL_ELLIPTICAL", refine=16)
+    errors = []
+    for edge in (rdf.SHARP_LOBE, 0.0):
+        monkeypatch.setattr(rdf, "SHARP_LOBE", edge)
+        out = render(Waves.empty(), cam, light, 0.0, 0.04, settings)["coverage"]
+        errors.append(relative_l2(out, area))
+        assert out.sum() == pytest.approx(area.sum(), rel=0.02)
+    print(f"rim with the floor {errors[0]:.4f}, without {errors[1]:.4f}")
+    assert errors[0] < 0.6 * errors[1]
+
+
 def flat_sea_cells(monkeypatch, along, across):
     """The flat sea's light and camera with every lit pixel cut into ``along`` x
     ``across`` cells (``rdf.cell_counts`` set here; it chooses them in
@@ -261,7 +284,8 @@ def test_a_light_ninety_degrees_wide_meets_its_rim_where_the_sphere_does(wave_am
 # 0.34; another seed moves Glint's figure by up to 0.03), which is why the guard is
 # the figure, not an absolute accuracy: a regression of 15 % fails.
 QUICK_ERRORS = {"calm": 0.0893, "glitter": 0.305, "moving_light": 0.147, "grazing": 0.365,
-                "dusk": 0.155, "calm_lake": 0.0082}  # 0.8.0; 0.9.0 the same to 4 digits
+                "dusk": 0.155, "calm_lake": 0.0059}  # 0.8.0; 0.9.0 the same to 4 digits;
+# 0.10.0's sharp lobes (rdf.SHARP_LOBE): the calm lake 0.0082 -> 0.0059, the rest the same
 QUICK_MARGIN = 1.15
 
 

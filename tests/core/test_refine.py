@@ -15,6 +15,8 @@ from addon.core.waves import surface_normal, wave_slopes
 
 finite = st.floats(-50.0, 50.0, allow_nan=False)
 
+WIDE = np.array([np.inf])  # a lobe wider than any light: the sweep alone counts
+
 
 def footprint(values):
     """(dpdx, dpdy) with z components, from four numbers."""
@@ -198,7 +200,7 @@ def test_the_cell_count_follows_the_reflections_sweep_across_the_pixel(wavelengt
 
     def counts(alpha):
         n, m = rdf.cell_counts(waves.k, waves.amplitude, jac_r, ray.dpdx, ray.dpdy, zero, zero,
-                               axis, np.array([alpha]), 1000, 1000)
+                               axis, np.array([alpha]), 1000, 1000, WIDE)
         return int(n[0]), int(m[0])
 
     def traced_count(rate, alpha):
@@ -235,10 +237,45 @@ def test_the_cell_count_follows_the_views_own_turn():
     alpha = np.radians(1.1)
     jac_r = np.zeros((1, 3, 2))
     n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y, axis,
-                           np.array([alpha]), 1000, 1000)
+                           np.array([alpha]), 1000, 1000, WIDE)
     for count, rate in zip((n[0], m[0]), rates, strict=True):
         need = rate / (rdf.REFINE_SWEEP * alpha)
         assert count == int(np.ceil(need)) or abs(need - round(need)) < 1e-3
     n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y, axis,
-                           np.array([alpha * 1e-3]), 5, 2)
+                           np.array([alpha * 1e-3]), 5, 2, WIDE)
     assert (n[0], m[0]) == (5, 2)  # capped
+
+
+def test_a_sharp_lobe_asks_for_its_floor_of_cells_each_way():
+    """Where the whole pixel's lobe is narrower than the light (its variance under
+    ``SHARP_LOBE`` radii squared), the rim is an edge the cells' Gaussians round off:
+    at least the most along over ``SHARP_SHARES`` each way, across beyond its own most;
+    a lobe just wider asks only for the sweep's counts, and a sweep that asks for more
+    keeps them."""
+    cam = Camera.looking_at((0.0, 0.0, 2.0), (40.0, 0.0, 0.0), np.radians(30), 320, 180)
+    ray = pixel_rays(cam, np.array([160.5]), np.array([60.5]))
+    normal = np.array([[0.0, 0.0, 1.0]])
+    distance = np.linalg.norm(ray.hit - ray.origin, axis=-1, keepdims=True)
+    g_x, g_y = rdf.view_spread(normalize(ray.direction), normal, ray.dpdx, ray.dpdy, distance)
+    axis = rdf.refine_axis(ray.dpdx, ray.dpdy)
+    flat, jac_r = Waves.empty(), np.zeros((1, 3, 2))
+    alpha = np.radians(1.1)
+
+    def counts(trace, radius=alpha, most=(32, 4)):
+        n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y,
+                               axis, np.array([radius]), *most, np.array([trace]))
+        return int(n[0]), int(m[0])
+
+    swept = counts(np.inf)
+    assert max(swept) < 8  # the sweep alone asks for few here
+    edge = (rdf.SHARP_LOBE * alpha) ** 2
+    least = tuple(int(32 // share) for share in rdf.SHARP_SHARES)
+    assert least == (16, 8)
+    assert counts(rdf.view_trace(g_x, g_y)[0]) == least  # across beyond its most, 4
+    assert counts(0.99 * edge) == least and counts(1.01 * edge) == swept
+    # a 3D view's 4 cells: 2 x 1 under a light the sweep asks for no cut of
+    assert counts(np.inf, radius=10.0 * alpha, most=(4, 1)) == (1, 1)
+    assert counts(0.0, radius=10.0 * alpha, most=(4, 1)) == (2, 1)
+    # a light far smaller: the sweep asks for more than the floor, and gets it
+    n, m = counts(0.0, radius=alpha / 20.0)
+    assert n > 16 and m == 8

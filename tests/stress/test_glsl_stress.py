@@ -1,8 +1,9 @@
 """The stress grid on the GLSL: finite, bounded, and agreeing with numpy.
 
 Measured on llvmpipe over every 11th case (840 draws): no NaN or Inf, every coverage in
-[0, 1]; 95.2 % of cases within 1e-3 of numpy, all within 1.0e-2 and asserted within 2e-2
-(0.9.0: the cells' coarse runs, lit from the pixel's own threshold, method.refine_weight;
+[0, 1]; 95.2 % of cases within 1e-3 of numpy, all within 1.5e-2 and asserted within 2e-2
+(0.10.0: a sharp lobe's floor of cells, rdf.SHARP_LOBE, the worst 0.010 -> 0.015; 0.9.0:
+the cells' coarse runs, lit from the pixel's own threshold, method.refine_weight;
 lit from a tenth of it, 1e-6, this test failed, the coarse cell's float32 coverage as
 uncertain there as below.  0.8.0, 95.4 %: the lobe linearised where it meets the light,
 method.lobe_centre, 93.7 % with llvmpipe's asin, 95.4 % with precise_asin; 0.7.0, 94.3 %
