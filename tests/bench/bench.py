@@ -37,6 +37,7 @@ import gpu
 import numpy as np
 
 from addon.core import Settings
+from addon.core.rdf import SHARP_SHARES
 from addon.core.reference import relative_l2
 from addon.core.scenes import SCENES, sky_map
 from addon.preview import side_by_side, tone_map, write_png
@@ -1026,9 +1027,11 @@ def _cells_text(summary) -> list[str]:
     view = h.get("viewport", {}).get("overhead_vs_point", {})
     bake = GLINT["glint_full_elliptical"]
     if uncut:
+        sharp = " x ".join(str(int(bake.refine_cells // share)) for share in SHARP_SHARES)
         lines += ["", f"Glint is FULL_ELLIPTICAL at a bake's defaults: lit pixels cut into up "
                   f"to {bake.refine_cells} x {bake.refine_across} cells, as many as each "
-                  "pixel's estimate asks for, and the shutter split in "
+                  f"pixel's estimate asks for (at least {sharp} where the lobe is narrower "
+                  "than the light), and the shutter split in "
                   f"{bake.segment_count}. Uncut, it would cost "
                   + ", ".join(f"{uncut[s]:.2f}" for s in uncut) + " times point sampling ("
                   + ", ".join(uncut) + ") for an error of "
