@@ -141,7 +141,8 @@ def numpy_counts(scene, settings, size):
                            view[0], view[1], rdf.refine_axis(flat["dpdx"], flat["dpdy"]),
                            alpha, settings.refine_cells, settings.refine_across, trace)
     # where the lobe's width is within float32's reach of the sharp edge, either side holds
-    edge = np.abs(np.sqrt(trace) / (rdf.SHARP_LOBE * alpha) - 1.0) < 1e-4
+    width, edge_width = np.sqrt(trace), rdf.SHARP_LOBE * alpha
+    edge = np.abs(width - edge_width) < 1e-4 * edge_width  # none where the floor is off
     return valid & ~edge.reshape(size[::-1]), n.reshape(size[::-1]), m.reshape(size[::-1])
 
 

@@ -219,17 +219,27 @@ def test_the_cell_count_follows_the_reflections_sweep_across_the_pixel(wavelengt
     assert counts(2.1 * swing / rdf.REFINE_SWEEP) == (1, 1)
 
 
-def test_the_cell_count_follows_the_views_own_turn():
-    """On a flat mirror only the view ray turns across the pixel: the count is its rate
-    per pixel step (central differences of the reflected rays) over the sweep allowed,
-    within the most asked for."""
+FLAT_MIRROR_PIXEL = (160.5, 60.5)  # the pixel centre of flat_mirror_pixel
+
+
+def flat_mirror_pixel():
+    """(camera, ray, g_x, g_y, axis) of one pixel 2 m above a flat mirror at 320x180: its
+    ray, the view's spread (``rdf.view_spread``) and the cut axis."""
     cam = Camera.looking_at((0.0, 0.0, 2.0), (40.0, 0.0, 0.0), np.radians(30), 320, 180)
-    px, py = 160.5, 60.5
+    px, py = FLAT_MIRROR_PIXEL
     ray = pixel_rays(cam, np.array([px]), np.array([py]))
     normal = np.array([[0.0, 0.0, 1.0]])
     distance = np.linalg.norm(ray.hit - ray.origin, axis=-1, keepdims=True)
     g_x, g_y = rdf.view_spread(normalize(ray.direction), normal, ray.dpdx, ray.dpdy, distance)
-    axis = rdf.refine_axis(ray.dpdx, ray.dpdy)
+    return cam, ray, g_x, g_y, rdf.refine_axis(ray.dpdx, ray.dpdy)
+
+
+def test_the_cell_count_follows_the_views_own_turn():
+    """On a flat mirror only the view ray turns across the pixel: the count is its rate
+    per pixel step (central differences of the reflected rays) over the sweep allowed,
+    within the most asked for."""
+    cam, ray, g_x, g_y, axis = flat_mirror_pixel()
+    px, py = FLAT_MIRROR_PIXEL
     across = np.stack([-axis[:, 1], axis[:, 0]], -1)
     flat = Waves.empty()
     rates = [_traced(Waves.from_lists([0.0], [1.0], [0.0]), cam, px, py, e[0], view=True)[0]
@@ -252,12 +262,7 @@ def test_a_sharp_lobe_asks_for_its_floor_of_cells_each_way():
     at least the most along over ``SHARP_SHARES`` each way, across beyond its own most;
     a lobe just wider asks only for the sweep's counts, and a sweep that asks for more
     keeps them."""
-    cam = Camera.looking_at((0.0, 0.0, 2.0), (40.0, 0.0, 0.0), np.radians(30), 320, 180)
-    ray = pixel_rays(cam, np.array([160.5]), np.array([60.5]))
-    normal = np.array([[0.0, 0.0, 1.0]])
-    distance = np.linalg.norm(ray.hit - ray.origin, axis=-1, keepdims=True)
-    g_x, g_y = rdf.view_spread(normalize(ray.direction), normal, ray.dpdx, ray.dpdy, distance)
-    axis = rdf.refine_axis(ray.dpdx, ray.dpdy)
+    _cam, ray, g_x, g_y, axis = flat_mirror_pixel()
     flat, jac_r = Waves.empty(), np.zeros((1, 3, 2))
     alpha = np.radians(1.1)
 
