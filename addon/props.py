@@ -140,7 +140,8 @@ class GlintOcean(AttachedGroup):
         name="Viewport Cells", default=VIEWPORT_REFINE_CELLS, min=1, max=MOST_CELLS,
         description="Full Elliptical, in 3D views: cut each pixel the light reaches into "
                     "up to this many cells along its footprint, and an eighth as many "
-                    "across, shaded apart (1: none); each pixel takes as many as its waves "
+                    "across (a quarter where the water mirrors the light's rim sharply), "
+                    "shaded apart (1: none); each pixel takes as many as its waves "
                     "and view ask for. More is sharper and truer where few waves alias, "
                     "and costs mostly where the glint is")
     render_refine_cells: IntProperty(

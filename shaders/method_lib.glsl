@@ -48,16 +48,18 @@ bool faint(float h, float u0, float u1, float sigma2, float alpha)
 }
 
 /* One end of a shutter segment: its mirror reflection, the light's cone there and, when
- * the pixel classifies, the mirror's Jacobian dr/ds (rdf_jacobian) and the lobe's centre
- * and Jacobian (lobe_centre; the reflection's and dr/ds without FLAG_LOBE_CENTRE).  Each
- * is computed once where two segments meet (the split's inner ends), and reused by the
- * cells' counts and the environment pass. */
+ * the pixel classifies, the mirror's Jacobian dr/ds (rdf_jacobian), the lobe's total
+ * variance with the view's (lobe_trace + view_trace; method.Lobe's traces) and the lobe's
+ * centre and Jacobian (lobe_centre; the reflection's and dr/ds without
+ * FLAG_LOBE_CENTRE).  Each is computed once where two segments meet (the split's inner
+ * ends), and reused by the cells' counts and the environment pass. */
 struct ShutterEnd {
   vec3 r;
   vec3 l;
   float alpha;
   vec3 j0;
   vec3 j1;
+  float trace;
   vec3 q;
   vec3 k0;
   vec3 k1;
@@ -94,14 +96,16 @@ ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float 
   end.alpha = alpha;
   end.j0 = vec3(0.0);
   end.j1 = vec3(0.0);
+  end.trace = spread;
   if (jacobian) {
     rdf_jacobian(incident, slopes, end.j0, end.j1);
+    end.trace += lobe_trace(end.j0, end.j1, slope_cov);
   }
   end.q = end.r;
   end.k0 = end.j0;
   end.k1 = end.j1;
   if (jacobian && has_flag(FLAG_LOBE_CENTRE) && !has_flag(FLAG_NO_GLINT)) {
-    lobe_centre(incident, slopes, 0.5 * (lobe_trace(end.j0, end.j1, slope_cov) + spread), end);
+    lobe_centre(incident, slopes, 0.5 * end.trace, end);
   }
   return end;
 }
@@ -354,6 +358,28 @@ float refine_weight(float coverage)
   return clamp((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0);
 }
 
+/* The angle between two directions of any length (method._angle). */
+float angle_between(vec3 u, vec3 v)
+{
+  return atan(length(cross(u, v)), dot(u, v));
+}
+
+/* How far a pixel whose sharp lobe could reach the light over the shutter is cut into
+ * cells whatever its coverage says (method.rim_weight, which derives the test). */
+float rim_weight(Lobe lobe)
+{
+  if (has_flag(FLAG_NO_GLINT)) {
+    return 0.0;
+  }
+  float gaps = angle_between(lobe.a.r, lobe.a.l) - lobe.a.alpha - RIM_REACH * sqrt(lobe.a.trace)
+               + angle_between(lobe.b.r, lobe.b.l) - lobe.b.alpha
+               - RIM_REACH * sqrt(lobe.b.trace);
+  bool reached = gaps < angle_between(lobe.a.r, lobe.b.r) + angle_between(lobe.a.l, lobe.b.l);
+  float edge = SHARP_LOBE * lobe.b.alpha; /* 0: no lobe is sharp */
+  float narrow = clamp(2.0 * (edge - sqrt(lobe.b.trace)) / max(edge, 1e-12), 0.0, 1.0);
+  return reached ? narrow : 0.0;
+}
+
 /* The whole pixel (shade_cell) and, where its lobe lights it (refine_weight), the mean
  * of its grid of cells in its coverage, n along the footprint's axis and m across it
  * as its estimate asks (rdf.cell_counts; method.refine_cells).  With a coarse run
@@ -401,12 +427,10 @@ vec2 shade_refined(PixelRay ray, vec2 pixel, out Lobe lobe)
     if (q == 0) {
       whole = shade;
       lobe = cell_lobe;
-      weight = has_flag(FLAG_REFINE) ? refine_weight(shade.x) : 0.0;
+      weight = has_flag(FLAG_REFINE) ? max(refine_weight(shade.x), rim_weight(lobe)) : 0.0;
       if (weight > 0.0) {
         counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
-                             cut_axis, lobe.b.alpha, u_grid.y, u_grid.z,
-                             lobe_trace(lobe.b.j0, lobe.b.j1, lobe.slope_cov)
-                             + view_trace(lobe.g_x, lobe.g_y));
+                             cut_axis, lobe.b.alpha, u_grid.y, u_grid.z, lobe.b.trace);
         along = int(counts.x);
         over = int(counts.y);
         run = int(u_grid.w) > 0 && along > int(u_grid.w) ? int(u_grid.w) : along;

@@ -30,6 +30,7 @@ through the transmitted part (``water``).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -61,7 +62,9 @@ BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
 SKIPPED_NONE, SKIPPED_LOOKUP, SKIPPED_LOBE = 0, 1, 2
 # the most cells a lit pixel is cut into along its footprint in FULL_ELLIPTICAL
 # (``refine_cells``), as a bake's default; across it an eighth as many
-# (``refine_across``); a 3D view's default is fewer (each redraw pays for them).  The
+# (``refine_across``), and where the lobe is sharp against the light at least half as
+# many along and a quarter across (``rdf.SHARP_LOBE``); a 3D view's default is fewer
+# (each redraw pays for them).  The
 # waves' phase runs along the footprint: at 320x180, 32 x 4 cells took the calm sea's
 # error from 0.036 to 0.016 and the dusk's from 0.098 to 0.070 (16 x 8: 0.036, 0.096, at
 # the same cost as 32 x 4; 32 x 8: 0.017, 0.066, at twice it)
@@ -75,6 +78,8 @@ SEGMENTS = 3
 # the whole pixel's coverage from which its cells' mean starts to replace it, and wholly
 # (``refine_weight``: why so low)
 REFINE_FROM, REFINE_FULL = 1e-5, 1e-4
+# how far a sharp lobe reaches, in its standard deviations (``rim_weight``: why 3)
+RIM_REACH = 3.0
 # the cells along a lit pixel's footprint that a coarse cell stands for (``refine_cells``)
 COARSE = 4
 # the half vector's height over the plane from which the lobe is linearised at its centre
@@ -92,10 +97,11 @@ class Settings:
     FULL            the paper: band split, arc integral, circular RDF
     FULL_ELLIPTICAL FULL with the elliptical RDF, the footprint variance, lit
                     pixels cut into up to ``REFINE_CELLS`` cells along and an eighth
-                    as many across (``refine_cells``; runs of ``COARSE`` along shaded
-                    first as one cell, their own cells only where lit), the shutter in
-                    three segments and the lobe linearised where it meets the light
-                    (``lobe_centre``)
+                    as many across, a quarter where the lobe is sharp against the
+                    light (``refine_cells``, ``rdf.cell_counts``; runs of ``COARSE``
+                    along shaded first as one cell, their own cells only where lit),
+                    the shutter in three segments and the lobe linearised where it
+                    meets the light (``lobe_centre``)
     """
 
     mode: str = "FULL"
@@ -151,8 +157,10 @@ class Settings:
 
     @property
     def refine_across(self) -> int:
-        """The most cells across a lit pixel's footprint: an eighth of those along it (the
-        waves' phase runs mostly along it), at least 1."""
+        """The most cells across a lit pixel's footprint that its waves and view may ask
+        for: an eighth of those along it (the waves' phase runs mostly along it), at least
+        1.  Where the lobe is sharp against the light, ``rdf.cell_counts`` gives it a
+        quarter of those along instead, past this cap (``rdf.SHARP_SHARES``)."""
         return max(1, self.refine_cells // REFINE_ACROSS_RATIO)
 
     @property
@@ -346,10 +354,31 @@ class Shot:
     start: Camera | None = None  # the camera at the shutter's start, when the view moves
 
 
+class Lobe(NamedTuple):
+    """What the rest of a pixel's shading reuses of its lobe (``shade_cell``; the GLSL's
+    ``struct Lobe``): per shutter end the mean reflection, the mirror's Jacobian, the
+    light's cone (``light_cone``'s direction and radius) and the lobe's total variance
+    with the view's (``traces``: ``lobe_trace`` + ``rdf.view_trace``, where the lobe
+    centres itself and the cells see a sharp lobe), and per pixel
+    the slope covariance, the ends' shutter fractions, the view direction and the view's
+    spread (``rdf.view_spread``'s g_x, g_y).  Without a covariance (no band split) the
+    Jacobians and traces are empty and ``slope_cov`` is None; without the view's spread
+    ``view`` is None."""
+
+    reflections: list
+    jacobians: list
+    slope_cov: np.ndarray | None
+    fractions: np.ndarray
+    incident: np.ndarray
+    view: tuple | None
+    cones: list
+    traces: list
+
+
 def shade_cell(shot: Shot, rays):
     """Coverage and RDF variance for flattened rays (P, 3) that each stand for a pixel or
     a cell of one (their footprints dpdx, dpdy), what the early-out skipped
-    (``skipped``: ``SKIPPED_*``) and, under ``"lobe"``, what the environment pass reuses.
+    (``skipped``: ``SKIPPED_*``) and, under ``"lobe"``, what the rest reuses (``Lobe``).
     With ``settings.cull`` the waves come in increasing wavenumber and each pixel's
     fully aliasing ones (``rdf.cut_wavenumber`` on) count as one precomputed suffix
     covariance (``rdf.aliasing_suffix``), as the GLSL's loop stops there; the wholly
@@ -424,14 +453,15 @@ def shade_cell(shot: Shot, rays):
         view = rdf.view_spread(incident, normal, rays.dpdx, rays.dpdy,
                                np.where(distance > 0, distance, 1.0))
     spread = 0.0 if view is None else rdf.view_trace(*view)
+    traces = [lobe_trace(jac, slope_cov) + spread for jac in jacobians]
     # the light's cone at each end: one where it stays put (Light.moves), as the GLSL
     cones = ([light_cone(light, rays.hit, f) for f in fractions] if light.moves
              else [light_cone(light, rays.hit, fractions[0])] * len(fractions))
     centres = None
     if settings.use_lobe_centre and slope_cov is not None and not hidden:
-        centres = [lobe_centre(d, s, r, jac, 0.5 * (lobe_trace(jac, slope_cov) + spread), *cone)
-                   for d, s, r, jac, cone in zip(ray_dirs, mean_slopes, reflections, jacobians,
-                                                 cones, strict=True)]
+        centres = [lobe_centre(d, s, r, jac, 0.5 * trace, *cone)
+                   for d, s, r, jac, trace, cone in zip(ray_dirs, mean_slopes, reflections,
+                                                        jacobians, traces, cones, strict=True)]
     reported = np.zeros(n_pix)
     for j in range(0 if hidden else len(reflections) - 1):
         cov_j, var_j, skip_j = segment_coverage(
@@ -452,7 +482,8 @@ def shade_cell(shot: Shot, rays):
     return {"coverage": np.where(valid, np.clip(coverage, 0.0, 1.0), 0.0),
             "variance": np.where(valid, variance, 0.0),
             "skipped": np.where(valid, skipped, SKIPPED_LOBE),  # off the sea: no shading
-            "lobe": (reflections, jacobians, slope_cov, fractions, incident, view)}
+            "lobe": Lobe(reflections, jacobians, slope_cov, fractions, incident, view, cones,
+                         traces)}
 
 
 def refine_weight(coverage):
@@ -478,6 +509,52 @@ def refine_weight(coverage):
     2.1 % short, at 4 to 8 times the cost (half the frame's sea is within reach of its
     waves' swing)."""
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
+
+
+def _angle(u, v):
+    """The angle between directions ``u`` and ``v`` (..., 3), of any length: atan2 of the
+    sine and the cosine, exact near 0 where acos is not."""
+    return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, -1))
+
+
+def rim_weight(shot: Shot, lobe: Lobe):
+    """How far a pixel whose lobe is sharp against the light, and could reach the light's
+    disk over the shutter, is cut into cells whatever its coverage says (the most of it
+    and ``refine_weight``).
+
+    A sharp lobe is mostly the view's own spread over the pixel: the image of the pixel's
+    square under the mirror map's linear part M, a parallelogram, not the Gaussian of its
+    variance.  Its variance is tr(M M^T) / 12 = ``trace``, and its farthest corner
+    |M (+-1/2, +-1/2)| is up to sqrt(6 trace) from its centre (when M's columns are
+    parallel), where the Gaussian's tail says dark: the calm lake's frame 0 held a third
+    of its squared error in one rim pixel, coverage 7e-6 against the reference's 0.0135.
+    The waves' own swing over the pixel reaches a little farther: that pixel's ends were
+    2.8 and 4.0 standard deviations (sqrt trace) beyond the disk.  So the reach is
+    ``RIM_REACH`` = 3 of them: at 320x180 against the bench's references, the lake's
+    frames 0 to 3 at sqrt 6 were 0.0024, 0.0016, 0.0032, 0.0030 (as without the test), at
+    3 0.0020, 0.0016, 0.0017, 0.0019, at 4 the same; the moving light's frame 0 0.0375 ->
+    0.0189 at either (its light 0.996 -> 0.999: its sharp lobes' pixels the light's disk
+    sweeps over while their mean reflection passes beside it).  Cells on 66, 314 and 12
+    more pixels (the lake, the moving light, the calm sea; 17, 266, 8 at sqrt 6 and 208,
+    410, 29 at 4), none on the others.
+
+    The test: along the reflection's path relative to the light, of length at most
+    theta = the reflection's turn plus the light's (the ends taken as joined by arcs), a
+    point is no nearer the light than (d_a + d_b - theta) / 2 (the triangle inequality;
+    d the ends' distances less ``alpha`` and the reach), so a pixel with d_a + d_b >=
+    theta never reaches it.  The weight is 1 for a lobe as narrow as half of
+    ``rdf.SHARP_LOBE`` light radii and falls to 0 at it, so that a lobe widening over the
+    frames fades out of the test."""
+    if lobe.slope_cov is None or (shot.settings.hidden_light and shot.light.below_horizon):
+        return np.zeros(len(lobe.incident))
+    r_a, r_b, t_a, t_b = lobe.reflections[0], lobe.reflections[-1], lobe.traces[0], lobe.traces[-1]
+    (l_a, alpha_a), (l_b, alpha_b) = lobe.cones[0], lobe.cones[-1]
+    gaps = (_angle(r_a, l_a) - alpha_a - RIM_REACH * np.sqrt(t_a)
+            + _angle(r_b, l_b) - alpha_b - RIM_REACH * np.sqrt(t_b))
+    reached = gaps < _angle(r_a, r_b) + _angle(l_a, l_b)
+    edge = rdf.SHARP_LOBE * alpha_b  # 0: no lobe is sharp
+    narrow = np.clip(2.0 * (edge - np.sqrt(t_b)) / np.maximum(edge, 1e-12), 0.0, 1.0)
+    return np.where(reached, narrow, 0.0)
 
 
 def coarse_runs(along, run):
@@ -521,24 +598,25 @@ def refine_cells(shot: Shot, rays, pixels, camera, coverage, lobe):
     waves near the Nyquist limit (a pixel holding part of one period) are where it fails.
     A cell is n times narrower along the axis, so those waves move back into its
     point-sampled band, and what the cell still spans of them is a smaller Gaussian.
-    Only pixels the whole pixel's lobe lights (``refine_weight`` > 0) are cut.  What the
+    Only pixels the whole pixel's lobe lights (``refine_weight`` > 0), or whose sharp
+    lobe's box reaches the light (``rim_weight``), are cut.  What the
     cells take off the error, per scene: docs/benchmark/report.md (the ablation)."""
-    weight = refine_weight(coverage)
+    # a pixel off the sea has coverage 0 and no lobe to reach with
+    weight = np.maximum(refine_weight(coverage), np.where(rays.valid, rim_weight(shot, lobe),
+                                                          0.0))
     lit = np.nonzero(weight > 0.0)[0]
     if not len(lit):
         return coverage
-    _reflections, jacobians, slope_cov, fractions, _incident, view = lobe
+    view, jacobian = lobe.view, lobe.jacobians[-1][lit]
     dpdx, dpdy = rays.dpdx[lit], rays.dpdy[lit]
     axis = rdf.refine_axis(dpdx, dpdy)
     across = np.stack([-axis[:, 1], axis[:, 0]], -1)
     zero = np.zeros((len(lit), 3))
     g_x, g_y = (zero, zero) if view is None else (view[0][lit], view[1][lit])
-    _l, alpha = light_cone(shot.light, rays.hit[lit], fractions[-1])
-    trace = (lobe_trace(jacobians[-1][lit], slope_cov[lit])
-             + (0.0 if view is None else rdf.view_trace(g_x, g_y)))
-    n, m = rdf.cell_counts(shot.waves.k, shot.waves.amplitude, jacobians[-1][lit], dpdx, dpdy,
-                           g_x, g_y, axis, alpha, shot.settings.refine_cells,
-                           shot.settings.refine_across, trace)
+    alpha = lobe.cones[-1][1][lit]
+    n, m = rdf.cell_counts(shot.waves.k, shot.waves.amplitude, jacobian, dpdx, dpdy, g_x, g_y,
+                           axis, alpha, shot.settings.refine_cells,
+                           shot.settings.refine_across, lobe.traces[-1][lit])
     cell_shot = replace(shot, settings=replace(shot.settings, refine=1))
     run = COARSE if shot.settings.coarse else 0
     mean = np.zeros(len(lit))
@@ -578,9 +656,10 @@ def shade_points(shot: Shot, rays, env=None, water_color=(0.0, 0.0, 0.0), camera
     settings, light = shot.settings, shot.light
     out = shade_cell(shot, rays)
     lobe = out.pop("lobe")
-    reflections, jacobians, slope_cov, fractions, incident, _view = lobe
+    reflections, jacobians, slope_cov, incident = (lobe.reflections, lobe.jacobians,
+                                                   lobe.slope_cov, lobe.incident)
     valid = rays.valid
-    l_dir, l_alpha = light_cone(light, rays.hit, fractions[-1])
+    l_dir, l_alpha = lobe.cones[-1]
     # the glint's Fresnel factor, once a pixel (its cells share it): the facet's that
     # mirrors the view into the light's centre at the shutter's end (optics), not the
     # mean surface's, which mirrors it elsewhere wherever the lobe is wide

@@ -131,6 +131,7 @@ def constants() -> str:
               "REFINE_FROM": method.REFINE_FROM, "REFINE_FULL": method.REFINE_FULL,
               "COVARIANCE_EPS": method.COVARIANCE_EPS, "WATER_INDEX": optics.WATER_INDEX,
               "CENTRE_FROM": method.CENTRE_FROM, "CENTRE_FULL": method.CENTRE_FULL,
+              "RIM_REACH": method.RIM_REACH,
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,
               "REFINE_SWEEP": rdf.REFINE_SWEEP, "SHARP_LOBE": rdf.SHARP_LOBE,

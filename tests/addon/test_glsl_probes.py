@@ -25,7 +25,7 @@ import pytest
 from addon.core import Settings, Waves, rdf
 from addon.core.arc import equidistant_ends
 from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame, reflect_dir
-from addon.core.method import Shot, lobe_centre, lobe_trace, shade_cell
+from addon.core.method import Shot, lobe_centre, rim_weight, shade_cell
 from addon.core.scenes import SCENES
 from addon.core.table import load_table
 from addon.core.waves import surface_normal
@@ -69,8 +69,7 @@ void main()
 COUNTS = HEAD + """
   vec2 counts = cell_counts(lobe.b.j0, lobe.b.j1, ray.dpdx, ray.dpdy, lobe.g_x, lobe.g_y,
                             refine_axis(ray.dpdx, ray.dpdy), lobe.b.alpha, u_grid.y,
-                            u_grid.z, lobe_trace(lobe.b.j0, lobe.b.j1, lobe.slope_cov)
-                                      + view_trace(lobe.g_x, lobe.g_y));
+                            u_grid.z, lobe.b.trace);
   out_data = vec4(counts, 1.0, 1.0);
 }
 """
@@ -80,6 +79,11 @@ SPREAD = HEAD + """
                              vec3(0.0, 1.0, 0.0));
   out_data = vec4(cov[0][0], cov[1][0], 1.0, 1.0);
   out_glint = vec4(cov[1][1], view_trace(lobe.g_x, lobe.g_y), 0.0, 1.0);
+}
+"""
+# method.rim_weight where coverage is; 1 where Fresnel is
+RIM = HEAD + """
+  out_data = vec4(rim_weight(lobe), 0.0, 1.0, 1.0);
 }
 """
 SIZE = (96, 54)
@@ -134,12 +138,12 @@ def numpy_lobe(scene, settings, size):
 def numpy_counts(scene, settings, size):
     """(valid, n, m) per pixel, as ``method.refine_cells`` computes them."""
     valid, flat, waves, lobe = numpy_lobe(scene, settings, size)
-    _reflections, jacobians, slope_cov, fractions, _incident, view = lobe
-    _l, alpha = light_cone(scene.light, flat["hit"], fractions[-1])
-    trace = lobe_trace(jacobians[-1], slope_cov) + rdf.view_trace(*view)
-    n, m = rdf.cell_counts(waves.k, waves.amplitude, jacobians[-1], flat["dpdx"], flat["dpdy"],
-                           view[0], view[1], rdf.refine_axis(flat["dpdx"], flat["dpdy"]),
-                           alpha, settings.refine_cells, settings.refine_across, trace)
+    view, trace = lobe.view, lobe.traces[-1]
+    _l, alpha = light_cone(scene.light, flat["hit"], lobe.fractions[-1])
+    n, m = rdf.cell_counts(waves.k, waves.amplitude, lobe.jacobians[-1], flat["dpdx"],
+                           flat["dpdy"], view[0], view[1],
+                           rdf.refine_axis(flat["dpdx"], flat["dpdy"]), alpha,
+                           settings.refine_cells, settings.refine_across, trace)
     # where the lobe's width is within float32's reach of the sharp edge, either side holds
     width, edge_width = np.sqrt(trace), rdf.SHARP_LOBE * alpha
     edge = np.abs(width - edge_width) < 1e-4 * edge_width  # none where the floor is off
@@ -169,6 +173,38 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, monkeypatch, name):
     assert parted <= 0.01
 
 
+@pytest.mark.parametrize("name, size", [("calm_lake", (160, 90)), ("moving_light", (320, 180))])
+def test_rim_weight_twins_agree(gpu_ready, name, size):
+    """Which pixels' sharp lobes could reach the light (method.rim_weight) and how far they
+    are cut for it, against the GLSL twin on every pixel that sees the sea: the lake's
+    ring about the moon and the moving light's path.  The test is a threshold on a sum
+    of float32 angles, so a pixel on its edge may part; the weight is a ramp in the
+    lobe's width, twice its width over the light's radius, so that it carries the float32
+    trace's rounding (measured on llvmpipe: the lake's 215 pixels, 148 on the ramp, within
+    9.6e-5; the moving light's 422, 2 parting, within 2.4e-3)."""
+    scene = SCENES[name]()
+    settings = Settings("FULL_ELLIPTICAL")
+    cam = scene.camera(*size)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
+                           cam.projection, *size)
+    data = render_probe(RIM, frame)
+    valid, _flat, waves, lobe = numpy_lobe(scene, settings, size)
+    shot = Shot(waves, scene.light, scene.t0, scene.t1, settings, None)
+    weight = rim_weight(shot, lobe).reshape(size[::-1])
+    seen = valid & (data["fresnel"] > 0.5)
+    assert seen.sum() > 0.9 * valid.sum()
+    gpu, cpu = data["coverage"][seen], weight[seen]
+    reached = (gpu > 0.0) | (cpu > 0.0)
+    both = (gpu > 0.0) & (cpu > 0.0)
+    parted = reached.sum() - both.sum()
+    worst = np.abs(gpu[both] - cpu[both]).max()
+    print(f"\n{name}: {reached.sum()} pixels reached, {parted} by one twin only, "
+          f"{np.mean(cpu[both] < 1.0):.0%} of the rest on the ramp, worst {worst:.1e}")
+    assert both.sum() >= 30 and np.mean(cpu[both] < 1.0) > 0.05  # the ramp is compared too
+    assert parted <= 0.02 * reached.sum()
+    assert worst < 1e-2
+
+
 @pytest.mark.parametrize("name", ["calm_lake", "grazing"])
 def test_view_spread_twins_agree(gpu_ready, name):
     """The reflection's own spread over the pixel: its covariance in a fixed frame and its
@@ -180,7 +216,7 @@ def test_view_spread_twins_agree(gpu_ready, name):
                            cam.projection, *SIZE)
     data = render_probe(SPREAD, frame)
     valid, _flat, _waves, lobe = numpy_lobe(scene, settings, SIZE)
-    g_x, g_y = lobe[-1]
+    g_x, g_y = lobe.view
     e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
     cov = rdf.view_covariance(g_x, g_y, e1, e2).reshape((*SIZE[::-1], 2, 2))
     trace = rdf.view_trace(g_x, g_y).reshape(SIZE[::-1])

@@ -18,6 +18,7 @@ from addon.core.method import MODES
 from addon.core.optics import facet_fresnel, fresnel_dielectric, reflection_fresnel
 from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES, sun
+from addon.core.table import load_table
 
 SMALL = (48, 27)
 
@@ -106,6 +107,66 @@ def test_a_sharp_lobe_cuts_a_flat_mirrors_rim_finer(monkeypatch):
         assert out.sum() == pytest.approx(area.sum(), rel=0.02)
     print(f"rim with the floor {errors[0]:.4f}, without {errors[1]:.4f}")
     assert errors[0] < 0.6 * errors[1]
+
+
+def flat_sea_lobe(settings, cam):
+    """The flat sea's shot, the rays of ``cam``'s pixels flattened and their lobes
+    (``method.shade_cell``'s)."""
+    light, _cam = flat_sea_scene()
+    rays = pixel_rays(cam)
+    flat = type(rays)(**{name: getattr(rays, name).reshape(-1, 3)
+                         for name in ("origin", "direction", "hit", "dpdx", "dpdy")},
+                      valid=rays.valid.reshape(-1))
+    shot = method.Shot(Waves.empty(), light, 0.0, 0.04, settings,
+                       load_table(settings.table_shape))
+    return shot, flat, method.shade_cell(shot, flat)["lobe"]
+
+
+def test_the_rim_test_reaches_every_pixel_that_sees_the_light():
+    """``method.rim_weight`` against 16 x 16 mirror rays a pixel: on flat water the lobe
+    is the view's spread alone, sharp everywhere, so every pixel a ray of which mirrors
+    into the light is reached, at full weight where the lobe is narrower than half the
+    sharp edge; and the reach is a ring, not the frame (measured at 192 x 108: 160
+    pixels see the light, 192 are reached, of 12,672 that see the sea; at a reach of 1
+    standard deviation, not 3, 4 of the 160 are missed)."""
+    settings = Settings("FULL_ELLIPTICAL")
+    light, _cam = flat_sea_scene()
+    cam = Camera.looking_at((0, 0, 5), (40, 0, 0), np.radians(60), 192, 108)  # 3 x its pixels
+    shot, rays, lobe = flat_sea_lobe(settings, cam)
+    px, py = pixel_centres(cam)
+    n = 16
+    sees = np.any([mirror_hits(cam, light, px + (i + 0.5) / n - 0.5, py + (j + 0.5) / n - 0.5)
+                   for i in range(n) for j in range(n)], axis=0).reshape(-1)
+    weight = method.rim_weight(shot, lobe)
+    narrow = np.sqrt(lobe.traces[-1]) <= 0.5 * rdf.SHARP_LOBE * lobe.cones[-1][1]
+    print(f"{sees.sum()} see the light, {(weight > 0).sum()} reached, {rays.valid.sum()} "
+          "see the sea")
+    assert sees.sum() > 100 and np.all(narrow[rays.valid])
+    assert np.all(weight[sees] == 1.0)
+    assert (weight > 0).sum() < 1.5 * sees.sum()
+
+
+def test_the_rim_test_finds_the_lakes_rim_pixels():
+    """The calm lake's frame 2 at 320x180 against its reference (the bench's strata):
+    the rim pixels whose whole lobe says dark while a corner catches the moon are cut
+    (``method.rim_weight``), against the same render without the test (measured: 0.0017
+    against 0.0032, light 0.9999 and 0.9997)."""
+    shot = SCENES["calm_lake"]().at_frame(2)
+    cam = shot.camera(320, 180)
+    ref = reference(shot.waves, cam, shot.light, shot.t0, shot.t1, spatial=64, temporal=8,
+                    near=32, floor=6, seed=2).coverage
+    settings = Settings("FULL_ELLIPTICAL")
+    cut = render(shot.waves, cam, shot.light, shot.t0, shot.t1, settings)["coverage"]
+    real = method.rim_weight
+    try:
+        method.rim_weight = lambda s, lobe: np.zeros(len(lobe.incident))
+        uncut = render(shot.waves, cam, shot.light, shot.t0, shot.t1, settings)["coverage"]
+    finally:
+        method.rim_weight = real
+    errors = relative_l2(cut, ref), relative_l2(uncut, ref)
+    print(f"with the rim test {errors[0]:.4f}, without {errors[1]:.4f}")
+    assert errors[0] < 0.7 * errors[1]
+    assert cut.sum() == pytest.approx(ref.sum(), rel=1e-3)
 
 
 def flat_sea_cells(monkeypatch, along, across):
