@@ -121,6 +121,13 @@ def render_probe(main, frame):
             shader.free()
 
 
+def render_scene_probe(main, scene, settings, size):
+    """``scene``'s frame at ``size`` under ``settings``, rendered by the probe ``main``."""
+    cam = scene.camera(*size)
+    return render_probe(main, renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1,
+                                             settings, cam.view, cam.projection, *size))
+
+
 def numpy_lobe(scene, settings, size):
     """(valid, rays, waves, lobe) of every pixel centre: ``method.shade_cell``'s."""
     cam = scene.camera(*size)
@@ -156,10 +163,7 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, monkeypatch, name):
     monkeypatch.setattr(rdf, "SHARP_LOBE", sharp)  # both twins: the GLSL's is emitted
     scene = make()
     settings = Settings("FULL_ELLIPTICAL")
-    cam = scene.camera(*size)
-    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
-                           cam.projection, *size)
-    data = render_probe(COUNTS, frame)
+    data = render_scene_probe(COUNTS, scene, settings, size)
     valid, n, m = numpy_counts(scene, settings, size)
     seen = valid & (data["fresnel"] > 0.5)  # the probe's flag: a pixel that sees the sea
     assert seen.sum() > 0.9 * valid.sum()
@@ -184,10 +188,7 @@ def test_rim_weight_twins_agree(gpu_ready, name, size):
     9.6e-5; the moving light's 422, 2 parting, within 2.4e-3)."""
     scene = SCENES[name]()
     settings = Settings("FULL_ELLIPTICAL")
-    cam = scene.camera(*size)
-    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
-                           cam.projection, *size)
-    data = render_probe(RIM, frame)
+    data = render_scene_probe(RIM, scene, settings, size)
     valid, _flat, waves, lobe = numpy_lobe(scene, settings, size)
     shot = Shot(waves, scene.light, scene.t0, scene.t1, settings, None)
     weight = rim_weight(shot, lobe).reshape(size[::-1])
@@ -211,10 +212,7 @@ def test_view_spread_twins_agree(gpu_ready, name):
     trace, within 1e-3 of the pixel's trace (float32; measured at most 9.3e-5)."""
     scene = SCENES[name]()
     settings = Settings("FULL_ELLIPTICAL")
-    cam = scene.camera(*SIZE)
-    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, settings, cam.view,
-                           cam.projection, *SIZE)
-    data = render_probe(SPREAD, frame)
+    data = render_scene_probe(SPREAD, scene, settings, SIZE)
     valid, _flat, _waves, lobe = numpy_lobe(scene, settings, SIZE)
     g_x, g_y = lobe.view
     e1, e2 = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
