@@ -130,11 +130,12 @@ def output_path(pattern: str, frame: int, blend_path: str | None) -> Path:
     return Path(folder) / (stem + ext)
 
 
-def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None):
-    """The renderer Frames of every ocean that renders at a frame (the scene is moved
-    there), inside the render border when there is one (``image_window``);
-    ``antialiasing`` and ``refine_cells`` override every ocean's own (None: its own),
-    without touching the oceans."""
+def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None,
+                 view_layer=None):
+    """The renderer Frames of every ocean that renders in ``view_layer`` (default the
+    scene's first) at a frame (the scene is moved there), inside the render border when
+    there is one (``image_window``); ``antialiasing`` and ``refine_cells`` override every
+    ocean's own (None: its own), without touching the oceans."""
     scene.frame_set(frame_number)
     view, projection, width, height = glint_scene.camera_matrices(scene)
     border = glint_scene.render_border(scene, width, height)
@@ -142,20 +143,18 @@ def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None)
         (x0, y0, x1, y1), _crop = border
         projection = window_projection(projection, width, height, x0, y0, x1, y1)
         width, height = x1 - x0, y1 - y0
-    oceans = glint_scene.visible_oceans(scene, render=True)
+    oceans = glint_scene.visible_oceans(scene, view_layer, render=True)
     if not oceans:
-        raise GlintInputError(f"scene '{scene.name}' has no Glint ocean that renders (hidden "
-                              "from renders, or in a collection excluded from the view "
-                              "layer?); add one with Add > Glint > Add Glint Ocean")
-    env = glint_world.environment_map(scene)
+        raise GlintInputError(no_ocean_message(scene, view_layer))
+    env = glint_world.environment_map(scene, view_layer=view_layer)
     for ocean in oceans:
         if not len(ocean.glint.waves):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
-    lights = glint_scene.interval_lights(oceans, scene, frame_number, render=True)
+    lights = glint_scene.interval_lights(oceans, scene, frame_number, True, view_layer)
     moves = glint_scene.interval_views(oceans, scene, frame_number)
     frames = [glint_scene.frame_for(ocean, scene, view, projection, width, height, light,
-                                   env=env, render=True)
+                                   env=env, render=True, view_layer=view_layer)
               for ocean, light in zip(oceans, lights, strict=True)]
     # a camera or an ocean moving in the shutter: each pixel's ray at both ends
     frames = [f if ends is None else replace(f, view=ends[0], view_start=ends[1])
@@ -210,6 +209,37 @@ def code_digest() -> str:
     update that did not bump it (or after editing a development checkout)."""
     package = Path(__file__).resolve().parent
     return files_digest(sorted(package.rglob("*.py")) + sorted(shader_dir().glob("*.glsl")))
+
+
+def layer_inputs(scene, frame_number: int, layers, antialiasing=None, refine_cells=None
+                 ) -> dict:
+    """Each view layer's renderer Frames at a frame (``frame_inputs``), by name in
+    ``layers``' order; None for a layer that shows no ocean that renders there, whose
+    passes are then empty (``empty_passes``), as Blender renders a layer that shows
+    nothing.  A frame where no layer shows one is an error: a bake of nothing."""
+    scene.frame_set(frame_number)
+    inputs = {layer.name: (frame_inputs(scene, frame_number, antialiasing, refine_cells, layer)
+                           if glint_scene.visible_oceans(scene, layer, render=True) else None)
+              for layer in layers}
+    if all(shown is None for shown in inputs.values()):
+        raise GlintInputError(no_ocean_message(scene, layers[0] if len(layers) == 1 else None))
+    return inputs
+
+
+def empty_passes(like: dict) -> dict:
+    """The passes of a view layer without an ocean, shaped as ``like``: transparent black,
+    at the background depth."""
+    return {name: np.full_like(value, BACKGROUND_Z if name == "Z" else 0.0)
+            for name, value in like.items()}
+
+
+def no_ocean_message(scene, view_layer=None) -> str:
+    """What a bake of nothing says: the view layer's name where the scene has several."""
+    where = (f"view layer '{view_layer.name}' of scene" if view_layer is not None
+             and len(scene.view_layers) > 1 else "scene")
+    return (f"{where} '{scene.name}' has no Glint ocean that renders (hidden from renders, "
+            "or in a collection excluded from the view layer?); add one with Add > Glint > "
+            "Add Glint Ocean")
 
 
 def parameter_hash(frames, backend: str, half: bool, passes=None, codec="ZIP",
@@ -367,7 +397,7 @@ def check_shot(path: Path, header, blend_path: str, scene, force: bool) -> None:
                               "replace it")
 
 
-def start_up(scene, backend: str, report) -> None:
+def start_up(scene, backend: str, report, layers=None) -> None:
     """The first seconds, each said before it is done: the GPU backend, the World's
     capture (once per World) and the line-integral table (computed once per machine)."""
     if backend == "gpu":
@@ -379,7 +409,8 @@ def start_up(scene, backend: str, report) -> None:
             raise GlintInputError(f"the gpu backend is unavailable here ({err}); use "
                                   "--backend numpy") from err
         report(f"start-up: rendering on {name}")
-    if scene.world is not None and not glint_world.is_cached(scene):
+    layer = layers[0] if layers else None
+    if scene.world is not None and not glint_world.is_cached(scene, view_layer=layer):
         size = int(scene.glint.environment_resolution)
         report(f"start-up: capturing the World '{scene.world.name}' for its reflection "
                f"({2 * size} x {size}, once per World)")
@@ -429,11 +460,15 @@ class Writer:
 def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
                force: bool = False, half: bool = False, report=print,
                blend_path: str | None = None, result: BakeResult | None = None,
-               passes=PASSES, antialiasing=None, refine_cells=None, codec: str = "ZIP"):
+               passes=PASSES, antialiasing=None, refine_cells=None, codec: str = "ZIP",
+               view_layer=None):
     """Bake frame by frame, yielding after each one is rendered (the UI operator steps
     this); its file is written while the next one renders (``Writer``).  ``passes`` names
     the groups of channels written (``PASSES``), ``codec`` the EXR compression
-    (``exr.CODECS``)."""
+    (``exr.CODECS``).  Each file holds every view layer that renders and shows an ocean,
+    under its name, as Blender's multilayer EXR does (``glint_scene.render_layers``:
+    ``view_layer`` is the window's, for Render Single Layer; None from the command
+    line)."""
     passes = parse_passes(",".join(passes) if not isinstance(passes, str) else passes)
     if backend not in BACKENDS:
         raise GlintInputError(f"unknown backend {backend!r}; use one of {', '.join(BACKENDS)}")
@@ -449,24 +484,34 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
         check_output(path)
         headers[f] = exr.read_header(path) if path.exists() else None
         check_shot(path, headers[f], blend_path, scene, force)
-    oceans = glint_scene.visible_oceans(scene, render=True)
-    for ocean in oceans:
-        name = glint_scene.fallback_light(ocean, scene, render=True)
-        if name:
-            report(f"ocean '{ocean.name}' has no light of its own: it reflects '{name}', the "
-                   "scene's first sun or point light that renders")
+    layers = glint_scene.render_layers(scene, view_layer)
+    oceans, said = [], set()
+    for layer in layers:
+        for ocean in glint_scene.visible_oceans(scene, layer, render=True):
+            name = glint_scene.fallback_light(ocean, scene, layer, render=True)
+            line = (f"ocean '{ocean.name}' has no light of its own: it reflects '{name}', the "
+                    "scene's first sun or point light that renders"
+                    + (f" in view layer '{layer.name}'" if len(layers) > 1 else ""))
+            if name and line not in said:
+                said.add(line)
+                report(line)
+            oceans += [ocean] if ocean not in oceans else []
     shutter_source = glint_scene.shutter(oceans[0], scene)[2] if oceans else ""
-    layer = scene.view_layers[0].name  # the view layer whose visibility the bake follows
-    start_up(scene, backend, report)
+    start_up(scene, backend, report, layers)
+    empty = set()  # the layers said to show no ocean
     writer = Writer()
     began = time.perf_counter()
     try:
         for i, f in enumerate(frames):
             path = paths[f]
             start = time.perf_counter()
-            inputs = frame_inputs(scene, f, antialiasing, refine_cells)
+            inputs = layer_inputs(scene, f, layers, antialiasing, refine_cells)
+            for name in sorted(set(n for n, v in inputs.items() if v is None) - empty):
+                empty.add(name)
+                report(f"frame {f}: view layer '{name}' shows no Glint ocean that renders; "
+                       "its passes are empty")
             width, height, window = image_window(scene)
-            digest = parameter_hash(inputs, backend, half, passes, codec, window)
+            digest = parameter_hash(list(inputs.items()), backend, half, passes, codec, window)
             header = headers[f]
             if header is not None and header.get("glint.hash") == digest and not force:
                 result.skipped.append(path)
@@ -474,11 +519,19 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
                 yield f
                 continue
             prepared = time.perf_counter()
-            rendered_passes = placed(render_frame(inputs, backend), width, height, window)
+            drawn = {name: placed(render_frame(shown, backend), width, height, window)
+                     for name, shown in inputs.items() if shown is not None}
+            channels = {}
+            for name in inputs:
+                channels.update(exr_channels(drawn.get(name) or empty_passes(
+                    next(iter(drawn.values()))), passes, name))
             rendered = time.perf_counter()
+            first = next(shown for shown in inputs.values() if shown is not None)[0]
             attributes = {exr.MARK: __version__, "glint.frame": f, "glint.hash": digest,
-                          "glint.backend": backend, "glint.t0": repr(inputs[0].t0),
-                          "glint.t1": repr(inputs[0].t1), "glint.oceans": len(inputs),
+                          "glint.backend": backend, "glint.t0": repr(first.t0),
+                          "glint.t1": repr(first.t1),
+                          "glint.oceans": max(len(v or ()) for v in inputs.values()),
+                          "glint.view_layers": ",".join(inputs),
                           "glint.shutter": shutter_source, "glint.scene": scene.name,
                           "glint.source": source_name(blend_path),
                           "glint.passes": ",".join(passes), "glint.codec": codec}
@@ -493,8 +546,7 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
                 report(f"frame {f} ({finished}/{len(frames)}): render {render_seconds:.2f} s, "
                        f"write {write_seconds:.2f} s, ETA {int(left) // 60}:"
                        f"{int(left) % 60:02d} -> {path}")
-            writer.submit(done, path, exr_channels(rendered_passes, passes, layer), attributes,
-                          half, codec)
+            writer.submit(done, path, channels, attributes, half, codec)
             yield f
     finally:
         writer.close()
@@ -503,10 +555,11 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
 def bake(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gpu",
          force: bool = False, half: bool = False, report=print,
          blend_path: str | None = None, passes=PASSES, antialiasing=None,
-         refine_cells=None, codec: str = "ZIP") -> BakeResult:
-    """Bake ``frames`` to EXRs; ``report`` gets the start-up's lines and one per frame."""
+         refine_cells=None, codec: str = "ZIP", view_layer=None) -> BakeResult:
+    """Bake ``frames`` to EXRs; ``report`` gets the start-up's lines and one per frame
+    (``bake_steps``)."""
     result = BakeResult()
     for _ in bake_steps(scene, frames, pattern, backend, force, half, report, blend_path,
-                        result, passes, antialiasing, refine_cells, codec):
+                        result, passes, antialiasing, refine_cells, codec, view_layer):
         pass
     return result

@@ -17,8 +17,9 @@ from .scene import GlintInputError
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 BAKE_EPILOG = """\
-channels of each EXR, a multilayer file as Blender writes one (LAYER.PASS.CHANNEL, LAYER
-the scene's first view layer, as the compositor's Image node shows them; rows top first):
+channels of each EXR, a multilayer file as Blender writes one (LAYER.PASS.CHANNEL for
+each view layer with Use for Rendering that shows an ocean, as Blender renders from the
+command line, and as the compositor's Image node shows them; rows top first):
   Combined.R, G, B, A   everything Glint draws: glint + Env + Water; A: the ocean's coverage
   Glint.R, G, B, A      the glint alone, in Cycles' units, premultiplied
   GlintCoverage.X       share of pixel area x shutter whose reflection hits the light

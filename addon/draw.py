@@ -78,7 +78,7 @@ def draw_oceans(scene, view_world, projection, width, height, view_layer=None, l
     drawn."""
     drawn = 0
     display = scene.glint.viewport_display
-    env = glint_world.viewport_map(scene) if display == "COMBINED" else None
+    env = glint_world.viewport_map(scene, view_layer) if display == "COMBINED" else None
     framebuffer = gpu.state.active_framebuffer_get()
     for obj in glint_scene.visible_oceans(scene, view_layer):
         try:

@@ -208,7 +208,8 @@ class GLINT_OT_bake(bpy.types.Operator):
             scene, frames, self.filepath, self.backend, self.force, self.half,
             report=lambda line: self.report({"INFO"}, line), passes=sorted(self.passes),
             antialiasing=None if self.antialiasing == "OCEAN" else self.antialiasing,
-            refine_cells=self.refine_cells or None, codec=self.codec)
+            refine_cells=self.refine_cells or None, codec=self.codec,
+            view_layer=context.view_layer)
 
     def draw(self, context):
         """The dialog of ``invoke``: the operator's options, the last ones used."""

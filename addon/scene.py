@@ -227,13 +227,14 @@ def shutter_interval(obj, scene, frame=None):
     return start / fps, (start + s) / fps, f / fps
 
 
-def interval_lights(oceans, scene, frame_number: int, render=False) -> list:
-    """Each ocean's Light with its state at both ends of its shutter interval.  The scene
+def interval_lights(oceans, scene, frame_number: int, render=False, view_layer=None) -> list:
+    """Each ocean's Light (``find_light`` in ``view_layer``) with its state at both ends
+    of its shutter interval.  The scene
     moves once to each distinct end (oceans that share an interval share the moves: three
     frame changes a frame however many oceans, each one a depsgraph evaluation), then
     back to the frame."""
     fps = frame_rate(scene)
-    light_objs = [find_light(ocean, scene, render=render) for ocean in oceans]
+    light_objs = [find_light(ocean, scene, view_layer, render) for ocean in oceans]
     ends = [shutter_interval(ocean, scene, frame=frame_number)[:2]
             for ocean in oceans]
     states = {}
@@ -332,6 +333,19 @@ def ocean_extent(obj):
     corners = np.array([tuple(c) for c in obj.bound_box], np.float64)
     return (float(corners[:, 0].min()), float(corners[:, 1].min()),
             float(corners[:, 0].max()), float(corners[:, 1].max()))
+
+
+def render_layers(scene, active=None) -> list:
+    """The view layers a render of ``scene`` renders, by Blender's rule: every one with Use
+    for Rendering on, or under Render Single Layer only ``active`` (the window's; Blender
+    ignores the setting from the command line, as a bake does where ``active`` is None)."""
+    if active is not None and scene.render.use_single_layer:
+        return [active]
+    layers = [layer for layer in scene.view_layers if layer.use]
+    if not layers:
+        raise GlintInputError(f"scene '{scene.name}' renders no view layer; tick Use for "
+                              "Rendering in a view layer's properties")
+    return layers
 
 
 def visible_oceans(scene, view_layer=None, render=False):

@@ -56,7 +56,7 @@ class GLINT_PT_ocean(ObjectPanel):
         fallback = scene.fallback_light(obj, context.scene, context.view_layer)
         if fallback:
             layout.label(text=f"Reflects '{fallback}', the scene's first light", icon="INFO")
-        for node in glint_world.drawn_sun_discs(context.scene):
+        for node in glint_world.drawn_sun_discs(context.scene, view_layer=context.view_layer):
             layout.label(text=f"The World's '{node}' sun disc is left out: Glint draws this "
                          "sun", icon="INFO")
         layout.prop(props, "use_scene_shutter")

@@ -31,8 +31,12 @@ import numpy as np
 
 from .core import environment
 
+# the World maps built, oldest first: a World as each view layer shows it (the sun discs
+# Glint draws are left out), its last edits and another scene's
+MAPS_KEPT = 4
 _CACHE: dict[str, environment.EnvMap] = {}
-_PENDING: dict[str, str] = {}  # world name -> key a timer will build
+# scene name -> (key, sun discs left out) of the map a timer will build
+_PENDING: dict[str, tuple[str, tuple[str, ...]]] = {}
 
 
 def _plain(value):
@@ -103,19 +107,20 @@ def sky_discs(world) -> list:
     return discs
 
 
-def drawn_sun_discs(scene, render: bool = False) -> tuple[str, ...]:
+def drawn_sun_discs(scene, render: bool = False, view_layer=None) -> tuple[str, ...]:
     """The Sky Texture nodes whose sun disc is a sun lamp that Glint draws (the light of
-    an ocean shown in 3D views, or that renders): that disc is left out of the World's
-    capture, so that the sun is counted once, by the glint.  A disc matches a lamp when
-    the two disks overlap (their centres closer than the sum of their radii)."""
+    an ocean shown in ``view_layer``'s 3D views, or that renders in it; default the
+    scene's first): that disc is left out of the World's capture, so that the sun is
+    counted once, by the glint.  A disc matches a lamp when the two disks overlap (their
+    centres closer than the sum of their radii)."""
     from . import scene as glint_scene
     discs = sky_discs(scene.world)
     if not discs:
         return ()
     suns = []
-    for ocean in glint_scene.visible_oceans(scene, render=render):
+    for ocean in glint_scene.visible_oceans(scene, view_layer, render):
         try:
-            light = glint_scene.find_light(ocean, scene, render=render)
+            light = glint_scene.find_light(ocean, scene, view_layer, render)
         except glint_scene.GlintInputError:
             continue  # the panel and the bake report it
         if light.data.type == "SUN":
@@ -200,14 +205,17 @@ def capture(world, height: int = 256, samples: int = 16, discs_off=()) -> np.nda
     """The World's radiance as a (height, 2 height, 3) lat-long image, rendered by Cycles,
     with the sun discs of the Sky Texture nodes named in ``discs_off`` switched off for
     the while (``drawn_sun_discs``)."""
-    switched = [world.node_tree.nodes[name] for name in discs_off]
-    for node in switched:
-        node.sun_disc = False
-    scene = bpy.data.scenes.new("GlintWorldCapture")
-    cam_data = bpy.data.cameras.new("GlintWorldCapture")
-    cam = bpy.data.objects.new("GlintWorldCapture", cam_data)
-    folder = tempfile.mkdtemp(prefix="glint_world_")
+    switched = []  # (node, its own setting): whatever happens, each gets its own back
+    scene = cam_data = cam = folder = None
     try:
+        for name in discs_off:
+            node = world.node_tree.nodes[name]
+            switched.append((node, node.sun_disc))
+            node.sun_disc = False
+        scene = bpy.data.scenes.new("GlintWorldCapture")
+        cam_data = bpy.data.cameras.new("GlintWorldCapture")
+        cam = bpy.data.objects.new("GlintWorldCapture", cam_data)
+        folder = tempfile.mkdtemp(prefix="glint_world_")
         cam_data.type = "PANO"
         # the camera's own setting since Blender 4.0; Cycles' before
         pano = cam_data if hasattr(cam_data, "panorama_type") else cam_data.cycles
@@ -225,12 +233,16 @@ def capture(world, height: int = 256, samples: int = 16, discs_off=()) -> np.nda
         bpy.data.images["Render Result"].save_render(path, scene=scene)
         return read_float_image(path)[::-1]  # Blender's rows are bottom-first
     finally:
-        bpy.data.scenes.remove(scene)
-        bpy.data.objects.remove(cam)
-        bpy.data.cameras.remove(cam_data)
-        shutil.rmtree(folder, ignore_errors=True)
-        for node in switched:
-            node.sun_disc = True
+        if scene is not None:
+            bpy.data.scenes.remove(scene)
+        if cam is not None:
+            bpy.data.objects.remove(cam)
+        if cam_data is not None:
+            bpy.data.cameras.remove(cam_data)
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
+        for node, own in switched:
+            node.sun_disc = own
 
 
 def build(world, height: int = 256, discs_off=()) -> environment.EnvMap:
@@ -249,44 +261,56 @@ def build(world, height: int = 256, discs_off=()) -> environment.EnvMap:
         raise GlintInputError(f"World '{world.name}': {err}") from err
 
 
-def is_cached(scene, height: int | None = None, render: bool = True) -> bool:
+def is_cached(scene, height: int | None = None, render: bool = True,
+              view_layer=None) -> bool:
     """Whether the scene World's map is built (``environment_map`` returns at once)."""
     height = int(scene.glint.environment_resolution) if height is None else height
-    return world_key(scene.world, height, drawn_sun_discs(scene, render)) in _CACHE
+    return world_key(scene.world, height,
+                     drawn_sun_discs(scene, render, view_layer)) in _CACHE
 
 
-def environment_map(scene, height: int | None = None, render: bool = True
-                    ) -> environment.EnvMap:
+def _keep(key: str, env: environment.EnvMap) -> environment.EnvMap:
+    """Cache a map, the oldest one leaving beyond ``MAPS_KEPT`` (the maps are megabytes)."""
+    _CACHE.pop(key, None)
+    _CACHE[key] = env
+    while len(_CACHE) > MAPS_KEPT:
+        del _CACHE[next(iter(_CACHE))]
+    return env
+
+
+def _cached_build(world, height: int, discs_off) -> environment.EnvMap:
+    key = world_key(world, height, discs_off)
+    return _CACHE[key] if key in _CACHE else _keep(key, build(world, height, discs_off))
+
+
+def environment_map(scene, height: int | None = None, render: bool = True,
+                    view_layer=None) -> environment.EnvMap:
     """The scene World's prefiltered map, built now if it is not cached (bake, tests);
     ``height`` defaults to the scene's World Map setting.  The sun discs that Glint draws
-    as the glint of a lamp that renders (``render``; else one shown in 3D views) are left
-    out."""
+    as the glint of a lamp that renders in ``view_layer`` (``render``; else one shown in
+    its 3D views; default the scene's first view layer) are left out."""
     height = int(scene.glint.environment_resolution) if height is None else height
-    discs_off = drawn_sun_discs(scene, render)
-    key = world_key(scene.world, height, discs_off)
-    if key not in _CACHE:
-        _CACHE.clear()  # one World at a time: the maps are megabytes
-        _CACHE[key] = build(scene.world, height, discs_off)
-    return _CACHE[key]
+    return _cached_build(scene.world, height, drawn_sun_discs(scene, render, view_layer))
 
 
-def viewport_map(scene) -> environment.EnvMap:
-    """The map for drawing: the cached one, a one-colour World at once, or else the last
-    map (the first time: the World's viewport colour) while a background Blender
-    captures the new one (a Cycles render cannot run inside a draw, and would hold up
-    the UI for seconds on the main thread)."""
+def viewport_map(scene, view_layer=None) -> environment.EnvMap:
+    """The map for drawing ``view_layer`` (default the scene's first): the cached one, a
+    one-colour World at once, or else the last map (the first time: the World's viewport
+    colour) while a background Blender captures the new one (a Cycles render cannot run
+    inside a draw, and would hold up the UI for seconds on the main thread)."""
     height = int(scene.glint.environment_resolution)
-    key = world_key(scene.world, height, drawn_sun_discs(scene))
+    discs_off = drawn_sun_discs(scene, view_layer=view_layer)
+    key = world_key(scene.world, height, discs_off)
     if key in _CACHE:
         return _CACHE[key]
     color = constant_color(scene.world)
     if color is not None:
-        return environment_map(scene, render=False)
-    if _PENDING.get(scene.name) != key:
-        _PENDING[scene.name] = key
+        return _cached_build(scene.world, height, discs_off)
+    if _PENDING.get(scene.name, (None,))[0] != key:
+        _PENDING[scene.name] = (key, discs_off)
         bpy.app.timers.register(lambda name=scene.name: _capture_later(name),
                                 first_interval=0.0)
-    last = next(iter(_CACHE.values()), None)
+    last = next(reversed(_CACHE.values()), None)  # the newest
     return last if last is not None else environment.constant(tuple(scene.world.color))
 
 
@@ -388,7 +412,7 @@ def _capture_later(scene_name):
     """Start the scene World's capture in the background (one a scene: a newer edit
     replaces a capture still running), or capture here where a library cannot hold it."""
     scene = bpy.data.scenes.get(scene_name)
-    key = _PENDING.get(scene_name)
+    key, discs_off = _PENDING.get(scene_name, (None, ()))
     if scene is None or key is None or key in _CACHE:
         _PENDING.pop(scene_name, None)
         return None
@@ -401,7 +425,7 @@ def _capture_later(scene_name):
         return _build_later(scene_name)
     try:
         _JOBS[scene_name] = Capture(scene.world, int(scene.glint.environment_resolution), key,
-                                    drawn_sun_discs(scene))
+                                    discs_off)
     except (OSError, RuntimeError) as err:  # no scratch folder, no process
         from .status import report_viewport_error
         report_viewport_error(f"Glint could not capture the World: {err}")
@@ -424,9 +448,8 @@ def poll_captures():
         else:
             if env is None:
                 continue
-            _CACHE.clear()  # one World at a time: the maps are megabytes
-            _CACHE[job.key] = env
-            if _PENDING.get(scene_name) == job.key:
+            _keep(job.key, env)
+            if _PENDING.get(scene_name, (None,))[0] == job.key:
                 _PENDING.pop(scene_name)
         del _JOBS[scene_name]
         tag_redraw()
@@ -434,11 +457,11 @@ def poll_captures():
 
 
 def _build_later(scene_name):
-    _PENDING.pop(scene_name, None)
+    _key, discs_off = _PENDING.pop(scene_name, (None, ()))
     scene = bpy.data.scenes.get(scene_name)
     if scene is not None:
         try:
-            environment_map(scene, render=False)
+            _cached_build(scene.world, int(scene.glint.environment_resolution), discs_off)
         except Exception as err:  # a timer must not raise into Blender's event loop
             from .status import report_viewport_error
             report_viewport_error(f"Glint could not capture the World: {err}")

@@ -358,7 +358,7 @@ float refine_weight(float coverage)
   return clamp((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0);
 }
 
-/* The angle between two directions of any length (method._angle). */
+/* The angle between two directions of any length (method.angle_between). */
 float angle_between(vec3 u, vec3 v)
 {
   return atan(length(cross(u, v)), dot(u, v));

@@ -359,9 +359,9 @@ class Lobe(NamedTuple):
     ``struct Lobe``): per shutter end the mean reflection, the mirror's Jacobian, the
     light's cone (``light_cone``'s direction and radius) and the lobe's total variance
     with the view's (``traces``: ``lobe_trace`` + ``rdf.view_trace``, where the lobe
-    centres itself and the cells see a sharp lobe), and per pixel
-    the slope covariance, the ends' shutter fractions, the view direction and the view's
-    spread (``rdf.view_spread``'s g_x, g_y).  Without a covariance (no band split) the
+    centres itself and the cells see a sharp lobe), and per pixel the slope covariance,
+    the ends' shutter fractions, the view direction and the view's spread
+    (``rdf.view_spread``'s g_x, g_y).  Without a covariance (no band split) the
     Jacobians and traces are empty and ``slope_cov`` is None; without the view's spread
     ``view`` is None."""
 
@@ -511,7 +511,7 @@ def refine_weight(coverage):
     return np.clip((coverage - REFINE_FROM) / (REFINE_FULL - REFINE_FROM), 0.0, 1.0)
 
 
-def _angle(u, v):
+def angle_between(u, v):
     """The angle between directions ``u`` and ``v`` (..., 3), of any length: atan2 of the
     sine and the cosine, exact near 0 where acos is not."""
     return np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, -1))
@@ -549,9 +549,9 @@ def rim_weight(shot: Shot, lobe: Lobe):
         return np.zeros(len(lobe.incident))
     r_a, r_b, t_a, t_b = lobe.reflections[0], lobe.reflections[-1], lobe.traces[0], lobe.traces[-1]
     (l_a, alpha_a), (l_b, alpha_b) = lobe.cones[0], lobe.cones[-1]
-    gaps = (_angle(r_a, l_a) - alpha_a - RIM_REACH * np.sqrt(t_a)
-            + _angle(r_b, l_b) - alpha_b - RIM_REACH * np.sqrt(t_b))
-    reached = gaps < _angle(r_a, r_b) + _angle(l_a, l_b)
+    gaps = (angle_between(r_a, l_a) - alpha_a - RIM_REACH * np.sqrt(t_a)
+            + angle_between(r_b, l_b) - alpha_b - RIM_REACH * np.sqrt(t_b))
+    reached = gaps < angle_between(r_a, r_b) + angle_between(l_a, l_b)
     edge = rdf.SHARP_LOBE * alpha_b  # 0: no lobe is sharp
     narrow = np.clip(2.0 * (edge - np.sqrt(t_b)) / np.maximum(edge, 1e-12), 0.0, 1.0)
     return np.where(reached, narrow, 0.0)

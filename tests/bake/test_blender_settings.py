@@ -6,7 +6,7 @@ import bpy
 import numpy as np
 import pytest
 
-from addon import bake
+from addon import bake, exr
 from addon import scene as glint_scene
 from addon.core.geometry import sun_radiance
 from addon.core.reference import relative_l2
@@ -85,6 +85,61 @@ def test_the_fallback_light_renders_and_is_named(sea):
     ocean.glint.light = sun
     with pytest.raises(glint_scene.GlintInputError, match="'Sun' is hidden from renders"):
         bake.frame_inputs(scene, 240)
+
+
+def test_a_bake_writes_each_view_layer_that_renders(sea, tmp_path):
+    """One file holds each view layer Blender would render, under its name, each with what
+    renders in it (here the Sun, and where its collection is excluded the Moon, at half
+    its strength); a layer without the ocean is empty and said; a layer not used for
+    rendering is not baked; Render Single Layer keeps the window's layer only (the Bake
+    dialog's), as Blender does, and is ignored from the command line."""
+    scene, ocean, sun, _ = sea
+    ocean.glint.light = None  # each layer's first light that renders
+    moon = bpy.data.objects.new("Moon", bpy.data.lights.new("Moon", "SUN"))
+    moon.rotation_euler = sun.rotation_euler
+    moon.data.angle, moon.data.energy = sun.data.angle, 0.5 * sun.data.energy
+    scene.collection.objects.link(moon)
+    for name, obj in (("Suns", sun), ("Moons", moon), ("Sea", ocean)):  # in this order
+        group = bpy.data.collections.new(name)
+        scene.collection.children.link(group)
+        group.objects.link(obj)
+        scene.collection.objects.unlink(obj)
+    night = scene.view_layers.new("Night")
+    night.layer_collection.children["Suns"].exclude = True
+    scene.view_layers.new("Dry").layer_collection.children["Sea"].exclude = True
+    lines = []
+
+    def baked(name, **kwargs):
+        path = bake.bake(scene, [240], str(tmp_path / f"{name}_####.exr"),
+                         report=lines.append, **kwargs).written[0]
+        channels, header = exr.read_channels(path)
+        assert {c.split(".")[0] for c in channels} == set(header["glint.view_layers"].split(","))
+        return channels, header["glint.view_layers"]
+
+    channels, layers = baked("all")
+    assert layers == "ViewLayer,Night,Dry"
+    assert any("view layer 'Dry' shows no Glint ocean" in line for line in lines), lines
+    assert not channels["Dry.Combined.A"].any() and not channels["Dry.Glint.R"].any()
+    assert (channels["Dry.Depth.Z"] == bake.BACKGROUND_Z).all()
+    day, moonlit = channels["ViewLayer.Glint.R"], channels["Night.Glint.R"]
+    assert day.sum() > 0.0
+    np.testing.assert_allclose(moonlit, 0.5 * day, rtol=1e-5, atol=1e-7 * day.max())
+    np.testing.assert_array_equal(channels["Night.GlintCoverage.X"],
+                                  channels["ViewLayer.GlintCoverage.X"])
+    scene.view_layers["ViewLayer"].use = False
+    assert baked("used")[1] == "Night,Dry"
+    scene.render.use_single_layer = True
+    assert baked("cli")[1] == "Night,Dry"  # the command line renders every used layer
+    assert baked("dialog", view_layer=scene.view_layers["ViewLayer"])[1] == "ViewLayer"
+    with pytest.raises(glint_scene.GlintInputError,
+                       match="view layer 'Dry' of scene 'Scene' has no Glint ocean"):
+        bake.bake(scene, [240], str(tmp_path / "dry_####.exr"), report=lines.append,
+                  view_layer=scene.view_layers["Dry"])
+    scene.render.use_single_layer = False
+    night.use = False
+    scene.view_layers["Dry"].use = False
+    with pytest.raises(glint_scene.GlintInputError, match="renders no view layer"):
+        bake.bake(scene, [240], str(tmp_path / "none_####.exr"), report=lines.append)
 
 
 def test_gravity_is_physical_whatever_the_unit_scale(sea):

@@ -96,6 +96,17 @@ def test_the_map_is_rebuilt_only_when_the_world_changes(empty_file, monkeypatch)
     w.node_tree.nodes["Background"].inputs["Strength"].default_value = 2.0
     world.environment_map(empty_file)
     assert len(built) == 3
+    # an edit undone, or the World another view layer shows: still kept, up to MAPS_KEPT
+    w.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
+    world.environment_map(empty_file)
+    assert len(built) == 3
+    for elevation in (0.4, 0.5, 0.6):
+        sky.sun_elevation = elevation
+        world.environment_map(empty_file)
+    assert len(built) == 6 and len(world._CACHE) == world.MAPS_KEPT
+    sky.sun_elevation = 0.3  # the oldest of them has left
+    world.environment_map(empty_file)
+    assert len(built) == 7
 
 
 @pytest.fixture
@@ -204,6 +215,31 @@ def test_a_failed_background_capture_says_why(empty_file, monkeypatch):
         wait_for(job)
 
 
+@pytest.mark.parametrize("fails_at", ["a disc's name", "the scratch scene", "the render"])
+def test_a_failed_capture_gives_every_sun_disc_back(empty_file, monkeypatch, fails_at):
+    """Whatever stops the capture, each disc it switched off has its own setting back, the
+    scratch scene, camera and folder are gone, and the user's other discs are untouched."""
+    w, sky = sky_texture_world()
+    sky.sun_disc = True
+    other = w.node_tree.nodes.new("ShaderNodeTexSky")
+    other.sun_disc = False
+    names = [sky.name, other.name]
+    if fails_at == "a disc's name":
+        names.append("no such node")
+    elif fails_at == "the scratch scene":
+        monkeypatch.setattr(world.tempfile, "mkdtemp",
+                            lambda prefix: (_ for _ in ()).throw(OSError("disk full")))
+    else:
+        monkeypatch.setattr(world, "linear_cycles",
+                            lambda *a: (_ for _ in ()).throw(RuntimeError("no Cycles")))
+    scenes, cameras = len(bpy.data.scenes), len(bpy.data.cameras)
+    with pytest.raises((KeyError, OSError, RuntimeError)):
+        world.capture(w, 16, samples=1, discs_off=names)
+    assert sky.sun_disc and not other.sun_disc
+    assert (len(bpy.data.scenes), len(bpy.data.cameras)) == (scenes, cameras)
+    assert "GlintWorldCapture" not in bpy.data.objects
+
+
 def test_a_capture_that_cannot_start_leaves_no_scratch_folder(empty_file, monkeypatch,
                                                               tmp_path):
     w, _ = sky_texture_world()
@@ -289,6 +325,32 @@ def test_a_disc_glint_does_not_draw_stays_in_the_world(gpu_ready, sky_and_sun):
     ocean.glint.light = None
     assert world.drawn_sun_discs(scene, render=False) == (sky.name,)
     assert world.drawn_sun_discs(scene, render=True) == ()
+
+
+def test_each_view_layer_leaves_out_the_disc_of_the_sun_it_shows(gpu_ready, sky_and_sun):
+    """A view layer whose Sun lamp is excluded keeps the World's own disc, in its 3D views,
+    its panel and its bake; the layer that shows the lamp leaves the disc out."""
+    scene, ocean, sky, sun = sky_and_sun
+    ocean.glint.light = None
+    moon = bpy.data.objects.new("Moon", bpy.data.lights.new("Moon", "SUN"))
+    moon.rotation_euler = (0.0, float(np.radians(60.0)), float(np.radians(40.0)))
+    group = bpy.data.collections.new("Suns")
+    scene.collection.children.link(group)
+    group.objects.link(sun)
+    scene.collection.objects.unlink(sun)
+    group = bpy.data.collections.new("Moons")  # after the Suns: their lamps come first
+    scene.collection.children.link(group)
+    group.objects.link(moon)
+    scene.frame_set(240)
+    day, night = scene.view_layers[0], scene.view_layers.new("Night")
+    night.layer_collection.children["Suns"].exclude = True
+    for render in (False, True):
+        assert world.drawn_sun_discs(scene, render, day) == (sky.name,)
+        assert world.drawn_sun_discs(scene, render, night) == ()
+    for layer, discs_off in ((day, (sky.name,)), (night, ())):  # what the capture is asked
+        world.viewport_map(scene, layer)
+        assert world._PENDING[scene.name][1] == discs_off
+    world.free()
 
 
 def test_the_background_capture_leaves_out_the_same_disc(empty_file):

@@ -122,6 +122,22 @@ def flat_sea_lobe(settings, cam):
     return shot, flat, method.shade_cell(shot, flat)["lobe"]
 
 
+@given(st.floats(1e-9, 3.14159), st.floats(0.0, 6.2831), st.floats(1e-3, 1e3))
+@example(1e-9, 0.0, 1.0)
+@example(3.14159, 1.0, 1e3)
+def test_angle_between_is_the_rotation_that_made_it(theta, spin, scale):
+    """A direction turned by theta about an axis at right angles to it, and scaled: the
+    angle comes back to a few ulps of theta even where acos of the cosine would lose it
+    (near 0, 1 - cos(1e-9) is 0 in doubles)."""
+    u = np.array([np.cos(spin), np.sin(spin), 0.3])
+    u /= np.linalg.norm(u)
+    axis = np.cross(u, [0.0, 0.0, 1.0])
+    axis /= np.linalg.norm(axis)
+    v = np.cos(theta) * u + np.sin(theta) * np.cross(axis, u)  # Rodrigues, axis _|_ u
+    got = method.angle_between(u, scale * v)
+    assert abs(got - theta) <= 1e-12 + 1e-12 * theta
+
+
 def test_the_rim_test_reaches_every_pixel_that_sees_the_light():
     """``method.rim_weight`` against 16 x 16 mirror rays a pixel: on flat water the lobe
     is the view's spread alone, sharp everywhere, so every pixel a ray of which mirrors
