@@ -140,7 +140,8 @@ class GlintOcean(AttachedGroup):
         name="Viewport Cells", default=VIEWPORT_REFINE_CELLS, min=1, max=MOST_CELLS,
         description="Full Elliptical, in 3D views: cut each pixel the light reaches into "
                     "up to this many cells along its footprint, and an eighth as many "
-                    "across (a quarter where the water mirrors the light's rim sharply), "
+                    "across (a quarter where the water mirrors the light's rim sharply, "
+                    "twice an eighth where short waves sweep it far across the pixel), "
                     "shaded apart (1: none); each pixel takes as many as its waves "
                     "and view ask for. More is sharper and truer where few waves alias, "
                     "and costs mostly where the glint is")
@@ -148,7 +149,8 @@ class GlintOcean(AttachedGroup):
         name="Render Cells", default=REFINE_CELLS, min=1, max=MOST_CELLS,
         description="Full Elliptical, in bakes: the most cells along a lit pixel of the "
                     "baked frames, an eighth as many across, a quarter where the water "
-                    "mirrors the light's rim sharply (1: none)")
+                    "mirrors the light's rim sharply, twice an eighth where short waves "
+                    "sweep it far across the pixel (1: none)")
     water_color: FloatVectorProperty(
         name="Water Color", subtype="COLOR", size=3, min=0.0, max=1.0,
         default=(0.01, 0.035, 0.045),

@@ -368,7 +368,7 @@ float angle_between(vec3 u, vec3 v)
  * cells whatever its coverage says (method.rim_weight, which derives the test). */
 float rim_weight(Lobe lobe)
 {
-  if (has_flag(FLAG_NO_GLINT)) {
+  if (!has_flag(FLAG_RIM) || has_flag(FLAG_NO_GLINT)) {
     return 0.0;
   }
   float gaps = angle_between(lobe.a.r, lobe.a.l) - lobe.a.alpha - RIM_REACH * sqrt(lobe.a.trace)

@@ -170,7 +170,9 @@ float cell_offset(float cell, float cells)
 
 /* rdf.cell_counts: the cells along axis and across it (n, m) that bring the
  * reflection's sweep across a cell within REFINE_SWEEP light radii (alpha), at most
- * (most_along, most_across); (jr0, jr1) is the mirror's Jacobian dr/ds at the
+ * (most_along, and across most_across or, where each of that many cells would still
+ * sweep past WIDE_SWEEP radii, as many as bring it there, up to twice as many); (jr0,
+ * jr1) is the mirror's Jacobian dr/ds at the
  * shutter's end, (g_x, g_y) the view's spread.  A sharp lobe (its variance trace
  * under SHARP_LOBE radii squared) sees the light's rim as an edge: at least most_along
  * over SHARP_SHARES each way. */
@@ -192,7 +194,10 @@ vec2 cell_counts(vec3 jr0, vec3 jr1, vec3 dpdx, vec3 dpdy, vec3 g_x, vec3 g_y, v
       need = max(need, vec2(abs(dot(step_e, k)), abs(dot(step_p, k))) * swing);
     }
   }
-  vec2 counts = clamp(ceil(need / limit), vec2(1.0), vec2(most_along, most_across));
+  /* across, as many as bring the sweep to WIDE_SWEEP radii a cell, up to twice the most */
+  float wide = clamp(ceil(need.y / (WIDE_SWEEP * max(alpha, 1e-12))), most_across,
+                     2.0 * most_across);
+  vec2 counts = clamp(ceil(need / limit), vec2(1.0), vec2(most_along, wide));
   float sharp = SHARP_LOBE * max(alpha, 1e-12);
   return trace < sharp * sharp
              ? max(counts, max(floor(most_along / vec2(SHARP_ALONG, SHARP_ACROSS)), 1.0))

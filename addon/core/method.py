@@ -62,10 +62,10 @@ BLEND_SIGMA = 0.03  # blur (in light radii) below which the exact arc takes over
 SKIPPED_NONE, SKIPPED_LOOKUP, SKIPPED_LOBE = 0, 1, 2
 # the most cells a lit pixel is cut into along its footprint in FULL_ELLIPTICAL
 # (``refine_cells``), as a bake's default; across it an eighth as many
-# (``refine_across``), and where the lobe is sharp against the light at least half as
-# many along and a quarter across (``rdf.SHARP_LOBE``); a 3D view's default is fewer
-# (each redraw pays for them).  The
-# waves' phase runs along the footprint: at 320x180, 32 x 4 cells took the calm sea's
+# (``refine_across``; twice as many where the sweep across stays wide, ``rdf.WIDE_SWEEP``),
+# and where the lobe is sharp against the light at least half as many along and a quarter
+# across (``rdf.SHARP_LOBE``); a 3D view's default is fewer (each redraw pays for them).
+# The waves' phase runs along the footprint: at 320x180, 32 x 4 cells took the calm sea's
 # error from 0.036 to 0.016 and the dusk's from 0.098 to 0.070 (16 x 8: 0.036, 0.096, at
 # the same cost as 32 x 4; 32 x 8: 0.017, 0.066, at twice it)
 REFINE_CELLS = 32
@@ -125,6 +125,9 @@ class Settings:
     # beyond the paper (#25): a lit pixel's cells first shaded in runs of ``COARSE`` along
     # it, each run's own cells only where the run sees light (``refine_cells``)
     coarse: bool = True
+    # beyond the paper (#25): a sharp lobe's pixel cut into cells wherever its box could
+    # reach the light, whatever its coverage (``rim_weight``)
+    rim: bool = True
 
     def validate(self) -> None:
         if self.mode not in MODES:
@@ -160,7 +163,8 @@ class Settings:
         """The most cells across a lit pixel's footprint that its waves and view may ask
         for: an eighth of those along it (the waves' phase runs mostly along it), at least
         1.  Where the lobe is sharp against the light, ``rdf.cell_counts`` gives it a
-        quarter of those along instead, past this cap (``rdf.SHARP_SHARES``)."""
+        quarter of those along instead, past this cap (``rdf.SHARP_SHARES``), and where
+        the reflection's sweep across stays wide, twice it (``rdf.WIDE_SWEEP``)."""
         return max(1, self.refine_cells // REFINE_ACROSS_RATIO)
 
     @property
@@ -545,7 +549,8 @@ def rim_weight(shot: Shot, lobe: Lobe):
     theta never reaches it.  The weight is 1 for a lobe as narrow as half of
     ``rdf.SHARP_LOBE`` light radii and falls to 0 at it, so that a lobe widening over the
     frames fades out of the test."""
-    if lobe.slope_cov is None or (shot.settings.hidden_light and shot.light.below_horizon):
+    if (lobe.slope_cov is None or not shot.settings.rim
+            or (shot.settings.hidden_light and shot.light.below_horizon)):
         return np.zeros(len(lobe.incident))
     r_a, r_b, t_a, t_b = lobe.reflections[0], lobe.reflections[-1], lobe.traces[0], lobe.traces[-1]
     (l_a, alpha_a), (l_b, alpha_b) = lobe.cones[0], lobe.cones[-1]

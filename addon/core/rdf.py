@@ -54,6 +54,22 @@ REFINE_SWEEP = 0.0625
 # 1 % more, the moving light's 3 %, errors the same to 4 digits.
 SHARP_LOBE = 1.0
 SHARP_SHARES = (2.0, 4.0)
+# a lit pixel whose reflection would still sweep more than WIDE_SWEEP light radii across
+# each of the most cells across it may have as many more as bring it to WIDE_SWEEP, up
+# to twice as many (``cell_counts``; a cap that grows a cell at a time, so that float32
+# and float64 part by a cell at most): a busy sea's pixels, whose short waves' phase
+# turns across the footprint as well as along it.
+# Measured in the numpy core at 320x180 against the bench's references (the open sea's
+# frames 0 to 3, the others' 0 to 2): the open sea's relative L2 0.1575 -> 0.1153 and its
+# flicker ratio 0.799 -> 0.902 (over-smoothed in time: the sub-pixel glints' motion is
+# what the cells across resolve), the grazing sun's 0.1186 -> 0.1066 (every lit pixel of
+# both given more), the dusk's 0.0605 -> 0.0603 (15 % of its lit pixels, 9 % more cells);
+# the calm sea, the moving light and the lake keep the very same cells (none past it, or
+# the sharp floor's 8 across already).  The draw at 320x180 on llvmpipe took 1.9 and 1.6
+# times as long (open sea, grazing).  At the same count the cells along stay the better
+# buy (16 x 8: the open sea's 0.1844 against 32 x 4's 0.1575): only where the sweep stays
+# wide are they added.
+WIDE_SWEEP = 2.0
 
 
 def smoothstep(lo, hi, x):
@@ -278,6 +294,9 @@ def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_alo
     ray's own turn across the pixel (``view_spread``'s g) asks for ``|g e| / (sweep
     alpha)``.  The count is the largest any of them asks for: it follows the pixel's
     scale, so the same scene at 4x the resolution is cut about 4x less along each axis.
+    Where even ``most_across`` cells would each leave a sweep past ``WIDE_SWEEP`` light
+    radii, the cap across is the count that brings it to ``WIDE_SWEEP``, up to twice
+    ``most_across``.
     Where the whole pixel's lobe is sharp (``trace``, its variance with the view's, under
     ``SHARP_LOBE`` radii squared) the light's rim is an edge whose share of a cell the
     Gaussian rounds off: at least ``most_along / SHARP_SHARES`` cells each way, across
@@ -297,6 +316,8 @@ def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_alo
             phase = np.abs(step @ k.T)                                  # |k . J e|
             ask = np.where(2.0 * turn > sweep * alpha[..., None], phase * turn, 0.0)
             need = np.maximum(need, ask.max(-1) / (sweep * alpha))
+        if e is across:  # as many as bring the sweep to WIDE_SWEEP radii, up to twice
+            most = np.clip(np.ceil(need * sweep / WIDE_SWEEP), most, 2 * most)
         count = np.clip(np.ceil(need), 1, most)
         least = max(1.0, float(np.floor(most_along / share)))
         counts.append(np.where(sharp, np.maximum(count, least), count).astype(np.int64))

@@ -251,6 +251,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["fresnel"] * settings.fresnel
     flags |= FLAGS["view_spread"] * settings.view_spread
     flags |= FLAGS["lobe_centre"] * settings.use_lobe_centre
+    flags |= FLAGS["rim"] * settings.rim
     flags |= FLAGS["light_moves"] * light.moves
     flags |= FLAGS["sun"] * (light.kind == "SUN")
     flags |= FLAGS["env"] * (frame.env is not None)

@@ -61,7 +61,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "view_spread": 131072,  # the view ray's spread over the pixel in the lobe
          "split": 262144,  # the shutter in two segments: two arcs, met at its middle
          "split3": 524288,  # with split: in three, met at its thirds
-         "lobe_centre": 1048576}  # the lobe linearised where it meets the light
+         "lobe_centre": 1048576,  # the lobe linearised where it meets the light
+         "rim": 2097152}  # a sharp lobe's pixel cut where its box reaches the light
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512
@@ -135,6 +136,7 @@ def constants() -> str:
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,
               "REFINE_SWEEP": rdf.REFINE_SWEEP, "SHARP_LOBE": rdf.SHARP_LOBE,
+              "WIDE_SWEEP": rdf.WIDE_SWEEP,
               "SHARP_ALONG": rdf.SHARP_SHARES[0], "SHARP_ACROSS": rdf.SHARP_SHARES[1],
               "HASH_SCALE": supersample.HASH_SCALE,
               **{f"FLAG_{name.upper()}": bit for name, bit in FLAGS.items()}}

@@ -45,9 +45,11 @@ def crossed_ripples():
 # scene, size, least distinct counts along and across, the sharp lobe's edge in radii
 # (the lake's lobe is sharp everywhere: its floor of 8 across; the ripples with it off,
 # so that the sweep's own counts across are compared)
-CASES = {"calm": (lambda: SCENES["calm"](), (96, 54), 3, 1, rdf.SHARP_LOBE),
-         "calm_lake": (lambda: SCENES["calm_lake"](), (96, 54), 3, 1, rdf.SHARP_LOBE),
-         "crossed_ripples": (crossed_ripples, (320, 180), 3, 3, 0.0)}
+CASES = {"calm": (lambda: SCENES["calm"](), (96, 54), 3, 1, rdf.SHARP_LOBE, False),
+         "calm_lake": (lambda: SCENES["calm_lake"](), (96, 54), 3, 1, rdf.SHARP_LOBE, False),
+         "crossed_ripples": (crossed_ripples, (320, 180), 3, 3, 0.0, False),
+         # pixels past the wide sweep (rdf.WIDE_SWEEP): twice the cells across
+         "glitter": (lambda: SCENES["glitter"](), (160, 90), 1, 1, rdf.SHARP_LOBE, True)}
 
 HEAD = """
 void main()
@@ -159,7 +161,7 @@ def numpy_counts(scene, settings, size):
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_cell_counts_twins_agree_count_for_count(gpu_ready, monkeypatch, name):
-    make, size, along, across, sharp = CASES[name]
+    make, size, along, across, sharp, wide = CASES[name]
     monkeypatch.setattr(rdf, "SHARP_LOBE", sharp)  # both twins: the GLSL's is emitted
     scene = make()
     settings = Settings("FULL_ELLIPTICAL")
@@ -170,6 +172,8 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, monkeypatch, name):
     gpu_n, gpu_m = data["coverage"][seen], data["variance"][seen]
     # the counts must vary for the comparison to tell anything
     assert len(np.unique(n[seen])) >= along and len(np.unique(m[seen])) >= across
+    if wide:  # the doubled cap is compared too
+        assert (m[seen] > settings.refine_across).sum() >= 30
     assert np.abs(gpu_n - n[seen]).max() <= 1 and np.abs(gpu_m - m[seen]).max() <= 1
     parted = np.mean((gpu_n != n[seen]) | (gpu_m != m[seen]))
     print(f"\n{name}: {len(np.unique(n[seen]))} counts along, {len(np.unique(m[seen]))} "
@@ -204,6 +208,10 @@ def test_rim_weight_twins_agree(gpu_ready, name, size):
     assert both.sum() >= 30 and np.mean(cpu[both] < 1.0) > 0.05  # the ramp is compared too
     assert parted <= 0.02 * reached.sum()
     assert worst < 1e-2
+    # the ablation's switch (Settings.rim, the shader's FLAG_RIM): no pixel reached
+    off = replace(settings, rim=False)
+    assert not render_scene_probe(RIM, scene, off, size)["coverage"][seen].any()
+    assert not rim_weight(replace(shot, settings=off), lobe).any()
 
 
 @pytest.mark.parametrize("name", ["calm_lake", "grazing"])

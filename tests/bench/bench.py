@@ -1031,7 +1031,8 @@ def _cells_text(summary) -> list[str]:
         lines += ["", f"Glint is FULL_ELLIPTICAL at a bake's defaults: lit pixels cut into up "
                   f"to {bake.refine_cells} x {bake.refine_across} cells, as many as each "
                   f"pixel's estimate asks for (at least {sharp} where the lobe is narrower "
-                  "than the light), and the shutter split in "
+                  f"than the light, up to {2 * bake.refine_across} across where the "
+                  "reflection still sweeps wide across each), and the shutter split in "
                   f"{bake.segment_count}. Uncut, it would cost "
                   + ", ".join(f"{uncut[s]:.2f}" for s in uncut) + " times point sampling ("
                   + ", ".join(uncut) + ") for an error of "
@@ -1057,6 +1058,7 @@ ABLATION = (("glint_full", "the paper (circular lobe, one cell, one arc)"),
             ("glint_no_view_spread", "no view spread"),
             ("glint_mean_centre", "the lobe linearised at its mean (the paper's)"),
             ("glint_no_coarse", "every cell shaded (no coarse pass)"),
+            ("glint_no_rim", "no rim test (a sharp lobe cut only where its Gaussian is lit)"),
             ("glint_full_elliptical", "Glint at a bake's defaults"))
 
 

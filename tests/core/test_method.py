@@ -1,5 +1,7 @@
 """The per-pixel method: invariants, limits, and agreement with the brute-force reference."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import example, given
@@ -173,12 +175,8 @@ def test_the_rim_test_finds_the_lakes_rim_pixels():
                     near=32, floor=6, seed=2).coverage
     settings = Settings("FULL_ELLIPTICAL")
     cut = render(shot.waves, cam, shot.light, shot.t0, shot.t1, settings)["coverage"]
-    real = method.rim_weight
-    try:
-        method.rim_weight = lambda s, lobe: np.zeros(len(lobe.incident))
-        uncut = render(shot.waves, cam, shot.light, shot.t0, shot.t1, settings)["coverage"]
-    finally:
-        method.rim_weight = real
+    uncut = render(shot.waves, cam, shot.light, shot.t0, shot.t1,
+                   replace(settings, rim=False))["coverage"]  # the ablation's row
     errors = relative_l2(cut, ref), relative_l2(uncut, ref)
     print(f"with the rim test {errors[0]:.4f}, without {errors[1]:.4f}")
     assert errors[0] < 0.7 * errors[1]

@@ -253,7 +253,15 @@ def test_the_cell_count_follows_the_views_own_turn():
         assert count == int(np.ceil(need)) or abs(need - round(need)) < 1e-3
     n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y, axis,
                            np.array([alpha * 1e-3]), 5, 2, WIDE)
-    assert (n[0], m[0]) == (5, 2)  # capped
+    assert (n[0], m[0]) == (5, 4)  # capped: across, twice the most (the sweep stays wide)
+    # where each of the most cells across would still sweep past WIDE_SWEEP light radii,
+    # as many as bring it there, up to twice as many: the traced rate across over the
+    # radius, against WIDE_SWEEP x 2 cells
+    edge = rates[1] / (rdf.WIDE_SWEEP * 2)
+    for radius, most in ((1.01 * edge, 2), (0.99 * edge, 3), (0.6 * edge, 4), (0.3 * edge, 4)):
+        _n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y,
+                                axis, np.array([radius]), 5, 2, WIDE)
+        assert m[0] == most
 
 
 def test_a_sharp_lobe_asks_for_its_floor_of_cells_each_way():

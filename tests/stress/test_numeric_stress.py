@@ -6,7 +6,7 @@ The default run takes every 7th case of the numpy grid and every 11th on the
 GPU, with FULL_ELLIPTICAL's lit pixels cut into at most 16 x 2 cells (``grid.STRESS_CELLS``:
 the cells' 2-D grid, a quarter of the bake's 32 x 4: the default run's two numpy sweeps
 took 113 s alone here at 8 x 2, 280 s at 16 x 2 beside two reference workers); ``make
-test-slow`` runs all of it at the bake's cells (13,836 numpy cases, measured clean).
+test-slow`` runs all of it at the bake's cells (13,836 numpy renders, in 8 parts).
 """
 
 from __future__ import annotations
@@ -33,12 +33,13 @@ def check(out):
     assert out["coverage"].min() >= 0.0 and out["coverage"].max() <= 1.0
 
 
-def run_numpy_grid(step, cells=STRESS_CELLS):
+def run_numpy_grid(step, cells=STRESS_CELLS, offset=0):
+    """Every ``step``-th case from ``offset`` in each mode; how many renders passed."""
     tried = 0
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an overflow or invalid operation is a failure too
         for i, case in enumerate(cases()):
-            if i % step:
+            if i % step != offset:
                 continue
             for mode in MODES:
                 check(render(case.waves, case.camera, case.light, case.t0, case.t1,
@@ -54,11 +55,18 @@ def test_numpy_grid_sample():
     assert tried > 1500
 
 
+GRID_CASES = 4612  # the grid's cases (grid.py), each rendered in every mode
+# the full grid in parts of its own, every FULL_SHARDS-th case each: at the bake's cells
+# it is hours of one core, so that a session can run, and name, the parts it has time for
+FULL_SHARDS = 8
+
+
 @pytest.mark.slow
-def test_numpy_grid_full():
-    tried = run_numpy_grid(1, cells=None)
-    print(f"\nnumpy stress grid: {tried} cases, 0 failures")
-    assert tried == 13836
+@pytest.mark.parametrize("shard", range(FULL_SHARDS))
+def test_numpy_grid_full(shard):
+    tried = run_numpy_grid(FULL_SHARDS, cells=None, offset=shard)
+    print(f"\nnumpy stress grid, part {shard + 1} of {FULL_SHARDS}: {tried} cases, 0 failures")
+    assert tried == len(MODES) * len(range(shard, GRID_CASES, FULL_SHARDS))
 
 
 def test_small_time_steps_make_small_changes():
