@@ -195,8 +195,9 @@ vec2 cell_counts(vec3 jr0, vec3 jr1, vec3 dpdx, vec3 dpdy, vec3 g_x, vec3 g_y, v
     }
   }
   /* across, as many as bring the sweep to WIDE_SWEEP radii a cell, up to twice the most */
-  float wide = clamp(ceil(need.y / (WIDE_SWEEP * max(alpha, 1e-12))), most_across,
-                     2.0 * most_across);
+  float wide = has_flag(FLAG_WIDE) ? clamp(ceil(need.y / (WIDE_SWEEP * max(alpha, 1e-12))),
+                                           most_across, 2.0 * most_across)
+                                   : most_across;
   vec2 counts = clamp(ceil(need / limit), vec2(1.0), vec2(most_along, wide));
   float sharp = SHARP_LOBE * max(alpha, 1e-12);
   return trace < sharp * sharp

@@ -128,6 +128,9 @@ class Settings:
     # beyond the paper (#25): a sharp lobe's pixel cut into cells wherever its box could
     # reach the light, whatever its coverage (``rim_weight``)
     rim: bool = True
+    # beyond the paper (#25): up to twice the cells across where the reflection's sweep
+    # across each stays wide (``rdf.WIDE_SWEEP``)
+    wide: bool = True
 
     def validate(self) -> None:
         if self.mode not in MODES:
@@ -621,7 +624,8 @@ def refine_cells(shot: Shot, rays, pixels, camera, coverage, lobe):
     alpha = lobe.cones[-1][1][lit]
     n, m = rdf.cell_counts(shot.waves.k, shot.waves.amplitude, jacobian, dpdx, dpdy, g_x, g_y,
                            axis, alpha, shot.settings.refine_cells,
-                           shot.settings.refine_across, lobe.traces[-1][lit])
+                           shot.settings.refine_across, lobe.traces[-1][lit],
+                           wide=shot.settings.wide)
     cell_shot = replace(shot, settings=replace(shot.settings, refine=1))
     run = COARSE if shot.settings.coarse else 0
     mean = np.zeros(len(lit))

@@ -277,7 +277,7 @@ def cell_offset(cell, cells):
 
 
 def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_along,
-                most_across, trace, sweep=REFINE_SWEEP):
+                most_across, trace, sweep=REFINE_SWEEP, wide=True):
     """(n, m): the cells along ``axis`` and across it that a lit pixel is cut into, each
     count the least that brings the reflection's sweep across one cell within ``sweep``
     light radii (``alpha``), and at most ``most_along``, ``most_across``.
@@ -296,7 +296,7 @@ def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_alo
     scale, so the same scene at 4x the resolution is cut about 4x less along each axis.
     Where even ``most_across`` cells would each leave a sweep past ``WIDE_SWEEP`` light
     radii, the cap across is the count that brings it to ``WIDE_SWEEP``, up to twice
-    ``most_across``.
+    ``most_across`` (unless ``wide`` is off: the ablation's row).
     Where the whole pixel's lobe is sharp (``trace``, its variance with the view's, under
     ``SHARP_LOBE`` radii squared) the light's rim is an edge whose share of a cell the
     Gaussian rounds off: at least ``most_along / SHARP_SHARES`` cells each way, across
@@ -316,7 +316,7 @@ def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_alo
             phase = np.abs(step @ k.T)                                  # |k . J e|
             ask = np.where(2.0 * turn > sweep * alpha[..., None], phase * turn, 0.0)
             need = np.maximum(need, ask.max(-1) / (sweep * alpha))
-        if e is across:  # as many as bring the sweep to WIDE_SWEEP radii, up to twice
+        if e is across and wide:  # as many as bring the sweep to WIDE_SWEEP, up to twice
             most = np.clip(np.ceil(need * sweep / WIDE_SWEEP), most, 2 * most)
         count = np.clip(np.ceil(need), 1, most)
         least = max(1.0, float(np.floor(most_along / share)))

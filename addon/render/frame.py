@@ -252,6 +252,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["view_spread"] * settings.view_spread
     flags |= FLAGS["lobe_centre"] * settings.use_lobe_centre
     flags |= FLAGS["rim"] * settings.rim
+    flags |= FLAGS["wide"] * settings.wide
     flags |= FLAGS["light_moves"] * light.moves
     flags |= FLAGS["sun"] * (light.kind == "SUN")
     flags |= FLAGS["env"] * (frame.env is not None)

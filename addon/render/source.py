@@ -62,7 +62,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "split": 262144,  # the shutter in two segments: two arcs, met at its middle
          "split3": 524288,  # with split: in three, met at its thirds
          "lobe_centre": 1048576,  # the lobe linearised where it meets the light
-         "rim": 2097152}  # a sharp lobe's pixel cut where its box reaches the light
+         "rim": 2097152,  # a sharp lobe's pixel cut where its box reaches the light
+         "wide": 4194304}  # up to twice the cells across where the sweep stays wide
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512

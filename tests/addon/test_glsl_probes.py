@@ -152,7 +152,8 @@ def numpy_counts(scene, settings, size):
     n, m = rdf.cell_counts(waves.k, waves.amplitude, lobe.jacobians[-1], flat["dpdx"],
                            flat["dpdy"], view[0], view[1],
                            rdf.refine_axis(flat["dpdx"], flat["dpdy"]), alpha,
-                           settings.refine_cells, settings.refine_across, trace)
+                           settings.refine_cells, settings.refine_across, trace,
+                           wide=settings.wide)
     # where the lobe's width is within float32's reach of the sharp edge, either side holds
     width, edge_width = np.sqrt(trace), rdf.SHARP_LOBE * alpha
     edge = np.abs(width - edge_width) < 1e-4 * edge_width  # none where the floor is off
@@ -172,8 +173,13 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, monkeypatch, name):
     gpu_n, gpu_m = data["coverage"][seen], data["variance"][seen]
     # the counts must vary for the comparison to tell anything
     assert len(np.unique(n[seen])) >= along and len(np.unique(m[seen])) >= across
-    if wide:  # the doubled cap is compared too
+    if wide:  # the doubled cap is compared too, and its switch (the ablation's)
         assert (m[seen] > settings.refine_across).sum() >= 30
+        narrow = replace(settings, wide=False)
+        narrow_gpu = render_scene_probe(COUNTS, scene, narrow, size)["variance"][seen]
+        narrow_cpu = numpy_counts(scene, narrow, size)[2][seen]
+        assert narrow_gpu.max() <= narrow.refine_across
+        assert np.array_equal(narrow_gpu, narrow_cpu)
     assert np.abs(gpu_n - n[seen]).max() <= 1 and np.abs(gpu_m - m[seen]).max() <= 1
     parted = np.mean((gpu_n != n[seen]) | (gpu_m != m[seen]))
     print(f"\n{name}: {len(np.unique(n[seen]))} counts along, {len(np.unique(m[seen]))} "

@@ -1059,6 +1059,7 @@ ABLATION = (("glint_full", "the paper (circular lobe, one cell, one arc)"),
             ("glint_mean_centre", "the lobe linearised at its mean (the paper's)"),
             ("glint_no_coarse", "every cell shaded (no coarse pass)"),
             ("glint_no_rim", "no rim test (a sharp lobe cut only where its Gaussian is lit)"),
+            ("glint_narrow", "no wide sweep's cells across (at most 32 x 4)"),
             ("glint_full_elliptical", "Glint at a bake's defaults"))
 
 

@@ -25,6 +25,7 @@ GLINT = {"glint_full": Settings("FULL"), "glint_full_elliptical": Settings("FULL
          "glint_mean_centre": Settings("FULL_ELLIPTICAL", lobe_centre=False),
          "glint_no_coarse": Settings("FULL_ELLIPTICAL", coarse=False),
          "glint_no_rim": Settings("FULL_ELLIPTICAL", rim=False),
+         "glint_narrow": Settings("FULL_ELLIPTICAL", wide=False),
          "point": Settings("OFF"), "spatial_only": Settings("SPATIAL"),
          "temporal_only": Settings("TEMPORAL")}
 OVERHEAD_METHODS = ("glint_full_elliptical", "glint_uncut", "glint_viewport")

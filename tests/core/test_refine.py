@@ -254,6 +254,9 @@ def test_the_cell_count_follows_the_views_own_turn():
     n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y, axis,
                            np.array([alpha * 1e-3]), 5, 2, WIDE)
     assert (n[0], m[0]) == (5, 4)  # capped: across, twice the most (the sweep stays wide)
+    n, m = rdf.cell_counts(flat.k, flat.amplitude, jac_r, ray.dpdx, ray.dpdy, g_x, g_y, axis,
+                           np.array([alpha * 1e-3]), 5, 2, WIDE, wide=False)
+    assert (n[0], m[0]) == (5, 2)  # the ablation's switch: the cap itself
     # where each of the most cells across would still sweep past WIDE_SWEEP light radii,
     # as many as bring it there, up to twice as many: the traced rate across over the
     # radius, against WIDE_SWEEP x 2 cells
