@@ -3,6 +3,8 @@ PYTHON ?= python3.11
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+# make test's pytest processes (pytest-xdist): 13.5 minutes on this project's 2 cores
+TEST_WORKERS ?= 2
 
 .PHONY: setup test test-viewport test-slow test-all test-matrix lint demo package bench bench-quick bench-profile gpu-timing gpu-timing-prep clean
 
@@ -20,7 +22,7 @@ $(STAMP): requirements.txt
 # The default run: everything but the converged reference checks.
 test: setup
 	$(PY) -m ruff check addon tests tools blend_files
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -n $(TEST_WORKERS) -m "not slow"
 	@$(PY) -m tests.viewport.run --probe
 
 # Glint in a real Blender window (Debian's blender, xvfb, xauth; .ci/run installs them).

@@ -137,33 +137,52 @@ def frame_inputs(scene, frame_number: int, antialiasing=None, refine_cells=None,
     there is one (``image_window``); ``antialiasing`` and ``refine_cells`` override every
     ocean's own (None: its own), without touching the oceans."""
     scene.frame_set(frame_number)
+    oceans = glint_scene.visible_oceans(scene, view_layer, render=True)
+    if not oceans:
+        raise GlintInputError(no_ocean_message(scene, view_layer))
+    return shown_frames(scene, frame_number, [(view_layer, oceans)], antialiasing,
+                        refine_cells)[0]
+
+
+def shown_frames(scene, frame_number: int, shown, antialiasing=None, refine_cells=None):
+    """For each (view layer, the oceans that render in it) of ``shown``, the scene at the
+    frame, their renderer Frames (``frame_inputs``).  The shutter's moves are made once
+    for every layer: each ocean's light is looked up in its own layer, and an ocean shown
+    in several layers moves once."""
     view, projection, width, height = glint_scene.camera_matrices(scene)
     border = glint_scene.render_border(scene, width, height)
     if border is not None:
         (x0, y0, x1, y1), _crop = border
         projection = window_projection(projection, width, height, x0, y0, x1, y1)
         width, height = x1 - x0, y1 - y0
-    oceans = glint_scene.visible_oceans(scene, view_layer, render=True)
-    if not oceans:
-        raise GlintInputError(no_ocean_message(scene, view_layer))
-    env = glint_world.environment_map(scene, view_layer=view_layer)
-    for ocean in oceans:
+    pairs = [(layer, ocean) for layer, oceans in shown for ocean in oceans]
+    for _layer, ocean in pairs:
         if not len(ocean.glint.waves):
             raise GlintInputError(f"ocean '{ocean.name}' has no waves; generate them in its "
                                   "Glint Ocean panel or with bpy.ops.glint.generate_waves()")
-    lights = glint_scene.interval_lights(oceans, scene, frame_number, True, view_layer)
-    moves = glint_scene.interval_views(oceans, scene, frame_number)
-    frames = [glint_scene.frame_for(ocean, scene, view, projection, width, height, light,
-                                   env=env, render=True, view_layer=view_layer)
-              for ocean, light in zip(oceans, lights, strict=True)]
-    # a camera or an ocean moving in the shutter: each pixel's ray at both ends
-    frames = [f if ends is None else replace(f, view=ends[0], view_start=ends[1])
-              for f, ends in zip(frames, moves, strict=True)]
-    if antialiasing is None and refine_cells is None:
-        return frames
-    return [replace(f, settings=glint_scene.overridden_settings(f.settings, antialiasing,
-                                                                refine_cells))
-            for f in frames]
+    envs = [glint_world.environment_map(scene, view_layer=layer) for layer, _ in shown]
+    lights = glint_scene.interval_lights([o for _, o in pairs], scene, frame_number, True,
+                                         [layer for layer, _ in pairs])
+    # each ocean once (by its data's address: a linked ocean may share a local one's name)
+    distinct = list({ocean.as_pointer(): ocean for _, ocean in pairs}.values())
+    moves = dict(zip((o.as_pointer() for o in distinct),
+                     glint_scene.interval_views(distinct, scene, frame_number), strict=True))
+    out, at = [], 0
+    for (layer, oceans), env in zip(shown, envs, strict=True):
+        frames = []
+        for ocean, light in zip(oceans, lights[at:at + len(oceans)], strict=True):
+            frame = glint_scene.frame_for(ocean, scene, view, projection, width, height,
+                                          light, env=env, render=True, view_layer=layer)
+            ends = moves[ocean.as_pointer()]  # a camera or an ocean moving in the shutter
+            frame = frame if ends is None else replace(frame, view=ends[0],
+                                                       view_start=ends[1])
+            if antialiasing is not None or refine_cells is not None:
+                frame = replace(frame, settings=glint_scene.overridden_settings(
+                    frame.settings, antialiasing, refine_cells))
+            frames.append(frame)
+        out.append(frames)
+        at += len(oceans)
+    return out
 
 
 def image_window(scene):
@@ -218,12 +237,15 @@ def layer_inputs(scene, frame_number: int, layers, antialiasing=None, refine_cel
     passes are then empty (``empty_passes``), as Blender renders a layer that shows
     nothing.  A frame where no layer shows one is an error: a bake of nothing."""
     scene.frame_set(frame_number)
-    inputs = {layer.name: (frame_inputs(scene, frame_number, antialiasing, refine_cells, layer)
-                           if glint_scene.visible_oceans(scene, layer, render=True) else None)
+    oceans = {layer.name: glint_scene.visible_oceans(scene, layer, render=True)
               for layer in layers}
-    if all(shown is None for shown in inputs.values()):
+    shown = [(layer, oceans[layer.name]) for layer in layers if oceans[layer.name]]
+    if not shown:
         raise GlintInputError(no_ocean_message(scene, layers[0] if len(layers) == 1 else None))
-    return inputs
+    frames = dict(zip((layer.name for layer, _ in shown),
+                      shown_frames(scene, frame_number, shown, antialiasing, refine_cells),
+                      strict=True))
+    return {layer.name: frames.get(layer.name) for layer in layers}
 
 
 def empty_passes(like: dict) -> dict:
@@ -489,10 +511,10 @@ def bake_steps(scene, frames, pattern: str = DEFAULT_PATTERN, backend: str = "gp
     for layer in layers:
         for ocean in glint_scene.visible_oceans(scene, layer, render=True):
             name = glint_scene.fallback_light(ocean, scene, layer, render=True)
-            line = (f"ocean '{ocean.name}' has no light of its own: it reflects '{name}', the "
-                    "scene's first sun or point light that renders"
-                    + (f" in view layer '{layer.name}'" if len(layers) > 1 else ""))
-            if name and line not in said:
+            line = name and (f"ocean '{ocean.name}' has no light of its own: it reflects "
+                             f"'{name}', the scene's first sun or point light that renders"
+                             + (f" in view layer '{layer.name}'" if len(layers) > 1 else ""))
+            if line and line not in said:
                 said.add(line)
                 report(line)
             oceans += [ocean] if ocean not in oceans else []

@@ -228,13 +228,16 @@ def shutter_interval(obj, scene, frame=None):
 
 
 def interval_lights(oceans, scene, frame_number: int, render=False, view_layer=None) -> list:
-    """Each ocean's Light (``find_light`` in ``view_layer``) with its state at both ends
-    of its shutter interval.  The scene
-    moves once to each distinct end (oceans that share an interval share the moves: three
-    frame changes a frame however many oceans, each one a depsgraph evaluation), then
-    back to the frame."""
+    """Each ocean's Light (``find_light`` in ``view_layer``, or in its own where
+    ``view_layer`` is a list, one for each ocean) with its state at both ends of its shutter
+    interval.  The scene moves once to each distinct end (oceans that share an interval
+    share the moves: three frame changes a frame however many oceans, each one a depsgraph
+    evaluation), then back to the frame."""
     fps = frame_rate(scene)
-    light_objs = [find_light(ocean, scene, view_layer, render) for ocean in oceans]
+    layers = (view_layer if isinstance(view_layer, (list, tuple))
+              else [view_layer] * len(oceans))
+    light_objs = [find_light(ocean, scene, layer, render)
+                  for ocean, layer in zip(oceans, layers, strict=True)]
     ends = [shutter_interval(ocean, scene, frame=frame_number)[:2]
             for ocean in oceans]
     states = {}

@@ -232,7 +232,9 @@ def capture(world, height: int = 256, samples: int = 16, discs_off=()) -> np.nda
         path = os.path.join(folder, "world.exr")
         bpy.data.images["Render Result"].save_render(path, scene=scene)
         return read_float_image(path)[::-1]  # Blender's rows are bottom-first
-    finally:
+    finally:  # the user's settings first, before any clean-up that might fail
+        for node, own in switched:
+            node.sun_disc = own
         if scene is not None:
             bpy.data.scenes.remove(scene)
         if cam is not None:
@@ -241,8 +243,6 @@ def capture(world, height: int = 256, samples: int = 16, discs_off=()) -> np.nda
             bpy.data.cameras.remove(cam_data)
         if folder is not None:
             shutil.rmtree(folder, ignore_errors=True)
-        for node, own in switched:
-            node.sun_disc = own
 
 
 def build(world, height: int = 256, discs_off=()) -> environment.EnvMap:

@@ -69,7 +69,14 @@ SHARP_SHARES = (2.0, 4.0)
 # times as long (open sea, grazing).  At the same count the cells along stay the better
 # buy (16 x 8: the open sea's 0.1844 against 32 x 4's 0.1575): only where the sweep stays
 # wide are they added.
-WIDE_SWEEP = 2.0
+# 0.12.1: 4 radii, not 2.  Swept in the GLSL at 320x180 over the bench's 8 frames (error,
+# flicker; the lit pixels' cells on frame 0): the open sea is the same at 2, 3 and 4
+# (0.1162, 0.897; 640,576 cells at 4 against 644,864) and worse at 8 (0.128, 0.859);
+# the grazing sun 0.107, 0.110, 0.112, 0.117 (cells 394,368, 352,736, 310,784, and
+# 200,320 with none added, error 0.119); the dusk's error and cells at 4 are those of
+# none added (0.0674, 210,176; at 2: 0.0672, 229,344).  The two radii bought the dusk
+# 0.0002 at 9 % more cells, and the grazing sun its last 0.005 at a quarter more.
+WIDE_SWEEP = 4.0
 
 
 def smoothstep(lo, hi, x):

@@ -25,7 +25,7 @@ import pytest
 from addon.core import Settings, Waves, rdf
 from addon.core.arc import equidistant_ends
 from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame, reflect_dir
-from addon.core.method import Shot, lobe_centre, rim_weight, shade_cell
+from addon.core.method import Shot, angle_between, lobe_centre, rim_weight, shade_cell
 from addon.core.scenes import SCENES
 from addon.core.table import load_table
 from addon.core.waves import surface_normal
@@ -266,6 +266,48 @@ def test_equidistant_ends_twins_agree(gpu_ready):
     print(f"\nequidistant_ends: the worst difference {worst:.2f} of its bound")
     assert worst <= 1.0
 
+
+# method.angle_between on a grid: angles from 0 to pi (as a fourth power, so that a sixth
+# of them are under a sun's radius), each direction of its own length, 1/100 to 100; the
+# angle, and one of the two directions (OUT), as the GLSL made them in float32
+ANGLE = """
+void main()
+{
+  vec2 s = 2.0 * gl_FragCoord.xy / vec2(u_size) - 1.0;
+  float theta = 3.14159265358979 * pow(0.5 * (s.x + 1.0), 4.0);
+  vec3 u = normalize(vec3(1.0, 0.3 * s.y, 0.2));
+  vec3 w = normalize(cross(u, vec3(0.1 * s.x, 0.5, 1.0)));
+  vec3 v = cos(theta) * u + sin(theta) * w;
+  u *= pow(10.0, 2.0 * s.y);
+  v *= pow(10.0, -2.0 * s.x);
+  out_data = vec4(angle_between(u, v), theta, 1.0, 1.0);
+  out_glint = vec4(OUT, 1.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+}
+"""
+
+
+def test_angle_between_twins_agree(gpu_ready):
+    """The angle between two directions, from 0 to pi, each of a length from 1/100 to 100,
+    the numpy twin taking the GLSL's own float32 directions: within 3e-7 rad and 3e-5 of
+    the angle, and 3e-6 rad (llvmpipe's atan; measured 1.7e-8 rad under 1e-4 rad, 2.1e-7
+    under 0.01, 2.2e-6 at most), where acos would be off by 3e-4 rad near 0."""
+    scene = SCENES["calm"]()
+    cam = scene.camera(*SIZE)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
+                           cam.view, cam.projection, *SIZE)
+    data = render_probe(ANGLE.replace("OUT", "u"), frame)
+    v = render_probe(ANGLE.replace("OUT", "v"), frame)["glint"]
+    gpu, theta, u = data["coverage"], data["variance"], data["glint"]
+    assert (theta < 4.7e-3).mean() > 0.15 and theta.max() > 3.0  # small and huge
+    assert np.ptp(np.log10(np.linalg.norm(u, axis=-1))) > 3.5
+    ref = angle_between(u, v)
+    np.testing.assert_allclose(ref, theta, rtol=1e-5, atol=3e-6)  # the float32 directions
+    # the bound: float32's rounding, and llvmpipe's atan (2e-5 of the angle, 2e-6 rad)
+    worst = float(np.max(np.abs(gpu - ref) / np.minimum(3e-7 + 3e-5 * ref, 3e-6)))
+    print(f"\nangle_between: the worst difference {worst:.2f} of its bound")
+    assert worst <= 1.0
 
 # method.lobe_centre on a grid of ends: views 1 to 35 degrees below the horizon, slopes to
 # +-0.3, lights 3 to 20 degrees up and the lobe's variance from a thousandth of the

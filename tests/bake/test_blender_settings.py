@@ -142,6 +142,49 @@ def test_a_bake_writes_each_view_layer_that_renders(sea, tmp_path):
         bake.bake(scene, [240], str(tmp_path / "none_####.exr"), report=lines.append)
 
 
+def test_the_view_layers_of_a_frame_share_the_shutters_moves(sea, monkeypatch):
+    """The frame's layers are read together: the shutter's moves are made once for every
+    layer (each ocean's light found in its own layer, each ocean moved once), and each
+    layer's Frames are what the layer alone gives."""
+    scene, ocean, sun, _ = sea
+    ocean.glint.light = None
+    moon = bpy.data.objects.new("Moon", bpy.data.lights.new("Moon", "SUN"))
+    moon.rotation_euler, moon.data.angle = sun.rotation_euler, sun.data.angle
+    moon.data.energy = 0.5 * sun.data.energy
+    scene.collection.objects.link(moon)
+    for name, obj in (("Suns", sun), ("Moons", moon)):
+        group = bpy.data.collections.new(name)
+        scene.collection.children.link(group)
+        group.objects.link(obj)
+        scene.collection.objects.unlink(obj)
+    night = scene.view_layers.new("Night")
+    night.layer_collection.children["Suns"].exclude = True
+    layers = list(scene.view_layers)
+    alone = [bake.frame_inputs(scene, 240, view_layer=layer) for layer in layers]
+    calls = []
+
+    def counted(name):
+        own = getattr(glint_scene, name)
+
+        def call(oceans, *args):
+            calls.append((name, [o.name for o in oceans], args[2:]))
+            return own(oceans, *args)
+        return call
+    for name in ("interval_lights", "interval_views"):
+        monkeypatch.setattr(glint_scene, name, counted(name))
+    together = bake.layer_inputs(scene, 240, layers)
+    assert [c[0] for c in calls] == ["interval_lights", "interval_views"], calls
+    assert calls[0][1] == [ocean.name] * 2 and calls[1][1] == [ocean.name]
+    assert [layer.name for layer in calls[0][2][1]] == ["ViewLayer", "Night"]
+    assert list(together) == ["ViewLayer", "Night"]
+    for frames, own in zip(together.values(), alone, strict=True):
+        assert len(frames) == len(own) == 1  # every input the image depends on, hashed
+        assert bake.parameter_hash(frames, "gpu", False) == bake.parameter_hash(own, "gpu",
+                                                                                 False)
+    lights = [np.asarray(frames[0].light.radiance) for frames in together.values()]
+    np.testing.assert_allclose(lights[1], 0.5 * lights[0], rtol=1e-6)
+
+
 def test_gravity_is_physical_whatever_the_unit_scale(sea):
     """Wave lengths are in Blender units; at 1 cm a unit, 9.81 m/s^2 is 981 units/s^2 and
     the same waves run 10x faster in units per second."""

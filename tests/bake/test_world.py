@@ -215,10 +215,12 @@ def test_a_failed_background_capture_says_why(empty_file, monkeypatch):
         wait_for(job)
 
 
-@pytest.mark.parametrize("fails_at", ["a disc's name", "the scratch scene", "the render"])
+@pytest.mark.parametrize("fails_at", ["a disc's name", "the scratch scene", "the render",
+                                      "the clean-up"])
 def test_a_failed_capture_gives_every_sun_disc_back(empty_file, monkeypatch, fails_at):
-    """Whatever stops the capture, each disc it switched off has its own setting back, the
-    scratch scene, camera and folder are gone, and the user's other discs are untouched."""
+    """Whatever stops the capture, each disc it switched off has its own setting back (the
+    first thing its clean-up does), the scratch scene, camera and folder are gone, and the
+    user's other discs are untouched."""
     w, sky = sky_texture_world()
     sky.sun_disc = True
     other = w.node_tree.nodes.new("ShaderNodeTexSky")
@@ -229,9 +231,16 @@ def test_a_failed_capture_gives_every_sun_disc_back(empty_file, monkeypatch, fai
     elif fails_at == "the scratch scene":
         monkeypatch.setattr(world.tempfile, "mkdtemp",
                             lambda prefix: (_ for _ in ()).throw(OSError("disk full")))
-    else:
+    elif fails_at == "the render":
         monkeypatch.setattr(world, "linear_cycles",
                             lambda *a: (_ for _ in ()).throw(RuntimeError("no Cycles")))
+    else:  # the folder goes, then its removal says it failed
+        remove = world.shutil.rmtree
+
+        def rmtree(path, ignore_errors=False):
+            remove(path, ignore_errors=ignore_errors)
+            raise OSError("device busy")
+        monkeypatch.setattr(world.shutil, "rmtree", rmtree)
     scenes, cameras = len(bpy.data.scenes), len(bpy.data.cameras)
     with pytest.raises((KeyError, OSError, RuntimeError)):
         world.capture(w, 16, samples=1, discs_off=names)

@@ -33,9 +33,10 @@ from addon.core.scenes import SCENES
 
 ROOT = Path(__file__).resolve().parents[2]
 CORE = ROOT / "addon" / "core"
-# computed references, keyed on the job and on the code that computes them (ignored by git)
-CACHE = Path(os.environ.get("GLINT_REFERENCE_CACHE", ROOT / "tests" / "bench" / "results"
-                            / "references"))
+# computed references, keyed on the job and on the code that computes them (ignored by git;
+# GLINT_REFERENCE_CACHE set but empty is the default too, not the working directory)
+CACHE = Path(os.environ.get("GLINT_REFERENCE_CACHE")
+             or ROOT / "tests" / "bench" / "results" / "references")
 
 
 def core_closure(names) -> list[str]:

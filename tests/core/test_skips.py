@@ -13,19 +13,21 @@ from addon.core.scenes import SCENES, sun
 SIZE = (96, 54)
 
 
-@pytest.mark.parametrize("skip", ["early_out", "cull"])
 @pytest.mark.parametrize("mode", ["FULL", "FULL_ELLIPTICAL"])
 @pytest.mark.parametrize("name", sorted(SCENES))
-def test_each_skip_keeps_the_image(name, mode, skip):
+def test_each_skip_keeps_the_image(name, mode):
+    """The image with every skip on, against each skip off in turn."""
     scene = SCENES[name]()
     cam = scene.camera(*SIZE)
     on = Settings(mode)
-    off = replace(on, **{skip: False})
     a = render(scene.waves, cam, scene.light, scene.t0, scene.t1, on)
-    b = render(scene.waves, cam, scene.light, scene.t0, scene.t1, off)
-    # the early-out drops the table's tail beyond 5 sigma (exp(-12.5) = 4e-6)
-    np.testing.assert_allclose(a["coverage"], b["coverage"], rtol=0, atol=1e-5)
-    np.testing.assert_allclose(a["glint"], b["glint"], rtol=0, atol=1e-5)
+    for skip in ("early_out", "cull"):
+        b = render(scene.waves, cam, scene.light, scene.t0, scene.t1,
+                   replace(on, **{skip: False}))
+        # the early-out drops the table's tail beyond 5 sigma (exp(-12.5) = 4e-6)
+        np.testing.assert_allclose(a["coverage"], b["coverage"], rtol=0, atol=1e-5,
+                                   err_msg=skip)
+        np.testing.assert_allclose(a["glint"], b["glint"], rtol=0, atol=1e-5, err_msg=skip)
 
 
 @pytest.mark.parametrize("name", ["calm", "glitter"])

@@ -1,10 +1,12 @@
 """The stress grid on the GLSL: finite, bounded, and agreeing with numpy.
 
-Measured on llvmpipe over every 11th case (840 draws): no NaN or Inf, every coverage in
-[0, 1]; 94.9 % of cases within 1e-3 of numpy, all within 2.5e-2 and asserted within 3e-2
-(0.12.0: the cells across past rdf.WIDE_SWEEP, the worst 0.015 -> 0.025, on a thousand
-waves seen straight down, thousand/down/SUN:low/half_sky/frame/origin, where 16 x 4
-cells, not 16 x 2, resolve waves whose float32 phase the GLSL loses: the GLSL is 4.5 %
+Measured on llvmpipe over every 11th case (840 draws, in three parts of every 33rd: 0.12.1,
+93.2 %, 95.4 % and 95.7 % within 1e-3, the worst 0.025, 0.0096 and 0.0095): no NaN or
+Inf, every coverage in [0, 1]; 94.8 % of cases within 1e-3 of numpy, all within 2.5e-2
+and asserted within 3e-2 (0.12.0: the cells across past rdf.WIDE_SWEEP, the worst 0.015
+-> 0.025, on a thousand waves seen straight down,
+thousand/down/SUN:low/half_sky/frame/origin, where 16 x 4 cells, not 16 x 2, resolve
+waves whose float32 phase the GLSL loses: the GLSL is 4.5 %
 darker there in the mean, while 600 of the same waves agree within 6e-3; that case at
 32 x 32 pixels with 0.11.0's cells parts by 0.048, so it is float32's reach on fine
 footprints of dense seas, not the cells' logic; 0.10.0: a sharp lobe's floor of cells,
@@ -32,16 +34,33 @@ threshold (method.refine_weight)."""
 
 import bpy  # noqa: F401  (pinned: its absence fails, it never skips)
 import numpy as np
+import pytest
 
 from addon.core import render
 from addon.render import renderer
 from tests.stress.grid import cases, stress_settings
 
+# every 11th case in three parts of every 33rd: ``make test`` runs the one that holds
+# the worst case above (case 2,200), ``make test-slow`` the other two
+WORST_PART = 22
+
 
 def test_glsl_grid(gpu_ready):
+    glsl_grid(WORST_PART)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("offset", [0, 11])
+def test_glsl_grid_other_parts(gpu_ready, offset):
+    glsl_grid(offset)
+
+
+def glsl_grid(offset):
+    """Every 33rd case from ``offset``, in FULL and FULL_ELLIPTICAL: finite, in [0, 1], at
+    least 90 % of them within 1e-3 of numpy and all within 3e-2."""
     diffs = []
     for i, case in enumerate(cases()):
-        if i % 11:
+        if i % 33 != offset:
             continue
         for mode in ("FULL", "FULL_ELLIPTICAL"):
             settings = stress_settings(mode)
@@ -56,5 +75,5 @@ def test_glsl_grid(gpu_ready):
     diffs = np.array(diffs)
     print(f"\nGLSL stress grid: {len(diffs)} cases, 0 non-finite or out of range; "
           f"{np.mean(diffs <= 1e-3):.1%} within 1e-3 of numpy, max {diffs.max():.2g}")
-    assert len(diffs) > 800
+    assert len(diffs) == 2 * len(range(offset, 4612, 33))
     assert np.mean(diffs <= 1e-3) >= 0.9 and diffs.max() <= 3e-2

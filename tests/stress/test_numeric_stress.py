@@ -2,11 +2,13 @@
 
 Asserted everywhere: no NaN or Inf, coverage in [0, 1]; the antialiased
 output moves a little when time moves a little; the GLSL agrees with numpy.
-The default run takes every 7th case of the numpy grid and every 11th on the
-GPU, with FULL_ELLIPTICAL's lit pixels cut into at most 16 x 2 cells (``grid.STRESS_CELLS``:
-the cells' 2-D grid, a quarter of the bake's 32 x 4: the default run's two numpy sweeps
-took 113 s alone here at 8 x 2, 280 s at 16 x 2 beside two reference workers); ``make
-test-slow`` runs all of it at the bake's cells (13,836 numpy renders, in 8 parts).
+``make test`` takes every 27th case of the numpy grid, every 57th for the small time
+steps and every 33rd on the GPU (test_glsl_stress.py), with FULL_ELLIPTICAL's lit pixels
+cut into at most 16 x 2 cells (``grid.STRESS_CELLS``: the cells' 2-D grid, a quarter of
+the bake's 32 x 4).  Those three were 206, 181 and 200 s of a 29-minute ``make test`` at
+every 9th, 19th and 11th (0.12.0, two cores); ``make test-slow`` runs the rest of every
+9th, 19th and 11th, and all of the grid at the bake's cells (13,836 numpy renders, in 8
+parts).
 """
 
 from __future__ import annotations
@@ -49,10 +51,19 @@ def run_numpy_grid(step, cells=STRESS_CELLS, offset=0):
 
 
 def test_numpy_grid_sample():
-    """Every 9th case of the grid (the full grid: ``make test-slow``)."""
-    tried = run_numpy_grid(9)
+    """Every 27th case of the grid (the rest of every 9th, and the full grid: ``make
+    test-slow``)."""
+    tried = run_numpy_grid(27)
     print(f"\nnumpy stress grid: {tried} cases, 0 failures")
-    assert tried > 1500
+    assert tried == len(MODES) * len(range(0, GRID_CASES, 27))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("offset", [9, 18])
+def test_numpy_grid_ninths(offset):
+    """With ``test_numpy_grid_sample``, every 9th case, at the stress grid's cells."""
+    tried = run_numpy_grid(27, offset=offset)
+    assert tried == len(MODES) * len(range(offset, GRID_CASES, 27))
 
 
 GRID_CASES = 4612  # the grid's cases (grid.py), each rendered in every mode
@@ -69,10 +80,12 @@ def test_numpy_grid_full(shard):
     assert tried == len(MODES) * len(range(shard, GRID_CASES, FULL_SHARDS))
 
 
-def test_small_time_steps_make_small_changes():
+def small_time_steps(step, offset=0) -> int:
+    """Every ``step``-th case from ``offset`` with waves and a shutter, moved by 1 us: its
+    coverage moves by under 0.02 anywhere; how many renders were compared."""
     changed = 0
     for i, case in enumerate(cases()):
-        if i % 19 or case.t1 == case.t0 or not len(case.waves):
+        if i % step != offset or case.t1 == case.t0 or not len(case.waves):
             continue
         for mode in ("FULL", "FULL_ELLIPTICAL"):
             a = render(case.waves, case.camera, case.light, case.t0, case.t1,
@@ -81,7 +94,18 @@ def test_small_time_steps_make_small_changes():
                        stress_settings(mode))
             assert np.abs(a["coverage"] - b["coverage"]).max() < 0.02, case.name
             changed += 1
-    assert changed > 100
+    return changed
+
+
+def test_small_time_steps_make_small_changes():
+    """Every 57th case (33 of them); the rest of every 19th in ``make test-slow``."""
+    assert small_time_steps(57) == 66
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("offset", [19, 38])
+def test_small_time_steps_of_the_other_nineteenths(offset):
+    assert small_time_steps(57, offset) > 60
 
 
 unit = st.tuples(*[st.floats(-1, 1, allow_subnormal=False)] * 3).filter(
