@@ -87,6 +87,25 @@ def test_the_fallback_light_renders_and_is_named(sea):
         bake.frame_inputs(scene, 240)
 
 
+def moonlit_layer(scene, ocean, sun, sea=False):
+    """A view layer "Night" lit by a Moon, the Sun at half its strength, where the Sun's
+    collection is excluded; the ocean takes each layer's first light that renders (and
+    has a collection "Sea" of its own, after the lights', with ``sea``)."""
+    ocean.glint.light = None
+    moon = bpy.data.objects.new("Moon", bpy.data.lights.new("Moon", "SUN"))
+    moon.rotation_euler = sun.rotation_euler
+    moon.data.angle, moon.data.energy = sun.data.angle, 0.5 * sun.data.energy
+    scene.collection.objects.link(moon)
+    for name, obj in (("Suns", sun), ("Moons", moon), ("Sea", ocean))[:3 if sea else 2]:
+        group = bpy.data.collections.new(name)
+        scene.collection.children.link(group)
+        group.objects.link(obj)
+        scene.collection.objects.unlink(obj)
+    night = scene.view_layers.new("Night")
+    night.layer_collection.children["Suns"].exclude = True
+    return night
+
+
 def test_a_bake_writes_each_view_layer_that_renders(sea, tmp_path):
     """One file holds each view layer Blender would render, under its name, each with what
     renders in it (here the Sun, and where its collection is excluded the Moon, at half
@@ -94,18 +113,7 @@ def test_a_bake_writes_each_view_layer_that_renders(sea, tmp_path):
     rendering is not baked; Render Single Layer keeps the window's layer only (the Bake
     dialog's), as Blender does, and is ignored from the command line."""
     scene, ocean, sun, _ = sea
-    ocean.glint.light = None  # each layer's first light that renders
-    moon = bpy.data.objects.new("Moon", bpy.data.lights.new("Moon", "SUN"))
-    moon.rotation_euler = sun.rotation_euler
-    moon.data.angle, moon.data.energy = sun.data.angle, 0.5 * sun.data.energy
-    scene.collection.objects.link(moon)
-    for name, obj in (("Suns", sun), ("Moons", moon), ("Sea", ocean)):  # in this order
-        group = bpy.data.collections.new(name)
-        scene.collection.children.link(group)
-        group.objects.link(obj)
-        scene.collection.objects.unlink(obj)
-    night = scene.view_layers.new("Night")
-    night.layer_collection.children["Suns"].exclude = True
+    night = moonlit_layer(scene, ocean, sun, sea=True)
     scene.view_layers.new("Dry").layer_collection.children["Sea"].exclude = True
     lines = []
 
@@ -147,18 +155,7 @@ def test_the_view_layers_of_a_frame_share_the_shutters_moves(sea, monkeypatch):
     layer (each ocean's light found in its own layer, each ocean moved once), and each
     layer's Frames are what the layer alone gives."""
     scene, ocean, sun, _ = sea
-    ocean.glint.light = None
-    moon = bpy.data.objects.new("Moon", bpy.data.lights.new("Moon", "SUN"))
-    moon.rotation_euler, moon.data.angle = sun.rotation_euler, sun.data.angle
-    moon.data.energy = 0.5 * sun.data.energy
-    scene.collection.objects.link(moon)
-    for name, obj in (("Suns", sun), ("Moons", moon)):
-        group = bpy.data.collections.new(name)
-        scene.collection.children.link(group)
-        group.objects.link(obj)
-        scene.collection.objects.unlink(obj)
-    night = scene.view_layers.new("Night")
-    night.layer_collection.children["Suns"].exclude = True
+    moonlit_layer(scene, ocean, sun)
     layers = list(scene.view_layers)
     alone = [bake.frame_inputs(scene, 240, view_layer=layer) for layer in layers]
     calls = []
