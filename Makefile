@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-# make test's pytest processes (pytest-xdist): 13.5 minutes on this project's 2 cores
+# make test's pytest processes (pytest-xdist): 11 to 13 minutes on this project's 2 cores
 TEST_WORKERS ?= 2
 
 .PHONY: setup test test-viewport test-slow test-all test-matrix lint demo package bench bench-quick bench-profile gpu-timing gpu-timing-prep clean
@@ -46,8 +46,8 @@ $(LTS_VENV)/.installed: requirements.txt
 	touch $@
 
 test-matrix: setup $(LTS_VENV)/.installed
-	$(PY) -m pytest -q -m "not slow"
-	$(LTS_VENV)/bin/python -m pytest -q -m "not slow" -p no:cacheprovider
+	$(PY) -m pytest -q -n $(TEST_WORKERS) -m "not slow"
+	$(LTS_VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) -m "not slow" -p no:cacheprovider
 
 # Error against time, Glint against the strongest supersampler: the published figures
 # (docs/benchmark/; --quick into tests/bench/results/).
