@@ -7,6 +7,7 @@ fix, and exit status 2; no traceback reaches the user (``--debug`` shows one).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import scene as glint_scene
@@ -182,6 +183,29 @@ def main(argv=None, prog="python -m addon") -> int:
               file=sys.stderr)
         return EXIT_FAILED
     return EXIT_USAGE
+
+
+def run_and_exit(entry=main, *args):
+    """``entry(*args)`` (the command line's ``main`` by default), then leave with its
+    exit status without the interpreter's teardown: ``python -m addon``, a farm's
+    python-host task and ``make demo`` end this way.
+
+    The bpy 4.2 wheel crashes in that teardown (SIGSEGV: exit status 139, or -11 to a
+    parent) once anything has registered an operator, a panel, a handler or a timer, as
+    the add-on does; bpy 5.0 does not.  A farm would take the crash for a failed task,
+    a usage error for one too.  Every frame is complete on disk (written, fsynced,
+    renamed) when ``main`` returns, so nothing is lost; stdout and stderr are flushed
+    first.  argparse's own exits (--help: 0, a usage error: 2) leave the same way."""
+    try:
+        status = entry(*args)
+    except SystemExit as stop:
+        status = stop.code
+        if isinstance(status, str):  # as the interpreter does with a message
+            print(status, file=sys.stderr)
+            status = EXIT_FAILED
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(EXIT_OK if status is None else int(status))
 
 
 def blender_command(argv) -> int:

@@ -97,4 +97,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    cli.run_and_exit(main)  # without the teardown the bpy 4.2 wheel crashes in

@@ -69,7 +69,8 @@ def template(host: str, python: str | None = None, root: str | None = None) -> s
     else:
         command = _quoted(python or "python3")
         head = ('"-c", ' + _quoted(f"import sys; sys.path.insert(0, {str(root)!r}); "
-                                   "from addon.cli import main; sys.exit(main(sys.argv[1:]))")
+                                   "from addon.cli import main, run_and_exit; "
+                                   "run_and_exit(main, sys.argv[1:])")
                 + ', "bake"')
         extra = ""
     return f"""specificationVersion: jobtemplate-2023-09

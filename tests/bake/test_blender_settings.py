@@ -204,18 +204,23 @@ def test_gravity_is_physical_whatever_the_unit_scale(sea):
 
 def test_light_exposure_and_temperature_against_cycles(sea):
     """A flat mirror's plateau under a sun with exposure 1 and a 2500 K temperature equals
-    Cycles' to float32 in every channel (as the plain flat mirror does, test_cycles.py)."""
+    Cycles' to float32 in every channel (as the plain flat mirror does, test_cycles.py).
+    A Blender without a light's exposure and temperature (4.2 LTS) renders the sun's own
+    colour, and so must Glint."""
     scene, ocean, sun, _ = sea
     for wave in ocean.glint.waves:
         wave.amplitude = 0.0
     sun.data.angle, sun.data.energy = np.radians(20.0), 3.0
-    sun.data.exposure = 1.0
-    sun.data.use_temperature, sun.data.temperature = True, 2500.0
+    expected = sun_radiance(3.0, np.radians(20.0))
+    if hasattr(sun.data, "exposure"):  # 5.0 has both, 4.2 neither
+        sun.data.exposure = 1.0
+        expected = expected * 2.0
+    if hasattr(sun.data, "use_temperature"):
+        sun.data.use_temperature, sun.data.temperature = True, 2500.0
+        expected = expected * np.array(sun.data.temperature_color, np.float64)
+        assert expected[0] > 10 * expected[2]  # a warm light, not white
     frame = bake.frame_inputs(scene, 240)[0]
-    expected = (sun_radiance(3.0, np.radians(20.0)) * 2.0
-                * np.array(sun.data.temperature_color, np.float64))
     np.testing.assert_allclose(frame.light.radiance, expected, rtol=1e-6)  # float32 colour
-    assert expected[0] > 10 * expected[2]  # a warm light, not white
     cyc = render_cycles(scene, ocean, frame.waves, frame.t0, frame.t1, subframes=1, samples=16,
                         fresnel=False)
     lit = cyc[..., 0] > 0.99 * cyc[..., 0].max()

@@ -417,3 +417,52 @@ def test_a_frame_of_another_shot_is_kept_unless_forced(blend, tmp_path):
                      "--force")
     assert forced.returncode == 0, forced.stderr
     assert exr.read_header(tmp_path / "s_0001.exr")["glint.source"] == "other.blend"
+
+
+# what the interpreter's teardown prints, where it runs (cli.run_and_exit skips it: the bpy
+# 4.2 wheel crashes there once the add-on has registered)
+TEARDOWN = "import atexit; atexit.register(lambda: print('TEARDOWN', flush=True)); "
+
+
+def leave(call, *args):
+    code = (TEARDOWN + f"import sys; sys.path.insert(0, {str(ROOT)!r}); "
+            f"from addon.cli import main, run_and_exit; {call}")
+    return subprocess.run([sys.executable, "-c", code, *args], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120, check=False)
+
+
+@pytest.mark.parametrize("call, args, status, err", [
+    ("run_and_exit(main, sys.argv[1:])", ["--help"], 0, ""),
+    ("run_and_exit(main, sys.argv[1:])", ["bake", "--bogus"], 2,
+     "glint: error: unrecognized arguments: --bogus"),
+    ("run_and_exit(lambda: None)", [], 0, ""),
+    ("run_and_exit(lambda: 5)", [], 5, ""),
+    ("run_and_exit(lambda: sys.exit('stopped here'))", [], 1, "stopped here"),
+])
+def test_the_command_line_leaves_without_the_interpreters_teardown(call, args, status, err):
+    """``cli.run_and_exit``: the entry's status, argparse's exits included, its output
+    flushed, and no teardown after it (which a plain exit runs: the control)."""
+    out = leave(call, *args)
+    assert out.returncode == status, out.stderr
+    assert "TEARDOWN" not in out.stdout
+    assert err in out.stderr
+    if args == ["--help"]:
+        assert out.stdout.startswith("usage: python -m addon")  # flushed before leaving
+        control = leave("sys.exit(main(sys.argv[1:]))", *args)
+        assert control.returncode == 0 and control.stdout.rstrip().endswith("TEARDOWN")
+
+
+def test_the_farms_python_task_leaves_without_the_interpreters_teardown(tmp_path):
+    """The python host's task command as the job template writes it: a usage error is
+    exit status 2, with no teardown to crash in on the bpy 4.2 wheel (farm.template)."""
+    import yaml
+
+    from addon import farm
+    template = yaml.safe_load(farm.template("python", sys.executable, str(ROOT)))
+    args = template["steps"][0]["script"]["actions"]["onRun"]["args"]
+    assert args[0] == "-c" and args[2] == "bake"
+    out = subprocess.run([sys.executable, "-c", TEARDOWN + args[1], "bake", "--bogus"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                         check=False)
+    assert out.returncode == 2, out.stderr
+    assert "TEARDOWN" not in out.stdout and "glint: error" in out.stderr

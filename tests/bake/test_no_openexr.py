@@ -41,6 +41,7 @@ SCRIPT = textwrap.dedent("""
     sys.stdout.flush()
     code = cli.main(["bake", sys.argv[1], "--frames", "1", "--out", sys.argv[2]])
     print("EXIT", code)
+    cli.run_and_exit(lambda: 0)  # as python -m addon leaves (the bpy 4.2 wheel's teardown)
 """)
 
 

@@ -27,7 +27,6 @@ import argparse
 import itertools
 import json
 import os
-import sys
 import time
 from dataclasses import replace as copy
 from pathlib import Path
@@ -36,6 +35,7 @@ import bpy  # the wheel provides gpu once bpy is imported
 import gpu
 import numpy as np
 
+from addon.cli import run_and_exit
 from addon.core import Settings
 from addon.core.rdf import SHARP_SHARES
 from addon.core.reference import relative_l2
@@ -1356,4 +1356,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_and_exit(main)  # without the teardown the bpy 4.2 wheel crashes in
