@@ -424,11 +424,15 @@ def test_a_frame_of_another_shot_is_kept_unless_forced(blend, tmp_path):
 TEARDOWN = "import atexit; atexit.register(lambda: print('TEARDOWN', flush=True)); "
 
 
+def probed(code, *args, cwd=ROOT):
+    """``python -c code args``, with ``TEARDOWN`` registered before ``code`` runs."""
+    return subprocess.run([sys.executable, "-c", TEARDOWN + code, *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=120, check=False)
+
+
 def leave(call, *args):
-    code = (TEARDOWN + f"import sys; sys.path.insert(0, {str(ROOT)!r}); "
-            f"from addon.cli import main, run_and_exit; {call}")
-    return subprocess.run([sys.executable, "-c", code, *args], cwd=ROOT, capture_output=True,
-                          text=True, timeout=120, check=False)
+    return probed(f"import sys; sys.path.insert(0, {str(ROOT)!r}); "
+                  f"from addon.cli import main, run_and_exit; {call}", *args)
 
 
 @pytest.mark.parametrize("call, args, status, err", [
@@ -461,8 +465,6 @@ def test_the_farms_python_task_leaves_without_the_interpreters_teardown(tmp_path
     template = yaml.safe_load(farm.template("python", sys.executable, str(ROOT)))
     args = template["steps"][0]["script"]["actions"]["onRun"]["args"]
     assert args[0] == "-c" and args[2] == "bake"
-    out = subprocess.run([sys.executable, "-c", TEARDOWN + args[1], "bake", "--bogus"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=120,
-                         check=False)
+    out = probed(args[1], "bake", "--bogus", cwd=tmp_path)
     assert out.returncode == 2, out.stderr
     assert "TEARDOWN" not in out.stdout and "glint: error" in out.stderr
