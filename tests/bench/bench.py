@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import math
 import os
 import time
 from dataclasses import replace as copy
@@ -919,6 +920,62 @@ def headline_table(summary) -> str:
                      f"{m['glint_full_elliptical'].get('light_ratio', float('nan')):.3f} | "
                      f"{h['overhead_vs_point'][scene]:.2f} |")
     return "\n".join(lines) + "\n"
+
+
+SCENE_NAMES = {"calm": "the calm sea", "glitter": "the open sea",
+               "moving_light": "the moving light", "grazing": "the grazing sun",
+               "dusk": "the dusk", "calm_lake": "the calm lake"}
+TARGET_SPEEDUP = 100  # #25's equal-error speedup on every scene
+
+
+def _joined(items) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def headline_claims(summary) -> str:
+    """The README's claims under its table, from the same summary: the samples Glint
+    equals, whether it beats 512 on every scene, its worst light and flicker, the lower
+    bounds and the scenes short of ``TARGET_SPEEDUP`` (tests/bench/test_published.py
+    requires the README to hold it, its line breaks aside)."""
+    h, scenes = summary["headline"], summary["scenes"]
+    eqs = h["equal_error_speedup"]
+    least = min(eq.get("samples", eq.get("samples_at_least", eq.get("samples_at_most", 0)))
+                for eq in eqs.values())
+    capped = [s for s, eq in eqs.items() if "samples_at_least" in eq]
+    most = (f"more than {summary['halton_beyond_counts'][-1]:,}" if capped else
+            f"{max(eq.get('samples', eq.get('samples_at_most', 0)) for eq in eqs.values()):,.0f}")
+    glint = {s: e["methods"]["glint_full_elliptical"] for s, e in scenes.items()}
+    beaten = [s for s, e in scenes.items()
+              if glint[s]["rel_l2_coverage"] < e["methods"]["halton_512"]["rel_l2_coverage"]]
+    where = ("on every scene" if len(beaten) == len(scenes)
+             else f"on {len(beaten)} of its {len(scenes)} scenes")
+    light = max(abs(m["light_ratio"] - 1.0) for m in glint.values()) * 100.0
+    flicker = max(abs(r - 1.0) for r in h["flicker_ratio"].values()) * 100.0
+    text = (f"equals the strongest supersampler at {least:,.0f} to {most} samples a pixel: "
+            f"{where} its error is below that of 512 samples, its frame's light is within "
+            f"{light:.1f} % of the reference's, and its flicker from frame to frame within "
+            f"{math.ceil(flicker):.0f} % of the truth's.")
+    if capped:
+        cap = f"{summary['halton_beyond_counts'][-1]:,}"
+        names = _joined([f"{SCENE_NAMES.get(s, s)}'s" for s in capped])
+        bound = ("error is below that of {}, so its speedup is a lower bound" if len(capped) == 1
+                 else "errors are below that of {}, so their speedups are lower bounds")
+        text += (f" Past 512 the supersampler is run on, doubling, until it meets Glint's "
+                 f"error or reaches {cap} samples, so each figure is measured; {names} "
+                 + bound.format(cap) + ".")
+    short = [(SCENE_NAMES.get(s, s), speedup_text(eq)) for s, eq in eqs.items()
+             if "speedup_at_least" not in eq
+             and eq.get("speedup", eq.get("speedup_at_most", 0.0)) < TARGET_SPEEDUP]
+    if not short:
+        text += f" Every scene is at {TARGET_SPEEDUP}x or more."
+    elif len(short) == 1:
+        name, speed = short[0]
+        text += (f" {name[0].upper()}{name[1:]}, {speed}, is the one scene short of "
+                 f"{TARGET_SPEEDUP}x")
+    else:
+        named = _joined([f"{name} ({speed})" for name, speed in short])
+        text += f" {named[0].upper()}{named[1:]} are the scenes short of {TARGET_SPEEDUP}x"
+    return text
 
 
 def _main_table(summary) -> list[str]:

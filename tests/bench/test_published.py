@@ -30,6 +30,32 @@ def test_the_published_run_measured_this_code(summary):
 def test_the_report_and_the_readme_table_come_from_the_summary(summary):
     assert (PUBLISHED / "report.md").read_text() == bench.report(summary)
     table = bench.headline_table(summary)
-    assert table in (ROOT / "README.md").read_text(), "the README's headline table is stale"
+    readme = (ROOT / "README.md").read_text()
+    assert table in readme, "the README's headline table is stale"
+    # the claims under it, whatever the README's line breaks
+    assert bench.headline_claims(summary) in " ".join(readme.split()), (
+        "the README's claims under its table are stale: bench.headline_claims")
     for name in ("error_vs_time.png", *(f"strip_{s}.png" for s in summary["scenes"])):
         assert (PUBLISHED / name).stat().st_size > 1000, name
+
+
+def test_the_claims_follow_the_figures(summary):
+    """The claims' other branches: a scene past 512's error, two lower bounds, two scenes
+    short of the target."""
+    import copy
+
+    changed = copy.deepcopy(summary)
+    eqs = changed["headline"]["equal_error_speedup"]
+    eqs["calm"] = {"samples": 700.0, "speedup": 90.0}
+    eqs["glitter"] = {"samples_at_least": 8192, "speedup_at_least": 150.0}
+    eqs["dusk"] = {"samples": 840.0, "speedup": 28.0}
+    changed["scenes"]["grazing"]["methods"]["halton_512"]["rel_l2_coverage"] = 0.0
+    text = bench.headline_claims(changed)
+    assert text.startswith("equals the strongest supersampler at 700 to more than 8,192")
+    assert f"on {len(summary['scenes']) - 1} of its {len(summary['scenes'])} scenes" in text
+    assert "'s and the moving light's errors are below that of 8,192" in text
+    assert text.endswith("The calm sea (90x) and the dusk (28x) are the scenes short of 100x")
+    for eq in eqs.values():
+        eq.pop("samples_at_least", None)
+        eq["speedup"] = 120.0
+    assert bench.headline_claims(changed).endswith("Every scene is at 100x or more.")
