@@ -36,3 +36,19 @@ def test_a_bad_grid_is_refused(text, capsys):
         forced_cells.main(["dusk", text])
     assert exit_.value.code == 2
     assert "ALONGxACROSS" in capsys.readouterr().err
+
+
+def test_points_replace_only_the_lit_cells(dusk):
+    original = method._cell_coverage
+    plain = forced_cells.render(dusk, SIZE, 4, 1)
+    none = {}
+    np.testing.assert_array_equal(forced_cells.render(dusk, SIZE, 4, 1, (2, 2), 2.0, none),
+                                  plain)  # no cell's coverage is over 2
+    assert none["points"] == 0 and none["cells"] > 0
+    counts = {}
+    pointed = forced_cells.render(dusk, SIZE, 4, 1, (2, 2), 1e-4, counts)
+    assert method._cell_coverage is original
+    assert counts["cells"] == none["cells"] and 0 < counts["points"] <= 4 * counts["cells"]
+    assert counts["points"] % 4 == 0
+    assert np.abs(pointed - plain).max() > 1e-3 * plain.max()
+    assert abs(pointed.sum() / plain.sum() - 1.0) < 0.1  # the same light, roughly
