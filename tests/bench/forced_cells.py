@@ -22,7 +22,6 @@ from dataclasses import replace
 import numpy as np
 
 from addon.core import method, rdf
-from addon.core.geometry import pixel_ray, with_start
 from addon.core.reference import relative_l2
 from addon.core.scenes import SCENES
 from tests.bench import references
@@ -55,23 +54,6 @@ def forced(along: int, across: int):
         rdf.cell_counts = original
 
 
-def _points(shot, camera, pixels, dpdx, dpdy, axis, across, which, at_along, cells_along,
-            at_across, cells_across):
-    """Coverage of one point of the grid ``cells_along`` x ``cells_across`` (at those
-    indices) of the pixels ``which``, its arcs exact: ``method._cell_coverage``'s cell,
-    shaded in TEMPORAL."""
-    e, p = axis[which], across[which]
-    shift = (rdf.cell_offset(at_along, cells_along) * e
-             + rdf.cell_offset(at_across, cells_across) * p)
-    x, y = pixels[which, 0] + shift[:, 0], pixels[which, 1] + shift[:, 1]
-    footprint = rdf.cell_footprint(*rdf.cell_footprint(dpdx[which], dpdy[which], e,
-                                                       cells_along), p, cells_across)
-    rays = with_start(pixel_ray(camera, x, y, *footprint), shot.start, x, y)
-    exact = replace(shot, settings=replace(shot.settings, mode="TEMPORAL",
-                                           segments=method.SEGMENTS))
-    return method.shade_cell(exact, rays)["coverage"]
-
-
 @contextmanager
 def pointed(points, lit, counts):
     """``method._cell_coverage`` replacing each lit cell (coverage over ``lit``) by the
@@ -91,12 +73,15 @@ def pointed(points, lit, counts):
         bright = np.nonzero(coverage > lit)[0]
         if not len(bright):
             return coverage
+        # the cell's own shading at each point of its K x L grid, its arcs exact
+        exact = replace(shot, settings=replace(shot.settings, mode="TEMPORAL",
+                                               segments=method.SEGMENTS))
         total = np.zeros(len(bright))
         for i in range(k):
             for j in range(m):
-                total += _points(shot, camera, pixels, dpdx, dpdy, axis, across,
-                                 which[bright], at_along * k + i, cells_along * k,
-                                 at_across * m + j, cells_across * m)
+                total += original(exact, camera, pixels, dpdx, dpdy, axis, across,
+                                  which[bright], at_along * k + i, cells_along * k,
+                                  at_across * m + j, cells_across * m)
         counts["points"] += len(bright) * k * m
         coverage = coverage.copy()
         coverage[bright] = total / (k * m)
