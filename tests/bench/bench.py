@@ -776,6 +776,12 @@ def halton_errors(entry) -> dict:
     return errors
 
 
+def figure(eq, stem, default=None):
+    """An equal-error entry's ``stem`` ("samples" or "speedup"), whichever bound it holds:
+    the figure, or the count it is at least or at most (``default`` where it holds none)."""
+    return eq.get(stem, eq.get(f"{stem}_at_least", eq.get(f"{stem}_at_most", default)))
+
+
 def headline(summary) -> dict:
     """The headline figures.  ``overhead_vs_point`` is the median of the paired per-run
     ratios at the timing size (``overhead_entry``).  ``equal_error_speedup`` is against
@@ -811,7 +817,7 @@ def headline(summary) -> dict:
         eq = equal_error(halton_errors(entry), glint["rel_l2_coverage"])
         ratio = entry["timing"]["pass_ratio"]
         per_sample = ratio["halton_pass"]["median"] / ratio["glint_full_elliptical"]["median"]
-        samples = eq.get("samples", eq.get("samples_at_least", eq.get("samples_at_most")))
+        samples = figure(eq, "samples")
         key = {"samples": "speedup", "samples_at_least": "speedup_at_least",
                "samples_at_most": "speedup_at_most"}[next(iter(eq))]
         speed = {**eq, key: samples * per_sample, "halton_pass_over_glint": per_sample}
@@ -934,38 +940,38 @@ def _joined(items) -> str:
 
 def headline_claims(summary) -> str:
     """The README's claims under its table, from the same summary: the samples Glint
-    equals, whether it beats 512 on every scene, its worst light and flicker, the lower
-    bounds and the scenes short of ``TARGET_SPEEDUP`` (tests/bench/test_published.py
-    requires the README to hold it, its line breaks aside)."""
+    equals, whether it beats the largest regular count on every scene, its worst light
+    and flicker, the lower bounds and the scenes short of ``TARGET_SPEEDUP``
+    (tests/bench/test_published.py requires the README to hold it, its line breaks
+    aside)."""
     h, scenes = summary["headline"], summary["scenes"]
     eqs = h["equal_error_speedup"]
-    least = min(eq.get("samples", eq.get("samples_at_least", eq.get("samples_at_most", 0)))
-                for eq in eqs.values())
+    cap = f"{summary['halton_beyond_counts'][-1]:,}"
     capped = [s for s, eq in eqs.items() if "samples_at_least" in eq]
-    most = (f"more than {summary['halton_beyond_counts'][-1]:,}" if capped else
-            f"{max(eq.get('samples', eq.get('samples_at_most', 0)) for eq in eqs.values()):,.0f}")
+    samples = [figure(eq, "samples", 0) for eq in eqs.values()]
+    most = f"more than {cap}" if capped else f"{max(samples):,.0f}"
     glint = {s: e["methods"]["glint_full_elliptical"] for s, e in scenes.items()}
-    beaten = [s for s, e in scenes.items()
-              if glint[s]["rel_l2_coverage"] < e["methods"]["halton_512"]["rel_l2_coverage"]]
+    regular = {s: halton_counts(e["methods"])[-1] for s, e in scenes.items()}
+    largest = max(regular.values())
+    beaten = [s for s, e in scenes.items() if glint[s]["rel_l2_coverage"]
+              < e["methods"][f"halton_{regular[s]}"]["rel_l2_coverage"]]
     where = ("on every scene" if len(beaten) == len(scenes)
              else f"on {len(beaten)} of its {len(scenes)} scenes")
     light = max(abs(m["light_ratio"] - 1.0) for m in glint.values()) * 100.0
     flicker = max(abs(r - 1.0) for r in h["flicker_ratio"].values()) * 100.0
-    text = (f"equals the strongest supersampler at {least:,.0f} to {most} samples a pixel: "
-            f"{where} its error is below that of 512 samples, its frame's light is within "
-            f"{light:.1f} % of the reference's, and its flicker from frame to frame within "
-            f"{math.ceil(flicker):.0f} % of the truth's.")
+    text = (f"equals the strongest supersampler at {min(samples):,.0f} to {most} samples a pixel: "
+            f"{where} its error is below that of {largest} samples, its frame's light is "
+            f"within {light:.1f} % of the reference's, and its flicker from frame to frame "
+            f"within {math.ceil(flicker):.0f} % of the truth's.")
     if capped:
-        cap = f"{summary['halton_beyond_counts'][-1]:,}"
         names = _joined([f"{SCENE_NAMES.get(s, s)}'s" for s in capped])
         bound = ("error is below that of {}, so its speedup is a lower bound" if len(capped) == 1
                  else "errors are below that of {}, so their speedups are lower bounds")
-        text += (f" Past 512 the supersampler is run on, doubling, until it meets Glint's "
-                 f"error or reaches {cap} samples, so each figure is measured; {names} "
-                 + bound.format(cap) + ".")
+        text += (f" Past {largest} the supersampler is run on, doubling, until it meets "
+                 f"Glint's error or reaches {cap} samples, so each figure is measured; "
+                 f"{names} " + bound.format(cap) + ".")
     short = [(SCENE_NAMES.get(s, s), speedup_text(eq)) for s, eq in eqs.items()
-             if "speedup_at_least" not in eq
-             and eq.get("speedup", eq.get("speedup_at_most", 0.0)) < TARGET_SPEEDUP]
+             if "speedup_at_least" not in eq and figure(eq, "speedup", 0.0) < TARGET_SPEEDUP]
     if not short:
         text += f" Every scene is at {TARGET_SPEEDUP}x or more."
     elif len(short) == 1:

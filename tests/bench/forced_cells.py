@@ -99,7 +99,7 @@ def render(scene, size, along, across, points=None, lit=1e-4, counts=None):
     cells supersampled by ``points`` (K, L) where given (``counts``: a dict that gains
     the cells and points shaded)."""
     camera = scene.camera(*size)
-    counts = {"cells": 0, "points": 0} if counts is None else counts
+    counts = {} if counts is None else counts
     counts.setdefault("cells", 0)
     counts.setdefault("points", 0)
     with forced(along, across), pointed(points, lit, counts):
