@@ -168,6 +168,23 @@ float cell_offset(float cell, float cells)
   return (cell + 0.5) / cells - 0.5;
 }
 
+/* rdf.most_passes: the most passes a pixel may run within llvmpipe's loop budget. */
+int most_passes(int wave_count)
+{
+  return (LOOP_BUDGET - wave_count - FIXED_STEPS) / (wave_count + PASS_STEPS);
+}
+
+/* rdf.passes_within_budget: the cells (n, m) cut down, across first, so that the whole
+ * pixel's pass, its coarse runs' and its cells' stay within most_passes (integers). */
+vec2 passes_within_budget(vec2 counts, int wave_count)
+{
+  int budget = most_passes(wave_count) - 1;
+  int n = int(counts.x);
+  int m = min(int(counts.y), max(budget / max(n, 1) - 1, 1));
+  n = n * (m + 1) > budget ? max(budget / 2, 1) : n;
+  return vec2(float(n), float(m));
+}
+
 /* rdf.cell_counts: the cells along axis and across it (n, m) that bring the
  * reflection's sweep across a cell within REFINE_SWEEP light radii (alpha), at most
  * (most_along, and across most_across or, where each of that many cells would still
@@ -200,7 +217,8 @@ vec2 cell_counts(vec3 jr0, vec3 jr1, vec3 dpdx, vec3 dpdy, vec3 g_x, vec3 g_y, v
                                    : most_across;
   vec2 counts = clamp(ceil(need / limit), vec2(1.0), vec2(most_along, wide));
   float sharp = SHARP_LOBE * max(alpha, 1e-12);
-  return trace < sharp * sharp
-             ? max(counts, max(floor(most_along / vec2(SHARP_ALONG, SHARP_ACROSS)), 1.0))
-             : counts;
+  if (trace < sharp * sharp) {
+    counts = max(counts, max(floor(most_along / vec2(SHARP_ALONG, SHARP_ACROSS)), 1.0));
+  }
+  return passes_within_budget(counts, u_wave_count);
 }

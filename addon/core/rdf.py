@@ -77,6 +77,18 @@ SHARP_SHARES = (2.0, 4.0)
 # none added (0.0674, 210,176; at 2: 0.0672, 229,344).  The two radii bought the dusk
 # 0.0002 at 9 % more cells, and the grazing sun its last 0.005 at a quarter more.
 WIDE_SWEEP = 4.0
+# Mesa's llvmpipe, the rasteriser of a farm node without a GPU, stops a fragment's loops
+# after LOOP_BUDGET iterations in all (LP_MAX_TGSI_LOOP_ITERATIONS, nested loops counted
+# together): a lit pixel's passes (the GLSL's shade_refined) each run the waves up to the
+# pixel's cut, so ``passes_within_budget`` bounds its cells by the wave count, in both
+# twins and on every device, so that every node renders the same frame.  A pass spends
+# at most its waves and PASS_STEPS more steps (the wave loops' exits, the arcs' loops,
+# the pass itself); a pixel at most its waves and FIXED_STEPS more besides its passes
+# (the whole pixel's counts, the environment's taps, a margin).  Measured on the open sea
+# at 96x54, GL light over numpy's with the bake's 32 cells before the bound: 256 waves
+# 0.988, 1,024 waves 0.34 (tests/addon/test_llvmpipe_limits.py)
+LOOP_BUDGET = 65535
+PASS_STEPS, FIXED_STEPS = 16, 64
 
 
 def smoothstep(lo, hi, x):
@@ -328,7 +340,26 @@ def cell_counts(k, amplitude, jac_r, dpdx, dpdy, g_x, g_y, axis, alpha, most_alo
         count = np.clip(np.ceil(need), 1, most)
         least = max(1.0, float(np.floor(most_along / share)))
         counts.append(np.where(sharp, np.maximum(count, least), count).astype(np.int64))
-    return tuple(counts)
+    return passes_within_budget(*counts, len(k))
+
+
+def most_passes(wave_count):
+    """The most passes a pixel of a sea of ``wave_count`` waves may run within llvmpipe's
+    ``LOOP_BUDGET`` (the whole pixel's, its coarse runs' and its cells')."""
+    return (LOOP_BUDGET - wave_count - FIXED_STEPS) // (wave_count + PASS_STEPS)
+
+
+def passes_within_budget(n, m, wave_count):
+    """(n, m) cut down so that a pixel's passes stay within ``most_passes``: the whole
+    pixel, at most n coarse runs (fewer: one per ``method.COARSE`` cells) and n x m
+    cells.  Fewer across first, then along: with one across at most (P - 1) / 2 along.
+    A sea of up to 209 waves keeps every count the method asks for (32 x 8 at most), of
+    up to 388 the bake's 32 x 4; 256 waves keep 32 x 6, 512 waves 32 x 2, 1,024 waves
+    30 x 1.  Integer arithmetic, exact in the GLSL's floats too."""
+    budget = most_passes(wave_count) - 1  # passes besides the whole pixel's
+    m = np.minimum(m, np.maximum(budget // np.maximum(n, 1) - 1, 1))
+    n = np.where(n * (m + 1) > budget, np.maximum(budget // 2, 1), n)
+    return n, m
 
 
 def cut_wavenumber(dpdx, dpdy, hi=NYQUIST_HI):

@@ -137,7 +137,8 @@ def constants() -> str:
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,
               "REFINE_SWEEP": rdf.REFINE_SWEEP, "SHARP_LOBE": rdf.SHARP_LOBE,
-              "WIDE_SWEEP": rdf.WIDE_SWEEP,
+              "WIDE_SWEEP": rdf.WIDE_SWEEP, "LOOP_BUDGET": rdf.LOOP_BUDGET,
+              "PASS_STEPS": rdf.PASS_STEPS, "FIXED_STEPS": rdf.FIXED_STEPS,
               "SHARP_ALONG": rdf.SHARP_SHARES[0], "SHARP_ACROSS": rdf.SHARP_SHARES[1],
               "HASH_SCALE": supersample.HASH_SCALE,
               **{f"FLAG_{name.upper()}": bit for name, bit in FLAGS.items()}}

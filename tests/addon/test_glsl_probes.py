@@ -187,6 +187,27 @@ def test_cell_counts_twins_agree_count_for_count(gpu_ready, monkeypatch, name):
     assert parted <= 0.01
 
 
+@pytest.mark.parametrize("count", [256, 1024])
+def test_cell_counts_twins_keep_within_the_loop_budget(gpu_ready, monkeypatch, count):
+    """On a sea of many waves the counts are cut down to llvmpipe's loop budget
+    (rdf.passes_within_budget), in both twins alike: the open sea at 96x54, whose pixels
+    ask for up to 32 x 8, is held to 32 x 6 at 256 waves and 30 x 1 at 1,024."""
+    from addon.core.scenes import glitter
+    scene, settings = glitter(count), Settings("FULL_ELLIPTICAL")
+    data = render_scene_probe(COUNTS, scene, settings, SIZE)
+    valid, n, m = numpy_counts(scene, settings, SIZE)
+    seen = valid & (data["fresnel"] > 0.5)
+    assert seen.sum() > 0.9 * valid.sum()
+    passes = 1 + n[seen] * (m[seen] + 1)  # the whole pixel, a run a cell at most, the cells
+    assert passes.max() <= rdf.most_passes(count)
+    with monkeypatch.context() as patch:  # unbounded, numpy asks for more: the bound binds
+        patch.setattr(rdf, "LOOP_BUDGET", 10**9)
+        _v, free_n, free_m = numpy_counts(scene, settings, SIZE)
+    assert (free_n[seen] * free_m[seen] > n[seen] * m[seen]).sum() >= 100
+    assert np.array_equal(data["coverage"][seen], n[seen])
+    assert np.array_equal(data["variance"][seen], m[seen])
+
+
 @pytest.mark.parametrize("name, size", [("calm_lake", (160, 90)), ("moving_light", (320, 180))])
 def test_rim_weight_twins_agree(gpu_ready, name, size):
     """Which pixels' sharp lobes could reach the light (method.rim_weight) and how far they

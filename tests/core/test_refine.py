@@ -295,3 +295,27 @@ def test_a_sharp_lobe_asks_for_its_floor_of_cells_each_way():
     # a light far smaller: the sweep asks for more than the floor, and gets it
     n, m = counts(0.0, radius=alpha / 20.0)
     assert n > 16 and m == 8
+
+
+def test_the_cells_keep_within_llvmpipes_loop_budget():
+    """rdf.passes_within_budget against a search of every grid: the counts it keeps run
+    within the budget (the whole pixel, a coarse run a cell at most, the cells, each pass
+    with its waves), are left alone wherever they already fit, and lose cells across
+    before any along."""
+    for waves in (1, 32, 209, 210, 256, 388, 389, 512, 1024):
+        passes = rdf.most_passes(waves)
+        steps = passes * (waves + rdf.PASS_STEPS) + waves + rdf.FIXED_STEPS
+        assert steps <= rdf.LOOP_BUDGET < steps + waves + rdf.PASS_STEPS
+        n, m = np.meshgrid(np.arange(1, 65), np.arange(1, 17), indexing="ij")
+        kept_n, kept_m = rdf.passes_within_budget(n, m, waves)
+        assert (1 + kept_n * (kept_m + 1) <= passes).all()
+        fits = 1 + n * (m + 1) <= passes
+        assert np.array_equal(kept_n[fits], n[fits]) and np.array_equal(kept_m[fits], m[fits])
+        assert (kept_m <= m).all() and (kept_n <= n).all() and (kept_m >= 1).all()
+        # along is cut only where even one cell across would not fit
+        cut = kept_n < n
+        assert (kept_m[cut] == 1).all() and (1 + n[cut] * 2 > passes).all()
+    # the bake's 32 x 4 up to 388 waves, every count up to 209 (the docstring's figures)
+    assert rdf.passes_within_budget(np.array(32), np.array(4), 388) == (32, 4)
+    assert rdf.passes_within_budget(np.array(32), np.array(8), 209) == (32, 8)
+    assert rdf.passes_within_budget(np.array(32), np.array(8), 210) != (32, 8)
