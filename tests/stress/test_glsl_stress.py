@@ -1,5 +1,12 @@
 """The stress grid on the GLSL: finite, bounded, and agreeing with numpy.
 
+0.12.3 (the cells held within llvmpipe's loop budget, rdf.passes_within_budget): the
+third that ``make test`` runs, 93.6 % within 1e-3 and the worst 0.015 (0.025 before),
+on breaking/down/POINT:grazing/half_sky/zero/origin.  The old worst,
+thousand/down/SUN:low/half_sky/frame/origin, parts by 0.0011 now: its 4.5 % of missing
+light, put down below to float32's phase, was llvmpipe stopping the pixel's loops after
+65,535 iterations (16 x 4 cells and coarse runs, 69 passes of 1,000 waves each).
+
 Measured on llvmpipe over every 11th case (840 draws, in three parts of every 33rd: 0.12.1,
 93.2 %, 95.4 % and 95.7 % within 1e-3, the worst 0.025, 0.0096 and 0.0095): no NaN or
 Inf, every coverage in [0, 1]; 94.8 % of cases within 1e-3 of numpy, all within 2.5e-2
