@@ -59,7 +59,7 @@ def loop_iterations(outer: int, inner: int) -> float:
     info.vertex_source("void main() { gl_Position = vec4(pos, 0.0, 1.0); }")
     info.fragment_source(NESTED)
     probe = gpu.shader.create_from_info(info)
-    batch = batch_for_shader(probe, "TRI_FAN", {"pos": [(-1, -1), (1, -1), (1, 1), (-1, 1)]})
+    batch = batch_for_shader(probe, "TRI_STRIP", {"pos": [(-1, -1), (1, -1), (-1, 1), (1, 1)]})
     target = gpu.types.GPUOffScreen(2, 2, format="RGBA32F")
     try:
         with target.bind():
