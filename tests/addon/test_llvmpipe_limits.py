@@ -21,10 +21,11 @@ import gpu
 import numpy as np
 import pytest
 
-from addon.core import Settings, render
+from addon.core import render
 from addon.core.scenes import glitter
 from addon.render import renderer
 from addon.render.frame import device_settings
+from tests.addon.test_glsl import assert_twins_agree, core_frame
 
 LOOP_CAP = 65535  # llvmpipe's LP_MAX_TGSI_LOOP_ITERATIONS
 
@@ -86,13 +87,11 @@ def test_llvmpipe_stops_a_loop_nest_at_its_cap(gpu_ready):
 
 
 def test_a_sea_of_many_waves_keeps_its_cells_light(gpu_ready):
-    sea = glitter(256)
-    cam = sea.camera(96, 54)
-    frame = renderer.Frame(sea.waves, sea.light, sea.t0, sea.t1, Settings("FULL_ELLIPTICAL"),
-                           cam.view, cam.projection, 96, 54)
-    gpu_out = renderer.render_offscreen(frame)["coverage"]
+    frame, cam = core_frame(glitter(256), "FULL_ELLIPTICAL")
+    gpu_out = renderer.render_offscreen(frame)
     cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
-                     device_settings(frame.settings))["coverage"]
-    assert cpu_out.sum() > 0.5  # lit: 1.20 in numpy
-    assert abs(gpu_out.sum() / cpu_out.sum() - 1.0) <= 2e-3, gpu_out.sum() / cpu_out.sum()
-    assert np.abs(gpu_out - cpu_out).max() <= 2e-2 * cpu_out.max()
+                     device_settings(frame.settings))
+    light = gpu_out["coverage"].sum() / cpu_out["coverage"].sum()
+    assert cpu_out["coverage"].sum() > 0.5  # lit: 1.20 in numpy
+    assert abs(light - 1.0) <= 2e-3, light
+    assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")  # every twin test's bounds
