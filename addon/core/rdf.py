@@ -355,7 +355,7 @@ def passes_within_budget(n, m, wave_count):
     cells.  Fewer across first, then along: with one across at most (P - 1) / 2 along.
     A sea of up to 209 waves keeps every count the method asks for (32 x 8 at most), of
     up to 388 the bake's 32 x 4; 256 waves keep 32 x 6, 512 waves 32 x 2, 1,024 waves
-    30 x 1.  Integer arithmetic, exact in the GLSL's floats too."""
+    30 x 1.  Integer arithmetic, in ints in the GLSL twin too."""
     budget = most_passes(wave_count) - 1  # passes besides the whole pixel's
     m = np.minimum(m, np.maximum(budget // np.maximum(n, 1) - 1, 1))
     n = np.where(n * (m + 1) > budget, np.maximum(budget // 2, 1), n)

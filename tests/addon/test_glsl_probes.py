@@ -1,6 +1,7 @@
-"""rdf.cell_counts against its GLSL twin, count for count, the view's spread
-(rdf.view_spread, view_covariance, view_trace) and the table's plane about a light
-(arc.equidistant_ends) and the lobe's centre (method.lobe_centre) against theirs.
+"""rdf.cell_counts against its GLSL twin, count for count, and so llvmpipe's loop budget
+(rdf.most_passes, passes_within_budget), the view's spread (rdf.view_spread,
+view_covariance, view_trace) and the table's plane about a light (arc.equidistant_ends)
+and the lobe's centre (method.lobe_centre) against theirs.
 
 The frame's own shader compares only the cut pixels' coverage; here a probe shader (the
 data variant with ``glint_frag.glsl``'s main replaced by ``PROBE``) writes each pixel's
@@ -206,6 +207,42 @@ def test_cell_counts_twins_keep_within_the_loop_budget(gpu_ready, monkeypatch, c
     assert (free_n[seen] * free_m[seen] > n[seen] * m[seen]).sum() >= 100
     assert np.array_equal(data["coverage"][seen], n[seen])
     assert np.array_equal(data["variance"][seen], m[seen])
+
+
+# rdf.most_passes and rdf.passes_within_budget on a grid of asked-for counts: n = x + 1
+# along, m = y + 1 across, for a wave count the test writes in (WAVES)
+BUDGET = """
+void main()
+{
+  vec2 asked = floor(gl_FragCoord.xy) + 1.0;
+  out_data = vec4(passes_within_budget(asked, WAVES), 1.0, 1.0);
+  out_glint = vec4(float(most_passes(WAVES)), 0.0, 0.0, 1.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+}
+"""
+
+
+@pytest.mark.parametrize("waves", [8, 209, 210, 388, 389, 1024])
+def test_loop_budget_twins_agree(gpu_ready, waves):
+    """The loop budget's integer arithmetic, count for count on every n and m up to 64:
+    the GLSL's ints against numpy's.  The wave counts straddle where the method's counts
+    start to be cut (all it asks for, 32 x 8 at most, kept up to 209 waves; the bake's
+    32 x 4 up to 388) and reach the UI's most, 1,024."""
+    size = (64, 64)
+    scene = SCENES["calm"]()
+    cam = scene.camera(*size)
+    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
+                           cam.view, cam.projection, *size)
+    data = render_probe(BUDGET.replace("WAVES", str(waves)), frame)
+    n, m = np.meshgrid(np.arange(1, size[0] + 1), np.arange(1, size[1] + 1))
+    cut_n, cut_m = rdf.passes_within_budget(n, m, waves)
+    assert np.all(data["glint"][..., 0] == rdf.most_passes(waves))
+    assert np.array_equal(data["coverage"], cut_n) and np.array_equal(data["variance"], cut_m)
+    cut = (cut_n < n) | (cut_m < m)
+    assert cut.any()  # the grid reaches past the budget at every wave count
+    assert cut[:8, :32].any() == (waves > 209) and cut[3, 31] == (waves > 388)
+    assert np.all(1 + cut_n * (cut_m + 1) <= rdf.most_passes(waves))
 
 
 @pytest.mark.parametrize("name, size", [("calm_lake", (160, 90)), ("moving_light", (320, 180))])

@@ -34,7 +34,7 @@ OVERHEAD_METHODS = ("glint_full_elliptical", "glint_uncut", "glint_viewport")
 HALTON_COUNTS = tuple(2 ** i for i in range(10))  # samples a pixel, 1 .. 512
 # where Glint's error is below 512 samples', the counts the series goes on to, in turn,
 # until it is reached (``bench.halton_beyond``): what the speedup is, not a bound on it
-HALTON_BEYOND = (1024, 2048, 4096, 8192)
+HALTON_BEYOND = (1024, 2048, 4096, 8192, 16384)
 
 
 def halton(counts=HALTON_COUNTS) -> list:
