@@ -963,13 +963,14 @@ def headline_claims(summary) -> str:
             f"{where} its error is below that of {largest} samples, its frame's light is "
             f"within {light:.1f} % of the reference's, and its flicker from frame to frame "
             f"within {math.ceil(flicker):.0f} % of the truth's.")
+    text += (f" Past {largest} the supersampler is run on, doubling, until it meets "
+             f"Glint's error or reaches {cap} samples, so each figure is measured")
     if capped:
         names = _joined([f"{SCENE_NAMES.get(s, s)}'s" for s in capped])
         bound = ("error is below that of {}, so its speedup is a lower bound" if len(capped) == 1
                  else "errors are below that of {}, so their speedups are lower bounds")
-        text += (f" Past {largest} the supersampler is run on, doubling, until it meets "
-                 f"Glint's error or reaches {cap} samples, so each figure is measured; "
-                 f"{names} " + bound.format(cap) + ".")
+        text += f"; {names} " + bound.format(cap)
+    text += "."
     short = [(SCENE_NAMES.get(s, s), speedup_text(eq)) for s, eq in eqs.items()
              if "speedup_at_least" not in eq and figure(eq, "speedup", 0.0) < TARGET_SPEEDUP]
     if not short:

@@ -47,15 +47,19 @@ def test_the_claims_follow_the_figures(summary):
     changed = copy.deepcopy(summary)
     eqs = changed["headline"]["equal_error_speedup"]
     eqs["calm"] = {"samples": 700.0, "speedup": 90.0}
-    eqs["glitter"] = {"samples_at_least": 8192, "speedup_at_least": 150.0}
+    cap = summary["halton_beyond_counts"][-1]
+    for name in ("glitter", "moving_light"):
+        eqs[name] = {"samples_at_least": cap, "speedup_at_least": 150.0}
     eqs["dusk"] = {"samples": 840.0, "speedup": 28.0}
     changed["scenes"]["grazing"]["methods"]["halton_512"]["rel_l2_coverage"] = 0.0
     text = bench.headline_claims(changed)
-    assert text.startswith("equals the strongest supersampler at 700 to more than 8,192")
+    assert text.startswith(f"equals the strongest supersampler at 700 to more than {cap:,}")
     assert f"on {len(summary['scenes']) - 1} of its {len(summary['scenes'])} scenes" in text
-    assert "'s and the moving light's errors are below that of 8,192" in text
+    assert f"'s and the moving light's errors are below that of {cap:,}" in text
     assert text.endswith("The calm sea (90x) and the dusk (28x) are the scenes short of 100x")
     for eq in eqs.values():
         eq.pop("samples_at_least", None)
         eq["speedup"] = 120.0
-    assert bench.headline_claims(changed).endswith("Every scene is at 100x or more.")
+    text = bench.headline_claims(changed)
+    assert text.endswith("Every scene is at 100x or more.")
+    assert f"reaches {cap:,} samples, so each figure is measured. Every" in text
