@@ -230,11 +230,8 @@ def test_loop_budget_twins_agree(gpu_ready, waves):
     start to be cut (all it asks for, 32 x 8 at most, kept up to 209 waves; the bake's
     32 x 4 up to 388) and reach the UI's most, 1,024."""
     size = (64, 64)
-    scene = SCENES["calm"]()
-    cam = scene.camera(*size)
-    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
-                           cam.view, cam.projection, *size)
-    data = render_probe(BUDGET.replace("WAVES", str(waves)), frame)
+    data = render_scene_probe(BUDGET.replace("WAVES", str(waves)), SCENES["calm"](),
+                              Settings("FULL"), size)
     n, m = np.meshgrid(np.arange(1, size[0] + 1), np.arange(1, size[1] + 1))
     cut_n, cut_m = rdf.passes_within_budget(n, m, waves)
     assert np.all(data["glint"][..., 0] == rdf.most_passes(waves))
@@ -304,11 +301,7 @@ def test_equidistant_ends_twins_agree(gpu_ready):
     """The table's segment ends about the light, on a grid of arcs from within a sun's
     width of the light's centre to 150 degrees from it: within 1e-6 rad and 3e-5 of
     their distance (llvmpipe's atan; measured at most 1.8e-5 of it)."""
-    scene = SCENES["calm"]()
-    cam = scene.camera(*SIZE)
-    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
-                           cam.view, cam.projection, *SIZE)
-    data = render_probe(ENDS, frame)
+    data = render_scene_probe(ENDS, SCENES["calm"](), Settings("FULL"), SIZE)
     x, y = np.meshgrid((np.arange(SIZE[0]) + 0.5) / SIZE[0], (np.arange(SIZE[1]) + 0.5)
                        / SIZE[1])
     sx, sy = 2.0 * x - 1.0, 2.0 * y - 1.0
@@ -351,12 +344,9 @@ def test_angle_between_twins_agree(gpu_ready):
     the numpy twin taking the GLSL's own float32 directions: within 3e-7 rad and 3e-5 of
     the angle, and 3e-6 rad (llvmpipe's atan; measured 1.7e-8 rad under 1e-4 rad, 2.1e-7
     under 0.01, 2.2e-6 at most), where acos would be off by 3e-4 rad near 0."""
-    scene = SCENES["calm"]()
-    cam = scene.camera(*SIZE)
-    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
-                           cam.view, cam.projection, *SIZE)
-    data = render_probe(ANGLE.replace("OUT", "u"), frame)
-    v = render_probe(ANGLE.replace("OUT", "v"), frame)["glint"]
+    calm, full = SCENES["calm"](), Settings("FULL")
+    data = render_scene_probe(ANGLE.replace("OUT", "u"), calm, full, SIZE)
+    v = render_scene_probe(ANGLE.replace("OUT", "v"), calm, full, SIZE)["glint"]
     gpu, theta, u = data["coverage"], data["variance"], data["glint"]
     assert (theta < 4.7e-3).mean() > 0.15 and theta.max() > 3.0  # small and huge
     assert np.ptp(np.log10(np.linalg.norm(u, axis=-1))) > 3.5
@@ -416,11 +406,7 @@ def test_lobe_centre_twins_agree(gpu_ready):
     a thousandth of the light's to a thousand times it: the centre (rad) and the Jacobian
     (of its size) within 1e-5 + 1e-6 / |target - incident| (measured: 4.5e-6 where that
     gap is over 0.05, at most 3.8e-7 / gap)."""
-    scene = SCENES["calm"]()
-    cam = scene.camera(*SIZE)
-    frame = renderer.Frame(scene.waves, scene.light, scene.t0, scene.t1, Settings("FULL"),
-                           cam.view, cam.projection, *SIZE)
-    data = render_probe(CENTRE, frame)
+    data = render_scene_probe(CENTRE, SCENES["calm"](), Settings("FULL"), SIZE)
     incident, slopes, light, alpha, sigma2 = centre_inputs(SIZE)
     reflection = reflect_dir(incident, surface_normal(slopes))
     jacobian = rdf.rdf_jacobian(incident, slopes)
