@@ -65,15 +65,31 @@ struct ShutterEnd {
   vec3 k1;
 };
 
+/* 1 where the slope offset lies within CENTRE_REACH_FULL standard deviations of the
+ * slopes' Gaussian N(0, slope_cov), fading to 0 at CENTRE_REACH_NONE
+ * (method.within_reach). */
+float within_reach(vec2 offset, mat2 slope_cov)
+{
+  float xx = slope_cov[0][0] + REACH_EPS, xy = slope_cov[0][1];
+  float yy = slope_cov[1][1] + REACH_EPS;
+  float m2_det = offset.x * offset.x * yy - 2.0 * offset.x * offset.y * xy
+                 + offset.y * offset.y * xx;
+  float m2 = m2_det / max(xx * yy - xy * xy, REACH_EPS * REACH_EPS);
+  return 1.0 - smoothstep(CENTRE_REACH_FULL * CENTRE_REACH_FULL,
+                          CENTRE_REACH_NONE * CENTRE_REACH_NONE, m2);
+}
+
 /* Where the lobe is centred and the Jacobian that shapes it, linearised at the slope that
  * mirrors the view into the product of the lobe (variance sigma2) and the light's disk
  * (method.lobe_centre, which derives it). */
-void lobe_centre(vec3 incident, vec2 slopes, float sigma2, inout ShutterEnd end)
+void lobe_centre(vec3 incident, vec2 slopes, float sigma2, mat2 slope_cov,
+                 inout ShutterEnd end)
 {
   vec3 target = safe_normalize(sigma2 * end.l + 0.25 * end.alpha * end.alpha * end.r);
   vec3 half_dir = safe_normalize(target - incident);
   float up = smoothstep(CENTRE_FROM, CENTRE_FULL, half_dir.z);
   vec2 s_star = -half_dir.xy / max(half_dir.z, CENTRE_FROM);
+  up *= within_reach(slopes - s_star, slope_cov);
   vec3 k0, k1;
   rdf_jacobian(incident, s_star, k0, k1);
   vec2 ds = slopes - s_star;
@@ -105,7 +121,7 @@ ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float 
   end.k0 = end.j0;
   end.k1 = end.j1;
   if (jacobian && has_flag(FLAG_LOBE_CENTRE) && !has_flag(FLAG_NO_GLINT)) {
-    lobe_centre(incident, slopes, 0.5 * end.trace, end);
+    lobe_centre(incident, slopes, 0.5 * end.trace, slope_cov, end);
   }
   return end;
 }

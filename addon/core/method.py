@@ -85,6 +85,11 @@ COARSE = 4
 # the half vector's height over the plane from which the lobe is linearised at its centre
 # (``lobe_centre``), and wholly from: below, a facet that steep stands for nothing lit
 CENTRE_FROM, CENTRE_FULL = 0.05, 0.1
+# how far from the mean slope, in the slopes' standard deviations, the lobe may still be
+# linearised at the slope that meets the light (``lobe_centre``), and from where not at
+# all: float32 holds the Gaussian's density exp(-m^2 / 2) as a normal number up to 13.2
+CENTRE_REACH_FULL, CENTRE_REACH_NONE = 13.0, 17.0
+REACH_EPS = 1e-12  # the slopes' variance added in every direction there (``within_reach``)
 
 
 @dataclass(frozen=True)
@@ -236,7 +241,23 @@ def faint(h, u0, u1, sigma2, alpha):
     return 0.5 * alpha * alpha / s2 * np.exp(-0.5 * gap * gap / s2) < FAINT
 
 
-def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha):
+def within_reach(offset, slope_cov):
+    """1 where the slope ``offset`` from the mean lies within ``CENTRE_REACH_FULL``
+    standard deviations of the slopes' Gaussian N(0, slope_cov) (its Mahalanobis
+    distance), fading to 0 at ``CENTRE_REACH_NONE``: how far ``lobe_centre`` may move the
+    lobe's linearisation from the mean.  The Gaussian is widened by a slope of 1e-6 in
+    every direction, so that where it has no spread (or none across a swell) the mean
+    alone is in reach."""
+    xx, yy = slope_cov[..., 0, 0] + REACH_EPS, slope_cov[..., 1, 1] + REACH_EPS
+    xy = slope_cov[..., 0, 1]
+    ox, oy = offset[..., 0], offset[..., 1]
+    # m^2 det(Sigma) = offset^T adj(Sigma) offset: the distance without the inverse
+    m2_det = ox * ox * yy - 2.0 * ox * oy * xy + oy * oy * xx
+    m2 = m2_det / np.maximum(xx * yy - xy * xy, REACH_EPS * REACH_EPS)
+    return 1.0 - rdf.smoothstep(CENTRE_REACH_FULL ** 2, CENTRE_REACH_NONE ** 2, m2)
+
+
+def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha, slope_cov):
     """(centre, Jacobian): where the lobe's Gaussian in reflection space is centred and
     the mirror's Jacobian dr/ds that shapes it, at one shutter end (beyond the paper, #25).
 
@@ -255,6 +276,17 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
     vector lies within ``CENTRE_FULL`` of the plane (facets steeper than 84 degrees, or
     facing away) the mean's linearisation takes over, wholly below ``CENTRE_FROM``.
 
+    So it does where s* lies past ``CENTRE_REACH_FULL`` of the slopes' standard
+    deviations from s (``within_reach``, wholly past ``CENTRE_REACH_NONE``).  There the
+    exact density at t is below what float32 holds, and J(s*) says nothing of the map
+    between s* and s.  Seen at the horizon, a light low enough to be met there asks for
+    slopes 3 to 11 (the mean's spread a tenth), where J(s*) has shrunk a thousandfold, so
+    the lobe came back within a light radius of the light: a line of glow along the
+    horizon, from pixels that the reference leaves dark (the calm sea under a sun 2
+    degrees wide, 1 degree up, 160x90: the frame's light 1.207 of the reference's and
+    its relative L2 0.206, the horizon's row 1.58 against 0.263; with the reach 0.986,
+    0.077 and 0.248).
+
     The centre is the point at the distance |J(s*) (s - s*)| from t along that step, so
     that where t is the light's centre the table's plane (true angles from the light,
     ``arc.equidistant_ends``) sees that exact offset (``tests/core/test_lobe_centre.py``).
@@ -269,6 +301,7 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
     half = normalize(target - incident)
     up = rdf.smoothstep(CENTRE_FROM, CENTRE_FULL, half[..., 2])[..., None]
     s_star = -half[..., :2] / np.maximum(half[..., 2:], CENTRE_FROM)
+    up = up * within_reach(slopes - s_star, slope_cov)[..., None]
     jac = rdf.rdf_jacobian(incident, s_star)
     # t + J(s*) (s - s*) lies in the plane tangent at t: the point at that distance from t
     # along it (the table's plane puts the ends at their true angles, arc.equidistant_ends)
@@ -466,7 +499,7 @@ def shade_cell(shot: Shot, rays):
              else [light_cone(light, rays.hit, fractions[0])] * len(fractions))
     centres = None
     if settings.use_lobe_centre and slope_cov is not None and not hidden:
-        centres = [lobe_centre(d, s, r, jac, 0.5 * trace, *cone)
+        centres = [lobe_centre(d, s, r, jac, 0.5 * trace, *cone, slope_cov)
                    for d, s, r, jac, trace, cone in zip(ray_dirs, mean_slopes, reflections,
                                                         jacobians, traces, cones, strict=True)]
     reported = np.zeros(n_pix)

@@ -133,6 +133,8 @@ def constants() -> str:
               "REFINE_FROM": method.REFINE_FROM, "REFINE_FULL": method.REFINE_FULL,
               "COVARIANCE_EPS": method.COVARIANCE_EPS, "WATER_INDEX": optics.WATER_INDEX,
               "CENTRE_FROM": method.CENTRE_FROM, "CENTRE_FULL": method.CENTRE_FULL,
+              "CENTRE_REACH_FULL": method.CENTRE_REACH_FULL,
+              "CENTRE_REACH_NONE": method.CENTRE_REACH_NONE, "REACH_EPS": method.REACH_EPS,
               "RIM_REACH": method.RIM_REACH,
               "FAINT": method.FAINT, "SUPPORT_K": table.SUPPORT_K, "ZERO_ARC": arc.ZERO_ARC,
               "MAX_TAPS": environment.MAX_TAPS, "ROUND": rdf.ROUND,

@@ -25,8 +25,23 @@ import pytest
 
 from addon.core import Settings, Waves, rdf
 from addon.core.arc import equidistant_ends
-from addon.core.geometry import light_cone, pixel_centres, pixel_rays_of, ray_frame, reflect_dir
-from addon.core.method import Shot, angle_between, lobe_centre, rim_weight, shade_cell
+from addon.core.geometry import (
+    light_cone,
+    normalize,
+    pixel_centres,
+    pixel_rays_of,
+    ray_frame,
+    reflect_dir,
+)
+from addon.core.method import (
+    CENTRE_FROM,
+    Shot,
+    angle_between,
+    lobe_centre,
+    rim_weight,
+    shade_cell,
+    within_reach,
+)
 from addon.core.scenes import SCENES
 from addon.core.table import load_table
 from addon.core.waves import surface_normal
@@ -372,7 +387,8 @@ CENTRE_INPUTS = """
   float sigma2 = 0.25 * end.alpha * end.alpha * pow(10.0, 3.0 * s.x + 0.5 * s.y);
   end.r = reflect_dir(incident, surface_normal(slopes));
   rdf_jacobian(incident, slopes, end.j0, end.j1);
-  lobe_centre(incident, slopes, sigma2, end);
+  float c = 1e-4 * pow(10.0, 1.5 * (s.y + 1.0) - 0.5 * s.x);
+  lobe_centre(incident, slopes, sigma2, mat2(c, 0.3 * c, 0.3 * c, 0.6 * c), end);
 """
 CENTRE = """
 void main()
@@ -398,7 +414,20 @@ def centre_inputs(size):
                       np.cos(elevation) * np.sin(0.2 * sx), np.sin(elevation)], -1)
     alpha = 0.005 + 0.01 * (sy + 1.0)
     sigma2 = 0.25 * alpha * alpha * 10.0 ** (3.0 * sx + 0.5 * sy)
-    return incident, slopes, light, alpha, sigma2
+    c = 1e-4 * 10.0 ** (1.5 * (sy + 1.0) - 0.5 * sx)  # slopes' spread: s* in and out of reach
+    slope_cov = np.stack([np.stack([c, 0.3 * c], -1), np.stack([0.3 * c, 0.6 * c], -1)], -2)
+    return incident, slopes, light, alpha, sigma2, slope_cov
+
+
+def centre_unreached(incident, slopes, reflection, light, alpha, sigma2, slope_cov):
+    """1 - within_reach at the slope s* that lobe_centre would move to (0 where the half
+    vector already keeps the mean)."""
+    target = normalize(sigma2[..., None] * light + 0.25 * (alpha * alpha)[..., None]
+                       * reflection)
+    half = normalize(target - incident)
+    s_star = -half[..., :2] / np.maximum(half[..., 2:], CENTRE_FROM)
+    moves = half[..., 2] > CENTRE_FROM
+    return np.where(moves, 1.0 - within_reach(slopes - s_star, slope_cov), 0.0)
 
 
 def test_lobe_centre_twins_agree(gpu_ready):
@@ -407,12 +436,17 @@ def test_lobe_centre_twins_agree(gpu_ready):
     (of its size) within 1e-5 + 1e-6 / |target - incident| (measured: 4.5e-6 where that
     gap is over 0.05, at most 3.8e-7 / gap)."""
     data = render_scene_probe(CENTRE, SCENES["calm"](), Settings("FULL"), SIZE)
-    incident, slopes, light, alpha, sigma2 = centre_inputs(SIZE)
+    incident, slopes, light, alpha, sigma2, slope_cov = centre_inputs(SIZE)
     reflection = reflect_dir(incident, surface_normal(slopes))
     jacobian = rdf.rdf_jacobian(incident, slopes)
-    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, sigma2, light, alpha)
+    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, sigma2, light, alpha,
+                              slope_cov)
     moved = np.degrees(np.arccos(np.clip(np.sum(centre * reflection, -1), -1.0, 1.0)))
-    assert (moved < 1e-3).mean() > 0.15 and (moved > 5.0).mean() > 0.15  # the mean and far
+    assert (moved < 1e-3).mean() > 0.15 and (moved > 5.0).mean() > 0.05  # the mean and far
+    # and the reach (within_reach) stops the move in part of the grid, fades it in part
+    unreached = centre_unreached(incident, slopes, reflection, light, alpha, sigma2,
+                                 slope_cov)
+    assert (unreached == 1).mean() > 0.1 and ((unreached > 0) & (unreached < 1)).mean() > 0.01
     gpu_q = np.concatenate([data["coverage"][..., None], data["variance"][..., None],
                             data["glint"][..., :1]], -1)
     # the half vector is the normalised target - incident: where the two nearly cancel

@@ -17,7 +17,17 @@ from hypothesis import strategies as st
 
 from addon.core import rdf
 from addon.core.geometry import normalize, reflect_dir
-from addon.core.method import CENTRE_FROM, lobe_centre
+from addon.core.method import (
+    CENTRE_FROM,
+    CENTRE_REACH_FULL,
+    CENTRE_REACH_NONE,
+    Settings,
+    lobe_centre,
+    render,
+    within_reach,
+)
+from addon.core.reference import reference, relative_l2
+from addon.core.scenes import SCENES, sun
 from addon.core.waves import surface_normal
 
 
@@ -80,7 +90,7 @@ def test_wide_lobe_has_the_mirrored_density_at_the_light(grazing, azimuth, mx, m
     jacobian = rdf.rdf_jacobian(incident, mean)
     sigma2 = 0.5 * np.trace(jacobian @ slope_cov @ jacobian.T)
     centre, jac = lobe_centre(incident, mean, reflection, jacobian, np.asarray(sigma2), light,
-                              np.asarray(1e-6))  # a light a millionth of the lobe
+                              np.asarray(1e-6), slope_cov)  # a light a millionth of the lobe
     exact = mirrored_density(incident, mean, slope_cov, s_star, basis)
     got = lobe_density(centre, jac, slope_cov, light, basis)
     assert got == pytest.approx(exact, rel=2e-4)
@@ -97,7 +107,7 @@ def test_the_paper_lobe_misses_that_density_at_a_grazing_view():
     exact = mirrored_density(incident, mean, slope_cov, s_star, basis)
     paper = lobe_density(reflection, jacobian, slope_cov, light, basis)
     centre, jac = lobe_centre(incident, mean, reflection, jacobian, sigma2, light,
-                              np.asarray(1e-6))
+                              np.asarray(1e-6), slope_cov)
     assert abs(paper / exact - 1.0) > 0.3
     assert lobe_density(centre, jac, slope_cov, light, basis) == pytest.approx(exact, rel=2e-4)
 
@@ -110,7 +120,8 @@ def test_narrow_lobe_keeps_the_mean():
     reflection, jacobian = mirror(incident, slopes), rdf.rdf_jacobian(incident, slopes)
     light = normalize(reflection + 0.02 * rng.normal(size=(50, 3)))
     centre, jac = lobe_centre(incident, slopes, reflection, jacobian, np.full(50, 1e-16),
-                              light, np.full(50, 0.01))
+                              light, np.full(50, 0.01),
+                              np.broadcast_to(0.01 * np.eye(2), (50, 2, 2)))
     np.testing.assert_allclose(centre, reflection, atol=1e-9)
     np.testing.assert_allclose(jac, jacobian, atol=1e-9)
 
@@ -125,6 +136,57 @@ def test_steep_half_vector_hands_back_to_the_mean():
     half = normalize(light - incident)
     assert half[2] < CENTRE_FROM
     centre, jac = lobe_centre(incident, slopes, reflection, jacobian, np.asarray(0.1), light,
-                              np.asarray(0.01))
+                              np.asarray(0.01), 0.01 * np.eye(2))
     np.testing.assert_array_equal(centre, reflection)
     np.testing.assert_array_equal(jac, jacobian)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.0, 20.0), st.floats(0.0, 6.3), st.floats(1e-3, 1.0), st.floats(0.05, 1.0),
+       st.floats(0.0, 3.0))
+def test_reach_is_the_mahalanobis_distance(m, angle, spread, ratio, tilt):
+    """within_reach against the distance computed through the inverse covariance: 1 up to
+    CENTRE_REACH_FULL standard deviations, 0 past CENTRE_REACH_NONE, falling between."""
+    rot = np.array([[np.cos(tilt), -np.sin(tilt)], [np.sin(tilt), np.cos(tilt)]])
+    cov = rot @ np.diag([spread, ratio * spread]) ** 2 @ rot.T
+    # an offset at exactly m standard deviations, along any direction
+    offset = np.linalg.cholesky(cov) @ (m * np.array([np.cos(angle), np.sin(angle)]))
+    assert np.sqrt(offset @ np.linalg.solve(cov, offset)) == pytest.approx(m, rel=1e-6,
+                                                                          abs=1e-9)
+    got = float(within_reach(offset, cov))
+    if m < CENTRE_REACH_FULL * (1 - 1e-3):  # REACH_EPS moves m by at most 2e-4 here
+        assert got == 1.0
+    elif m > CENTRE_REACH_NONE * (1 + 1e-3):
+        assert got == 0.0
+    else:
+        assert 0.0 <= got <= 1.0
+
+
+def test_reach_of_a_degenerate_gaussian():
+    """No spread: the mean itself is in reach, a slope a thousandth from it is not; a
+    swell's spread along one direction reaches along it only."""
+    assert within_reach(np.zeros(2), np.zeros((2, 2))) == 1.0
+    assert within_reach(np.array([1e-3, 0.0]), np.zeros((2, 2))) == 0.0
+    swell = np.diag([0.01, 0.0])
+    assert within_reach(np.array([0.5, 0.0]), swell) == 1.0
+    assert within_reach(np.array([0.0, 1e-3]), swell) == 0.0
+
+
+def test_a_light_met_at_the_horizon_leaves_no_glow_along_it():
+    """A sun 2 degrees wide, 1 degree up over the calm sea, its lowest point on the
+    horizon: seen there, it asks for slopes 3 to 11 where the mean's spread is a tenth,
+    and the lobe linearised that far put a line of glow along the horizon's row.
+    Measured at 160x90 against a seeded reference (16^2 x 8 samples a lit pixel): the
+    frame's light 1.207 of the reference's and relative L2 0.206, the horizon's row
+    1.58 against 0.263, without the reach; 0.986, 0.077 and 0.248 with it."""
+    scene = SCENES["calm"]()
+    light = sun(1.0, azimuth_deg=7.0, diameter_deg=2.0)
+    camera = scene.camera(160, 90)
+    ref = reference(scene.waves, camera, light, scene.t0, scene.t1, spatial=16, temporal=8,
+                    seed=0).coverage
+    got = render(scene.waves, camera, light, scene.t0, scene.t1,
+                 Settings("FULL_ELLIPTICAL"))["coverage"]
+    horizon = int(np.nonzero(ref.sum(1) > 0)[0].max())  # the lowest row the sea shows lit
+    assert got[horizon].sum() == pytest.approx(ref[horizon].sum(), rel=0.15)
+    assert got.sum() / ref.sum() == pytest.approx(1.0, abs=0.03)
+    assert relative_l2(got, ref) < 0.1
