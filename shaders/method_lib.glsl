@@ -137,6 +137,60 @@ float cone_at(vec3 point, float s, ShutterEnd start, out vec3 direction)
   return start.alpha;
 }
 
+/* The lobe's Gaussian over the disk's chords for y in [lo, hi] (method._disk_band). */
+float disk_band(float lo, float hi, float x0, float y0, float sx, float sy, float radius)
+{
+  float half_width = 0.5 * (hi - lo), mid = 0.5 * (hi + lo);
+  float total = 0.0;
+  for (int i = 0; i < HORIZON_COUNT; i++) {
+    float y = mid + half_width * HORIZON_NODES[i];
+    float chord = sqrt(max(radius * radius - y * y, 0.0));
+    float across = normal_cdf((chord - x0) / sx) - normal_cdf((-chord - x0) / sx);
+    float u = (y - y0) / sy;
+    total += HORIZON_WEIGHTS[i] * across * exp(-0.5 * u * u);
+  }
+  return half_width * total;
+}
+
+/* The share of the lobe's mass on the light's disk above the horizon, in the light's
+ * gnomonic plane (method.horizon_share, which derives it). */
+float horizon_share(float x0, float y0, float sx, float sy, float horizon, float radius)
+{
+  sx = max(sx, 1e-30);
+  sy = max(sy, 1e-30);
+  float off = max(abs(x0) - SUPPORT_K * sx, 0.0);
+  float reach = sqrt(max(radius * radius - off * off, 0.0));
+  float lo = max(-reach, y0 - SUPPORT_K * sy);
+  float hi = min(reach, y0 + SUPPORT_K * sy);
+  float cut = clamp(horizon, lo, max(lo, hi));
+  float above = disk_band(cut, hi, x0, y0, sx, sy, radius);
+  float whole = disk_band(lo, cut, x0, y0, sx, sy, radius) + above;
+  if (hi > lo && whole > 0.0) {
+    return clamp(above / whole, 0.0, 1.0);
+  }
+  return y0 > horizon ? 1.0 : 0.0;
+}
+
+/* horizon_share of a lobe centred on q, its covariance cov in the basis e0, e1, at the
+ * light's gnomonic plane (method.visible_share and method._horizon_frame). */
+float visible_share(vec3 q, vec3 l, float alpha, mat2 cov, vec3 e0, vec3 e1)
+{
+  vec3 up = vec3(0.0, 0.0, 1.0) - l.z * l;
+  float height = length(up);
+  float depth = dot(q, l);
+  if (!(height > 1e-6 && depth > 1e-6)) {
+    return 1.0;
+  }
+  up /= height;
+  vec3 across = cross(up, l);
+  vec2 v_x = vec2(dot(across, e0), dot(across, e1));
+  vec2 v_y = vec2(dot(up, e0), dot(up, e1));
+  float sx = sqrt(max(dot(v_x, cov * v_x), 0.0));
+  float sy = sqrt(max(dot(v_y, cov * v_y), 0.0));
+  return horizon_share(dot(q, across) / depth, dot(q, up) / depth, sx, sy, -l.z / height,
+                       tan(min(alpha, HORIZON_WIDEST)));
+}
+
 /* One segment of the shutter, between two of its ends (method.segment_coverage, which
  * takes the fractions and slopes and computes the cones and Jacobians itself). */
 float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec3 g_y,
@@ -154,7 +208,14 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
   arc_from_endpoints(r_a, r_b, axis, theta);
   bool far = has_flag(FLAG_EARLY_OUT) && unreachable(r_a, r_b, theta, l_a, alpha, 0.0);
   if (!blurred_path) {
-    return far ? 0.0 : arc_fraction(r_a, axis, theta, l_a, alpha);
+    if (far) {
+      return 0.0;
+    }
+    float point = arc_fraction(r_a, axis, theta, l_a, alpha);
+    if (has_flag(FLAG_HORIZON)) { /* a point reflection: its midpoint's side */
+      point *= visible_share(safe_normalize(r_a + r_b), l_a, alpha, mat2(0.0), axis, axis);
+    }
+    return point;
   }
   vec3 axis_q; /* the lobe's arc: from centre to centre */
   float theta_q;
@@ -188,7 +249,11 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
   }
   float blur = sqrt(s2) / max(a_used, 1e-12);
   float weight = clamp(blur / u_band.z, 0.0, 1.0);
-  return exact + weight * (blurred - exact);
+  float coverage = exact + weight * (blurred - exact);
+  if (has_flag(FLAG_HORIZON)) {
+    coverage *= visible_share(safe_normalize(q_a + q_b), l_a, alpha, cov, e_along, axis_q);
+  }
+  return coverage;
 }
 
 /* The shutter fraction of the first inner end: the middle (FLAG_SPLIT), or the first

@@ -9,6 +9,24 @@
  * texelFetch and their weights.  Needs: u_table, SUPPORT_K (from Python). */
 
 
+/* Complementary error function, fractional error < 1.2e-7 (table.erfc, Numerical
+ * Recipes' erfcc), and the standard normal CDF from it (table.normal_cdf). */
+float erfc_nr(float x)
+{
+  float z = abs(x);
+  float t = 1.0 / (1.0 + 0.5 * z);
+  float poly = -z * z - 1.26551223 + t * (1.00002368 + t * (0.37409196 + t * (0.09678418
+               + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587
+               + t * (-0.82215223 + t * 0.17087277))))))));
+  float ans = t * exp(poly);
+  return x >= 0.0 ? ans : 2.0 - ans;
+}
+
+float normal_cdf(float x)
+{
+  return 0.5 * erfc_nr(-x / sqrt(2.0));
+}
+
 float table_lookup(float x_h, float x_u, float s)
 {
   vec3 n = vec3(textureSize(u_table, 0)); /* (N_u, N_h, N_s) */

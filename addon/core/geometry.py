@@ -326,6 +326,18 @@ class Light:
         return self.position_end is not None and not np.allclose(self.position, self.position_end)
 
     @property
+    def crosses_horizon(self) -> bool:
+        """Part of the light under the sea plane at either end of the interval: a sun whose
+        disk reaches below the horizon, a sphere that dips under z = 0.  Seen from any
+        point of the plane the sphere's cone then does too (its axis rises asin(z / d),
+        its half-angle asin(R / d)), and no reflection, which leaves the sea upwards,
+        reaches that part (``method.horizon_share``)."""
+        ends = (self.at(0.0), self.at(1.0))
+        if self.kind == "SUN":
+            return any(p[2] < np.sin(min(0.5 * self.size, 0.5 * np.pi)) for p in ends)
+        return any(p[2] < self.size for p in ends)
+
+    @property
     def below_horizon(self) -> bool:
         """The whole light under the sea plane through the interval: no reflection (which
         leaves the sea upwards) can reach it.  The light moves linearly, so its ends

@@ -51,7 +51,7 @@ from .geometry import (
     with_start,
 )
 from .optics import reflection_fresnel
-from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table
+from .table import DEFAULT_SHAPE, SUPPORT_K, line_integral, load_table, normal_cdf
 from .waves import Waves, fold_phases, surface_normal
 
 MODES = ("OFF", "SPATIAL", "TEMPORAL", "FULL", "FULL_ELLIPTICAL")
@@ -90,6 +90,9 @@ CENTRE_FROM, CENTRE_FULL = 0.05, 0.1
 # all: float32 holds the Gaussian's density exp(-m^2 / 2) as a normal number up to 13.2
 CENTRE_REACH_FULL, CENTRE_REACH_NONE = 13.0, 17.0
 REACH_EPS = 1e-12  # the slopes' variance added in every direction there (``within_reach``)
+# Gauss-Legendre's nodes and weights on [-1, 1] for ``horizon_share``'s band integrals
+HORIZON_NODES, HORIZON_WEIGHTS = np.polynomial.legendre.leggauss(8)
+HORIZON_WIDEST = 1.5  # the widest light's radius the gnomonic plane takes (rad; tan 14)
 
 
 @dataclass(frozen=True)
@@ -122,6 +125,9 @@ class Settings:
     early_out: bool = True   # no light arithmetic where the lobe cannot reach the light
     cull: bool = True        # a pixel's fully aliasing waves: one precomputed covariance
     hidden_light: bool = True  # a light below the horizon: no glint at all
+    # only the part of a light above the horizon lights the sea (``horizon_share``), where
+    # the light crosses it (Light.crosses_horizon): what a reflection can reach
+    horizon: bool = True
     # beyond the paper (#25): the view ray's own spread over the pixel in the lobe
     view_spread: bool = True
     # beyond the paper (#25): the lobe linearised where it meets the light, not at its mean
@@ -312,8 +318,84 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
             jacobian + up[..., None] * (jac - jacobian))
 
 
+def _disk_band(lo, hi, x0, y0, sx, sy, radius):
+    """The integral over y in [lo, hi] of the lobe's Gaussian N((x0, y0), diag(sx^2, sy^2))
+    (unnormalised along y) over the disk's chord at y, by ``HORIZON_NODES``."""
+    half, mid = 0.5 * (hi - lo), 0.5 * (hi + lo)
+    total = np.zeros(np.shape(half))
+    for x, w in zip(HORIZON_NODES, HORIZON_WEIGHTS, strict=True):
+        y = mid + half * x
+        chord = np.sqrt(np.maximum(radius * radius - y * y, 0.0))
+        across = normal_cdf((chord - x0) / sx) - normal_cdf((-chord - x0) / sx)
+        total = total + w * across * np.exp(-0.5 * ((y - y0) / sy) ** 2)
+    return half * total
+
+
+def horizon_share(x0, y0, sx, sy, horizon, radius):
+    """The share of a lobe's mass on the light's disk that lies above the horizon.
+
+    In the light's gnomonic plane (``_horizon_frame``) the disk is a circle of ``radius``
+    about the origin and the horizon the line y = ``horizon``: both exact, since the
+    plane maps the light's cone to a circle and great circles to lines.  The lobe there
+    is a Gaussian about (x0, y0), its spreads sx and sy across and up (its correlation
+    left out).  Each chord of the disk at height y takes the lobe's mass across it in
+    closed form (normal CDFs), and the chords above y = horizon and below it are
+    integrated by Gauss-Legendre, each over its part of the band where the lobe and the
+    disk meet (SUPPORT_K spreads).  A lobe much wider than the light gives the visible segment's
+    share of the disk's area; a narrow one its own mass above the line.  Where the band
+    is empty (the lobe misses the disk, or has no spread) the share is whether its
+    centre is above the horizon.  Measured against Monte Carlo in
+    ``tests/core/test_horizon.py``."""
+    sx = np.maximum(sx, 1e-30)
+    sy = np.maximum(sy, 1e-30)
+    reach = np.sqrt(np.maximum(radius * radius
+                               - np.maximum(np.abs(x0) - SUPPORT_K * sx, 0.0) ** 2, 0.0))
+    lo = np.maximum(-reach, y0 - SUPPORT_K * sy)
+    hi = np.minimum(reach, y0 + SUPPORT_K * sy)
+    cut = np.clip(horizon, lo, np.maximum(lo, hi))
+    above = _disk_band(cut, hi, x0, y0, sx, sy, radius)
+    whole = _disk_band(lo, cut, x0, y0, sx, sy, radius) + above
+    centre = np.asarray(y0 > horizon, np.float64)
+    share = np.clip(above / np.where(whole > 0.0, whole, 1.0), 0.0, 1.0)
+    return np.where((hi > lo) & (whole > 0.0), share, centre)
+
+
+def _horizon_frame(q, light_dir, alpha):
+    """The light's gnomonic plane at a lobe centred on q: (x0, y0) of q, the horizon's
+    height there, the disk's radius and the plane's axes (across, up); None where the
+    light is straight up or q faces away from it (then nothing is cut)."""
+    up = np.array([0.0, 0.0, 1.0]) - light_dir[..., 2:] * light_dir
+    height = np.linalg.norm(up, axis=-1, keepdims=True)
+    up = up / np.maximum(height, 1e-12)
+    across = np.cross(up, light_dir)
+    depth = np.sum(q * light_dir, -1)
+    inside = (height[..., 0] > 1e-6) & (depth > 1e-6)
+    depth = np.where(inside, depth, 1.0)
+    x0 = np.sum(q * across, -1) / depth
+    y0 = np.sum(q * up, -1) / depth
+    horizon = -light_dir[..., 2] / np.maximum(height[..., 0], 1e-12)
+    radius = np.tan(np.minimum(alpha, HORIZON_WIDEST))
+    return inside, x0, y0, horizon, radius, across, up
+
+
+def visible_share(q, light_dir, alpha, lobe):
+    """``horizon_share`` of a lobe centred on q, its covariance ``lobe`` = (cov, e0, e1) in
+    the basis e0, e1 (None: no spread, a point reflection)."""
+    inside, x0, y0, horizon, radius, across, up = _horizon_frame(q, light_dir, alpha)
+    if lobe is None:
+        sx = sy = np.zeros(np.shape(x0))
+    else:
+        cov, e0, e1 = lobe
+
+        def spread(axis):
+            v = np.stack([np.sum(axis * e0, -1), np.sum(axis * e1, -1)], -1)
+            return np.sqrt(np.maximum(np.einsum("...i,...ij,...j->...", v, cov, v), 0.0))
+        sx, sy = spread(across), spread(up)
+    return np.where(inside, horizon_share(x0, y0, sx, sy, horizon, radius), 1.0)
+
+
 def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, settings, table,
-                     view=None, spread=0.0, centres=None):
+                     view=None, spread=0.0, centres=None, horizon=False):
     """Time fraction in the light over one segment and the RDF variance, per pixel, and
     how much the early-out skipped there (``SKIPPED_*``, what the GLSL leaves out).  The
     exact arc runs from r_a to r_b; the lobe from ``centres`` (q_a, q_b, their Jacobians:
@@ -321,7 +403,10 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
     ``cone_b`` are the light's (direction, angular radius) at the two ends
     (``light_cone``; one cone where the light stays put: ``moves`` False, Light.moves),
     ``view`` the view's spread over the pixel (``rdf.view_spread``) and ``spread`` its
-    trace, as shade_cell computed them once for every segment (the GLSL's ShutterEnd)."""
+    trace, as shade_cell computed them once for every segment (the GLSL's ShutterEnd).
+    With ``horizon`` (``Light.crosses_horizon``) only the light above the horizon counts:
+    the coverage times ``horizon_share`` of the lobe at its centres' midpoint (of the
+    exact arc, by its midpoint's side, where there is no lobe)."""
     (l_a, alpha_a), (l_b, alpha_b) = cone_a, cone_b
     q_a, q_b, k_a, k_b = (r_a, r_b, jac_a, jac_b) if centres is None else centres
     if moves:
@@ -334,6 +419,8 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
         if settings.early_out:
             far = unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
         exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
+        if horizon:
+            exact = exact * visible_share(normalize(r_a + r_b), l_a, alpha, None)
         skipped = np.where(far, SKIPPED_LOBE, SKIPPED_NONE).astype(np.int8)
         return np.where(far, 0.0, exact), np.zeros_like(exact), skipped
     axis_q, theta_q = arc.arc_from_endpoints(q_a, q_b)
@@ -367,6 +454,9 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
     has_band = (np.trace(slope_cov, axis1=-2, axis2=-1) + spread) > COVARIANCE_EPS
     weight = np.where(has_band, weight, 0.0)
     coverage = exact + weight * (blurred - exact)
+    if horizon:
+        coverage = coverage * visible_share(normalize(q_a + q_b), l_a, alpha,
+                                             (cov, e_along, axis_q))
     variance = np.where(has_band, variance, 0.0)
     # as the GLSL, which skips the lobe where it is out of reach and reports no variance
     coverage = np.where(far, 0.0, coverage)
@@ -509,7 +599,8 @@ def shade_cell(shot: Shot, rays):
             slope_cov, jacobians[j] if jacobians else None,
             jacobians[j + 1] if jacobians else None, settings, table, view, spread,
             None if centres is None else (centres[j][0], centres[j + 1][0], centres[j][1],
-                                          centres[j + 1][1]))
+                                          centres[j + 1][1]),
+            settings.horizon and light.crosses_horizon)
         coverage += cov_j
         variance += var_j
         reported += var_j > 0.0

@@ -254,6 +254,7 @@ def uniforms(frame: Frame):
     flags |= FLAGS["rim"] * settings.rim
     flags |= FLAGS["wide"] * settings.wide
     flags |= FLAGS["light_moves"] * light.moves
+    flags |= FLAGS["horizon"] * (settings.horizon and light.crosses_horizon)
     flags |= FLAGS["sun"] * (light.kind == "SUN")
     flags |= FLAGS["env"] * (frame.env is not None)
     flags |= FLAGS["combined"] * (frame.env is not None and frame.display == "COMBINED")

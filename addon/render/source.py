@@ -63,7 +63,8 @@ FLAGS = {"classify": 1, "temporal": 2, "elliptical": 4, "footprint": 8, "fresnel
          "split3": 524288,  # with split: in three, met at its thirds
          "lobe_centre": 1048576,  # the lobe linearised where it meets the light
          "rim": 2097152,  # a sharp lobe's pixel cut where its box reaches the light
-         "wide": 4194304}  # up to twice the cells across where the sweep stays wide
+         "wide": 4194304,  # up to twice the cells across where the sweep stays wide
+         "horizon": 8388608}  # part of the light below the horizon: only the rest counts
 
 # Two vec4 a wave: 512 waves fill the 16 KiB block size every OpenGL guarantees.
 WAVE_SLOTS_MAX = 512
@@ -144,7 +145,13 @@ def constants() -> str:
               "SHARP_ALONG": rdf.SHARP_SHARES[0], "SHARP_ACROSS": rdf.SHARP_SHARES[1],
               "HASH_SCALE": supersample.HASH_SCALE,
               **{f"FLAG_{name.upper()}": bit for name, bit in FLAGS.items()}}
-    return "".join(f"#define {name} {value!r}\n" for name, value in values.items())
+    arrays = {"HORIZON_NODES": method.HORIZON_NODES, "HORIZON_WEIGHTS": method.HORIZON_WEIGHTS}
+    values["HORIZON_COUNT"] = len(method.HORIZON_NODES)
+    values["HORIZON_WIDEST"] = method.HORIZON_WIDEST
+    return ("".join(f"#define {name} {value!r}\n" for name, value in values.items())
+            + "".join(f"const float {name}[{len(v)}] = float[{len(v)}]("
+                      + ", ".join(repr(float(x)) for x in v) + ");\n"
+                      for name, v in arrays.items()))
 
 
 def stage_source(main: str, flags=None, wave_count=None, viewport=False) -> str:

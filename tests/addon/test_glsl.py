@@ -24,7 +24,7 @@ from addon.core import Camera, Settings, render
 from addon.core.geometry import in_extent, pixel_centres, pixel_rays
 from addon.core.method import MODES
 from addon.core.reference import reference, relative_l2
-from addon.core.scenes import SCENES
+from addon.core.scenes import SCENES, sun
 from addon.render import renderer
 from addon.render.frame import device_settings
 from addon.render.source import shader_dir
@@ -128,6 +128,27 @@ def test_the_shutters_arcs_twins_agree(gpu_ready, name, segments):
     assert relative_l2(cpu_out["coverage"], one["coverage"]) > 0.02  # the arcs bend: 0.045 to 0.052
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")
     assert_variances_agree(gpu_out, cpu_out)
+
+
+@pytest.mark.parametrize("mode", ["TEMPORAL", "FULL", "FULL_ELLIPTICAL"])
+def test_a_light_across_the_horizon_twins_agree(gpu_ready, mode):
+    """A sun 2 degrees wide half a degree up over the calm sea, a quarter of its disk
+    below the horizon (FLAG_HORIZON, method.horizon_share): the twins agree, and the
+    cut is no small part of the frame's light (without it numpy gives a fifth more in
+    the filtered modes)."""
+    scene = dataclasses.replace(SCENES["calm"](), light=sun(0.5, azimuth_deg=7.0,
+                                                            diameter_deg=2.0))
+    assert scene.light.crosses_horizon
+    size = POINT_SIZE if mode in POINT_MODES else (4 * SIZE[0], 4 * SIZE[1])
+    frame, cam = core_frame(scene, mode, size)
+    gpu_out = renderer.render_offscreen(frame)
+    settings = device_settings(frame.settings)
+    cpu_out = render(frame.waves, cam, frame.light, frame.t0, frame.t1, settings)
+    assert_twins_agree(gpu_out, cpu_out, mode)
+    if mode != "TEMPORAL":
+        whole = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
+                       dataclasses.replace(settings, horizon=False))["coverage"]
+        assert whole.sum() > 1.1 * cpu_out["coverage"].sum()
 
 
 def assert_variances_agree(gpu_out, cpu_out):

@@ -130,10 +130,14 @@ def test_a_light_below_the_horizon_gives_no_glint(light):
     ref = reference(scene.waves, cam, light, scene.t0, scene.t1, spatial=8, temporal=2,
                     replicas=1, pilot=4)
     assert ref.coverage.max() == 0.0  # the brute force agrees: the skip is exact
-    # without the skip the method's wide lobes leak light from under the sea (measured
-    # peaks: 0.022 for the sun, 0.14 for the point light), which the skip removes
+    # without the skip the horizon's cut (method.horizon_share) leaves the frame all but
+    # dark (measured peaks: 0 for the sun, 2.7e-5 for the point light); without either
+    # the method's wide lobes leak light from under the sea (0.022 and 0.14)
+    cut = render(scene.waves, cam, light, scene.t0, scene.t1,
+                 Settings("FULL_ELLIPTICAL", hidden_light=False))
+    assert cut["coverage"].max() < 1e-4
     leak = render(scene.waves, cam, light, scene.t0, scene.t1,
-                  Settings("FULL_ELLIPTICAL", hidden_light=False))
+                  Settings("FULL_ELLIPTICAL", hidden_light=False, horizon=False))
     assert leak["coverage"].max() > 0.01
 
 
