@@ -341,11 +341,11 @@ def horizon_share(x0, y0, sx, sy, horizon, radius):
     left out).  Each chord of the disk at height y takes the lobe's mass across it in
     closed form (normal CDFs), and the chords above y = horizon and below it are
     integrated by Gauss-Legendre, each over its part of the band where the lobe and the
-    disk meet (SUPPORT_K spreads).  A lobe much wider than the light gives the visible segment's
-    share of the disk's area; a narrow one its own mass above the line.  Where the band
-    is empty (the lobe misses the disk, or has no spread) the share is whether its
-    centre is above the horizon.  Measured against Monte Carlo in
-    ``tests/core/test_horizon.py``."""
+    disk meet (SUPPORT_K spreads).  A lobe much wider than the light gives the visible
+    segment's share of the disk's area; a narrow one its own mass above the line.  Where
+    the band is empty (the lobe misses the disk, or has no spread) the share is whether
+    its centre is above the horizon.  Measured against Monte Carlo and both limits'
+    closed forms in ``tests/core/test_horizon.py``."""
     sx = np.maximum(sx, 1e-30)
     sy = np.maximum(sy, 1e-30)
     reach = np.sqrt(np.maximum(radius * radius
@@ -361,9 +361,10 @@ def horizon_share(x0, y0, sx, sy, horizon, radius):
 
 
 def _horizon_frame(q, light_dir, alpha):
-    """The light's gnomonic plane at a lobe centred on q: (x0, y0) of q, the horizon's
-    height there, the disk's radius and the plane's axes (across, up); None where the
-    light is straight up or q faces away from it (then nothing is cut)."""
+    """The light's gnomonic plane at a lobe centred on q: whether it holds q, (x0, y0) of
+    q, the horizon's height there, the disk's radius and the plane's axes (across, up).
+    It does not where the light is straight up or q faces away from it: nothing is cut
+    there."""
     up = np.array([0.0, 0.0, 1.0]) - light_dir[..., 2:] * light_dir
     height = np.linalg.norm(up, axis=-1, keepdims=True)
     up = up / np.maximum(height, 1e-12)
