@@ -186,7 +186,7 @@ def test_a_light_met_at_the_horizon_leaves_no_glow_along_it():
                     seed=0).coverage
     got = render(scene.waves, camera, light, scene.t0, scene.t1,
                  Settings("FULL_ELLIPTICAL"))["coverage"]
-    horizon = int(np.nonzero(ref.sum(1) > 0)[0].max())  # the lowest row the sea shows lit
+    horizon = int(np.nonzero(ref.sum(1) > 0)[0].max())  # the lit row nearest the horizon
     assert got[horizon].sum() == pytest.approx(ref[horizon].sum(), rel=0.15)
     assert got.sum() / ref.sum() == pytest.approx(1.0, abs=0.03)
     assert relative_l2(got, ref) < 0.1
