@@ -11,7 +11,7 @@
 
 /* Complementary error function, fractional error < 1.2e-7 (table.erfc, Numerical
  * Recipes' erfcc), and the standard normal CDF from it (table.normal_cdf). */
-float erfc_nr(float x)
+float erfc(float x)
 {
   float z = abs(x);
   float t = 1.0 / (1.0 + 0.5 * z);
@@ -24,7 +24,7 @@ float erfc_nr(float x)
 
 float normal_cdf(float x)
 {
-  return 0.5 * erfc_nr(-x / sqrt(2.0));
+  return 0.5 * erfc(-x / sqrt(2.0));
 }
 
 float table_lookup(float x_h, float x_u, float s)

@@ -325,6 +325,14 @@ class Light:
     def moves(self) -> bool:
         return self.position_end is not None and not np.allclose(self.position, self.position_end)
 
+    def _heights(self):
+        """The light's centre's height over the sea plane at the interval's ends and how
+        far its extent reaches about it, in the same unit: a sun's direction's z and the
+        sine of its disk's radius, a sphere's z and its radius."""
+        reach = (np.sin(min(0.5 * self.size, 0.5 * np.pi)) if self.kind == "SUN"
+                 else self.size)
+        return [float(p[2]) for p in (self.at(0.0), self.at(1.0))], reach
+
     @property
     def crosses_horizon(self) -> bool:
         """Part of the light under the sea plane at either end of the interval: a sun whose
@@ -332,20 +340,16 @@ class Light:
         point of the plane the sphere's cone then does too (its axis rises asin(z / d),
         its half-angle asin(R / d)), and no reflection, which leaves the sea upwards,
         reaches that part (``method.horizon_share``)."""
-        ends = (self.at(0.0), self.at(1.0))
-        if self.kind == "SUN":
-            return any(p[2] < np.sin(min(0.5 * self.size, 0.5 * np.pi)) for p in ends)
-        return any(p[2] < self.size for p in ends)
+        heights, reach = self._heights()
+        return any(z < reach for z in heights)
 
     @property
     def below_horizon(self) -> bool:
         """The whole light under the sea plane through the interval: no reflection (which
         leaves the sea upwards) can reach it.  The light moves linearly, so its ends
         decide: a sun whose disk lies below the horizon, a sphere under z = 0."""
-        ends = (self.at(0.0), self.at(1.0))
-        if self.kind == "SUN":
-            return all(p[2] < -np.sin(min(0.5 * self.size, 0.5 * np.pi)) for p in ends)
-        return all(p[2] + self.size < 0.0 for p in ends)
+        heights, reach = self._heights()
+        return all(z < -reach for z in heights)
 
 
 def point_light_radiance(power, radius):

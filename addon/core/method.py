@@ -577,6 +577,7 @@ def shade_cell(shot: Shot, rays):
         ray_dirs, mean_slopes = ray_dirs + ray_dirs, mean_slopes + mean_slopes
         fractions = np.array([fractions[0], fractions[0]])
     hidden = settings.hidden_light and light.below_horizon  # coverage and variance stay 0
+    horizon = settings.horizon and light.crosses_horizon  # only the light above it counts
     skipped = np.full(n_pix, SKIPPED_LOBE, np.int8)
     view = None
     if settings.view_spread and slope_cov is not None:
@@ -600,8 +601,7 @@ def shade_cell(shot: Shot, rays):
             slope_cov, jacobians[j] if jacobians else None,
             jacobians[j + 1] if jacobians else None, settings, table, view, spread,
             None if centres is None else (centres[j][0], centres[j + 1][0], centres[j][1],
-                                          centres[j + 1][1]),
-            settings.horizon and light.crosses_horizon)
+                                          centres[j + 1][1]), horizon)
         coverage += cov_j
         variance += var_j
         reported += var_j > 0.0

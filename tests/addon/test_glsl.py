@@ -132,7 +132,7 @@ def test_the_shutters_arcs_twins_agree(gpu_ready, name, segments):
 
 @pytest.mark.parametrize("mode", ["TEMPORAL", "FULL", "FULL_ELLIPTICAL"])
 def test_a_light_across_the_horizon_twins_agree(gpu_ready, mode):
-    """A sun 2 degrees wide half a degree up over the calm sea, a quarter of its disk
+    """A sun 2 degrees wide half a degree up over the calm sea, a fifth of its disk
     below the horizon (FLAG_HORIZON, method.horizon_share): the twins agree, and the
     cut is no small part of the frame's light (without it numpy gives a fifth more in
     the filtered modes)."""
