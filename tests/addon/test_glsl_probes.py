@@ -1,7 +1,8 @@
 """rdf.cell_counts against its GLSL twin, count for count, and so llvmpipe's loop budget
 (rdf.most_passes, passes_within_budget), the view's spread (rdf.view_spread,
-view_covariance, view_trace) and the table's plane about a light (arc.equidistant_ends)
-and the lobe's centre (method.lobe_centre) against theirs.
+view_covariance, view_trace) and the table's plane about a light (arc.equidistant_ends),
+the lobe's centre (method.lobe_centre) and its share above the horizon
+(method.visible_share) against theirs.
 
 The frame's own shader compares only the cut pixels' coverage; here a probe shader (the
 data variant with ``glint_frag.glsl``'s main replaced by ``PROBE``) writes each pixel's
@@ -40,6 +41,7 @@ from addon.core.method import (
     lobe_centre,
     rim_weight,
     shade_cell,
+    visible_share,
     within_reach,
 )
 from addon.core.scenes import SCENES
@@ -465,3 +467,90 @@ def test_lobe_centre_twins_agree(gpu_ready):
           f"{k_off[gap > 0.05].max():.1e} of its size where the gap is over 0.05; the worst "
           f"{worst:.2f} of the bound")
     assert worst <= 1.0
+
+
+# method.visible_share on a grid of lobes about a light across the horizon, decoded from
+# the pixel's integer coordinates so that both twins build the same inputs: the light's
+# centre from 1.5 radii below the horizon to 1.5 above (a), the lobe's centre from 2.5
+# radii below the light to 2.5 above it (b) and 2 to either side (c), the light's radius
+# 0.26 to 1.8 degrees (d % 4) and the lobe's variance a hundredth of the light's to 3
+# times it, or none (d / 4: a point reflection), its axes turned by 0.4 rad a step of c
+SHARE_INPUTS = """
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  float a = float(p.x % 16), b = float(p.x / 16), c = float(p.y % 16);
+  int d = p.y / 16;
+  float alpha = 0.0046 * (1.0 + 2.0 * float(d % 4));
+  float elevation = alpha * (-1.5 + 3.0 * (a + 0.29) / 16.0);
+  float q_up = elevation + alpha * (-2.5 + 5.0 * (b + 0.37) / 16.0);
+  float q_az = 0.3 + alpha * (-2.0 + 4.0 * (c + 0.41) / 16.0) / cos(elevation);
+  vec3 l = vec3(cos(elevation) * cos(0.3), cos(elevation) * sin(0.3), sin(elevation));
+  vec3 q = vec3(cos(q_up) * cos(q_az), cos(q_up) * sin(q_az), sin(q_up));
+  vec3 f0 = normalize(cross(q, vec3(0.0, 0.0, 1.0)));
+  vec3 f1 = cross(q, f0);
+  float turn = 0.4 * c;
+  vec3 e0 = cos(turn) * f0 + sin(turn) * f1, e1 = cross(q, e0);
+  float scale = d / 4 == 3 ? 0.0 : alpha * alpha * pow(10.0, -2.0 + 1.25 * float(d / 4));
+  mat2 cov = scale * mat2(1.0, 0.4, 0.4, 0.5);
+"""
+SHARE = """
+void main()
+{
+""" + SHARE_INPUTS + """
+  out_data = vec4(visible_share(q, l, alpha, cov, e0, e1), 0.0, 1.0, 1.0);
+  out_glint = vec4(OUT, 1.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+}
+"""
+
+
+def share_inputs(size, q, light):
+    """SHARE_INPUTS in numpy about the GLSL's own float32 q and l: (alpha, (cov, e0, e1),
+    d)."""
+    px, py = np.meshgrid(np.arange(size[0]), np.arange(size[1]))
+    c, d = py % 16, py // 16
+    alpha = 0.0046 * (1.0 + 2.0 * (d % 4))
+    f0 = normalize(np.cross(q, [0.0, 0.0, 1.0]))
+    f1 = np.cross(q, f0)
+    turn = (0.4 * c)[..., None]
+    e0 = np.cos(turn) * f0 + np.sin(turn) * f1
+    e1 = np.cross(q, e0)
+    scale = np.where(d // 4 == 3, 0.0, alpha * alpha * 10.0 ** (-2.0 + 1.25 * (d // 4)))
+    cov = scale[..., None, None] * np.array([[1.0, 0.4], [0.4, 0.5]])
+    # the grid's own check: the lights and lobes where SHARE_INPUTS puts them
+    a, b = px % 16, px // 16
+    elevation = alpha * (-1.5 + 3.0 * (a + 0.29) / 16.0)
+    q_up = elevation + alpha * (-2.5 + 5.0 * (b + 0.37) / 16.0)
+    assert np.abs(np.arcsin(light[..., 2]) - elevation).max() < 1e-5
+    assert np.abs(np.arcsin(q[..., 2]) - q_up).max() < 1e-5
+    return alpha, (cov, e0, e1), d
+
+
+def test_visible_share_twins_agree(gpu_ready):
+    """The share of the lobe's mass on the light's disk above the horizon
+    (method.visible_share, horizon_share), on a grid of lobes a tenth of the light's
+    width to twice it, and points, about lights from 1.5 radii below the horizon to 1.5
+    above it, the numpy twin taking the GLSL's own float32 directions: within 1e-4 where
+    the lobe's centre is within 2 of its spreads of the disk (measured 1.8e-5), and 1e-2
+    farther out, where the share is a ratio of the lobe's tails and multiplies a coverage
+    of 2 % at most (measured 2.1e-3); the side of the horizon equal for the points."""
+    size, calm, full = (256, 256), SCENES["calm"](), Settings("FULL")
+    data = render_scene_probe(SHARE.replace("OUT", "q"), calm, full, size)
+    q = data["glint"]
+    light = render_scene_probe(SHARE.replace("OUT", "l"), calm, full, size)["glint"]
+    alpha, lobe, d = share_inputs(size, q, light)
+    cpu = visible_share(q, light, alpha, lobe)
+    gpu = data["coverage"]
+    cut = (cpu > 0.01) & (cpu < 0.99)
+    assert cut.mean() > 0.15 and (cpu == 0.0).mean() > 0.05 and (cpu == 1.0).mean() > 0.05
+    spread, point = d // 4 < 3, d // 4 == 3
+    widest = np.sqrt(np.linalg.eigvalsh(lobe[0])[..., -1])
+    near = spread & (angle_between(q, light) < alpha + 2.0 * widest)
+    assert (cut & near).sum() > 5000 and (cut & spread & ~near).sum() > 500
+    diff = np.abs(gpu - cpu)
+    parted = np.mean(gpu[point] != cpu[point])
+    print(f"\nvisible_share: {cut.mean():.0%} of the grid cut, the worst difference "
+          f"{diff[near].max():.1e} near the disk, {diff[spread & ~near].max():.1e} "
+          f"farther; {parted:.2%} of points part")
+    assert diff[near].max() <= 1e-4 and diff[spread].max() <= 1e-2
+    assert np.isin(gpu[point], (0.0, 1.0)).all() and parted <= 1e-3
