@@ -22,7 +22,7 @@ $(STAMP): requirements.txt
 # The default run: everything but the converged reference checks.
 test: setup
 	$(PY) -m ruff check addon tests tools blend_files
-	$(PY) -m pytest -q -n $(TEST_WORKERS) -m "not slow"
+	$(PY) -m pytest -q -n $(TEST_WORKERS) -m "not slow" --durations=12
 	@$(PY) -m tests.viewport.run --probe
 
 # Glint in a real Blender window (Debian's blender, xvfb, xauth; .ci/run installs them).
@@ -46,7 +46,7 @@ $(LTS_VENV)/.installed: requirements.txt
 	touch $@
 
 test-matrix: setup $(LTS_VENV)/.installed
-	$(PY) -m pytest -q -n $(TEST_WORKERS) -m "not slow"
+	$(PY) -m pytest -q -n $(TEST_WORKERS) -m "not slow" --durations=12
 	$(LTS_VENV)/bin/python -m pytest -q -n $(TEST_WORKERS) -m "not slow" -p no:cacheprovider
 
 # Error against time, Glint against the strongest supersampler: the published figures

@@ -5,6 +5,17 @@ import os
 import pytest
 
 
+def pytest_collection_modifyitems(config, items):
+    """The heavy tests first, the longest first: pytest-xdist hands the first tests out
+    one to a worker in turn and the rest as workers come free, so that started last, one
+    of them kept a worker busy minutes after the other had finished (make test's 2
+    workers).  The order is the same in every worker, as xdist requires."""
+    def seconds(item):
+        mark = item.get_closest_marker("heavy")
+        return mark.args[0] if mark else 0.0
+    items.sort(key=seconds, reverse=True)  # stable: the rest keep their order
+
+
 @pytest.fixture(scope="session", autouse=True)
 def fresh_table_cache_under_ci(tmp_path_factory):
     """Under CI (``CI`` set, as .ci/run does) the table cache is a folder of this run's

@@ -330,6 +330,7 @@ def test_bad_input_is_refused_with_a_message(kwargs, match):
         render(scene.waves, scene.camera(8, 8), scene.light, **args)
 
 
+@pytest.mark.heavy(40)  # seconds under make test (tests/conftest.py)
 @pytest.mark.parametrize("wave_amplitude, error", [(0.0, 0.11), (0.002, 0.016)])
 def test_a_light_ninety_degrees_wide_meets_its_rim_where_the_sphere_does(wave_amplitude,
                                                                          error):

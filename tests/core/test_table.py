@@ -209,6 +209,7 @@ def test_table_is_float32_and_finite(values):
     assert (np.diff(values, axis=2) >= -1e-6).all()  # F grows along the line
 
 
+@pytest.mark.heavy(65)  # seconds under make test (tests/conftest.py)
 def test_eight_bit_filter_weights_leave_the_image_alone(monkeypatch):
     """The GLSL's table lookup is the sampler's trilinear filter; a GPU rounds its
     sub-texel weights to 8 bits (llvmpipe does not).  Emulated here on every benchmark

@@ -52,6 +52,7 @@ from tests.stress.grid import cases, stress_settings
 WORST_PART = 22
 
 
+@pytest.mark.heavy(100)  # seconds under make test (tests/conftest.py)
 def test_glsl_grid(gpu_ready):
     glsl_grid(WORST_PART)
 

@@ -50,6 +50,7 @@ def run_numpy_grid(step, cells=STRESS_CELLS, offset=0):
     return tried
 
 
+@pytest.mark.heavy(80)  # seconds under make test (tests/conftest.py)
 def test_numpy_grid_sample():
     """Every 27th case of the grid (the rest of every 9th, and the full grid: ``make
     test-slow``)."""
@@ -97,6 +98,7 @@ def small_time_steps(step, offset=0) -> int:
     return changed
 
 
+@pytest.mark.heavy(35)
 def test_small_time_steps_make_small_changes():
     """Every 57th case (33 of them); the rest of every 19th in ``make test-slow``."""
     assert small_time_steps(57) == 66
