@@ -64,12 +64,13 @@ from tests.bench.methods import (
 CONFIGS = {
     "quick": dict(error=(96, 54), half=(48, 27), frames=3, ss=(1, 2, 4),
                   halton=(1, 2, 4, 8, 16, 32, 64), halton_beyond=(128, 256),
-                  timing=(320, 180),
+                  timing=(160, 90),
                   ref=dict.fromkeys(SCENES, (48, 24, 6)),
-                  # a sphere light, a sun and the lake: the quick run checks the pipeline
-                  # the skips at the timing size, 3 runs: they were 270 of the run's 330 s
-                  # (640x360, 11 runs) in make test
-                  runs=5, scenes=("calm", "glitter", "calm_lake"), skip_timing=(320, 180),
+                  # a sphere light, a sun and the lake: the quick run checks the pipeline.
+                  # The skips at the timing size, 3 runs: at 640x360, 11 runs, they were
+                  # 270 of the run's 330 s in make test; at 320x180 (and the methods'
+                  # timing there) 90 and 70 of 204 s alone, 363 s in make test
+                  runs=5, scenes=("calm", "glitter", "calm_lake"), skip_timing=(160, 90),
                   skip_runs=3, overhead_runs=9,
                   bake_frames=2,
                   cost_counts=(8, 32), workers=1),

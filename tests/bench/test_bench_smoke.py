@@ -13,7 +13,7 @@ from tests.bench.methods import code_digest
 from tests.support.blender import ROOT
 
 
-@pytest.mark.heavy(320)  # seconds under make test (tests/conftest.py)
+@pytest.mark.heavy(300)  # seconds under make test (tests/conftest.py)
 def test_bench_quick_writes_summary_report_and_plots(tmp_path):
     """``make bench-quick``'s run, into a folder of its own: a test never replaces the
     figures of a full run in tests/bench/results."""

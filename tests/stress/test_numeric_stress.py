@@ -50,21 +50,21 @@ def run_numpy_grid(step, cells=STRESS_CELLS, offset=0):
     return tried
 
 
-@pytest.mark.heavy(80)  # seconds under make test (tests/conftest.py)
+@pytest.mark.heavy(65)  # seconds under make test (tests/conftest.py)
 def test_numpy_grid_sample():
-    """Every 27th case of the grid (the rest of every 9th, and the full grid: ``make
+    """Every 54th case of the grid (the rest of every 9th, and the full grid: ``make
     test-slow``)."""
-    tried = run_numpy_grid(27)
+    tried = run_numpy_grid(54)
     print(f"\nnumpy stress grid: {tried} cases, 0 failures")
-    assert tried == len(MODES) * len(range(0, GRID_CASES, 27))
+    assert tried == len(MODES) * len(range(0, GRID_CASES, 54))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("offset", [9, 18])
-def test_numpy_grid_ninths(offset):
+@pytest.mark.parametrize("step, offset", [(54, 27), (27, 9), (27, 18)])
+def test_numpy_grid_ninths(step, offset):
     """With ``test_numpy_grid_sample``, every 9th case, at the stress grid's cells."""
-    tried = run_numpy_grid(27, offset=offset)
-    assert tried == len(MODES) * len(range(offset, GRID_CASES, 27))
+    tried = run_numpy_grid(step, offset=offset)
+    assert tried == len(MODES) * len(range(offset, GRID_CASES, step))
 
 
 GRID_CASES = 4612  # the grid's cases (grid.py), each rendered in every mode
@@ -100,14 +100,14 @@ def small_time_steps(step, offset=0) -> int:
 
 @pytest.mark.heavy(35)
 def test_small_time_steps_make_small_changes():
-    """Every 57th case (33 of them); the rest of every 19th in ``make test-slow``."""
-    assert small_time_steps(57) == 66
+    """Every 114th case (17 of them); the rest of every 19th in ``make test-slow``."""
+    assert small_time_steps(114) == 34
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("offset", [19, 38])
-def test_small_time_steps_of_the_other_nineteenths(offset):
-    assert small_time_steps(57, offset) > 60
+@pytest.mark.parametrize("step, offset", [(114, 57), (57, 19), (57, 38)])
+def test_small_time_steps_of_the_other_nineteenths(step, offset):
+    assert small_time_steps(step, offset) > 60 * 57 // step
 
 
 unit = st.tuples(*[st.floats(-1, 1, allow_subnormal=False)] * 3).filter(
