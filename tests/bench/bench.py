@@ -69,7 +69,7 @@ CONFIGS = {
                   # a sphere light, a sun and the lake: the quick run checks the pipeline.
                   # The skips at the timing size, 3 runs: at 640x360, 11 runs, they were
                   # 270 of the run's 330 s in make test; at 320x180 (and the methods'
-                  # timing there) 90 and 70 of 204 s alone, 363 s in make test
+                  # timing there) 90 and 80 of 204 s alone, 363 s in make test
                   runs=5, scenes=("calm", "glitter", "calm_lake"), skip_timing=(160, 90),
                   skip_runs=3, overhead_runs=9,
                   bake_frames=2,
