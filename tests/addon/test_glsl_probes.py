@@ -474,7 +474,7 @@ def test_lobe_centre_twins_agree(gpu_ready):
 # centre from 1.5 radii below the horizon to 1.5 above (a), the lobe's centre from 2.5
 # radii below the light to 2.5 above it (b) and 2 to either side (c), the light's radius
 # 0.26 to 1.8 degrees (d % 4) and the lobe's variance a hundredth of the light's to 3
-# times it, or none (d / 4: a point reflection), its axes turned by 0.4 rad a step of c
+# times it, or none (d / 4 = 3: a point reflection), its axes turned 0.4 rad a step of c
 SHARE_INPUTS = """
   ivec2 p = ivec2(gl_FragCoord.xy);
   float a = float(p.x % 16), b = float(p.x / 16), c = float(p.y % 16);
@@ -528,8 +528,8 @@ def share_inputs(size, q, light):
 
 def test_visible_share_twins_agree(gpu_ready):
     """The share of the lobe's mass on the light's disk above the horizon
-    (method.visible_share, horizon_share), on a grid of lobes a tenth of the light's
-    width to twice it, and points, about lights from 1.5 radii below the horizon to 1.5
+    (method.visible_share, horizon_share), on a grid of lobes from a tenth of the light's
+    width to 1.8 times it, and points, about lights from 1.5 radii below the horizon to 1.5
     above it, the numpy twin taking the GLSL's own float32 directions: within 1e-4 where
     the lobe's centre is within 2 of its spreads of the disk (measured 1.8e-5), and 1e-2
     farther out, where the share is a ratio of the lobe's tails and multiplies a coverage
