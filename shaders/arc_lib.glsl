@@ -87,6 +87,35 @@ float arc_fraction(vec3 r0, vec3 axis, float theta, vec3 light, float alpha)
   return theta > ZERO_ARC ? min(covered / max(theta, ZERO_ARC), 1.0) : point;
 }
 
+/* arc.above_horizon: the angles a <= b along the arc between which it lies above the
+ * horizon (z > 0), the half circle about psi; a = b where it lies wholly below. */
+void above_horizon(vec3 r0, vec3 axis, float theta, out float a, out float b)
+{
+  vec3 e2 = cross(axis, r0);
+  float psi = atan(e2.z, r0.z);
+  a = 0.0;
+  b = 0.0;
+  for (int m = -1; m <= 1; m++) {
+    float lo = max(0.0, psi - 0.5 * M_PI + 2.0 * M_PI * float(m));
+    float hi = min(theta, psi + 0.5 * M_PI + 2.0 * M_PI * float(m));
+    if (hi > lo) {
+      a = lo;
+      b = hi;
+    }
+  }
+}
+
+/* arc.visible_arc_fraction: arc_fraction of the arc's part above the horizon. */
+float visible_arc_fraction(vec3 r0, vec3 axis, float theta, vec3 light, float alpha)
+{
+  float a, b;
+  above_horizon(r0, axis, theta, a, b);
+  float part = arc_fraction(rotate_about(r0, axis, a), axis, b - a, light, alpha)
+               * (b - a) / max(theta, ZERO_ARC);
+  float point = r0.z > 0.0 ? arc_fraction(r0, axis, theta, light, alpha) : 0.0;
+  return theta > ZERO_ARC ? part : point;
+}
+
 vec3 arc_foot(vec3 r0, vec3 axis, vec3 light)
 {
   vec3 p = light - dot(light, axis) * axis;

@@ -191,6 +191,23 @@ float visible_share(vec3 q, vec3 l, float alpha, mat2 cov, vec3 e0, vec3 e1)
                        tan(min(alpha, HORIZON_WIDEST)));
 }
 
+/* visible_share of the lobe swept along its arc from q_a: at the middle of the part that
+ * reaches the disk, that part's length along the arc as a box's variance
+ * (method.swept_share, which derives it). */
+float swept_share(vec3 q_a, vec3 axis_q, float theta_q, float h, float u0, vec3 l,
+                  float alpha, mat2 cov)
+{
+  float spread = sqrt(max(cov[0][0] + cov[1][1], 0.0));
+  float ring = alpha + SUPPORT_K * spread;
+  float reach = sqrt(max(ring * ring - h * h, 0.0));
+  float lo = clamp(-u0 - reach, 0.0, theta_q);
+  float hi = clamp(-u0 + reach, 0.0, theta_q);
+  vec3 q = rotate_about(q_a, axis_q, 0.5 * (lo + hi));
+  mat2 swept = cov;
+  swept[0][0] += (hi - lo) * (hi - lo) / 12.0;
+  return visible_share(q, l, alpha, swept, cross(axis_q, q), axis_q);
+}
+
 /* One segment of the shutter, between two of its ends (method.segment_coverage, which
  * takes the fractions and slopes and computes the cones and Jacobians itself). */
 float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec3 g_y,
@@ -211,11 +228,8 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
     if (far) {
       return 0.0;
     }
-    float point = arc_fraction(r_a, axis, theta, l_a, alpha);
-    if (has_flag(FLAG_HORIZON)) { /* a point reflection: its midpoint's side */
-      point *= visible_share(safe_normalize(r_a + r_b), l_a, alpha, mat2(0.0), axis, axis);
-    }
-    return point;
+    return has_flag(FLAG_HORIZON) ? visible_arc_fraction(r_a, axis, theta, l_a, alpha)
+                                  : arc_fraction(r_a, axis, theta, l_a, alpha);
   }
   vec3 axis_q; /* the lobe's arc: from centre to centre */
   float theta_q;
@@ -227,7 +241,8 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
       return 0.0; /* variance 0 too, in both twins: the lobe is not evaluated */
     }
   }
-  float exact = arc_fraction(r_a, axis, theta, l_a, alpha);
+  float exact = has_flag(FLAG_HORIZON) ? visible_arc_fraction(r_a, axis, theta, l_a, alpha)
+                                       : arc_fraction(r_a, axis, theta, l_a, alpha);
   float h, u0, u1;
   arc_coordinates(q_a, axis_q, theta_q, l_a, h, u0, u1);
   vec3 foot = arc_foot(q_a, axis_q, l_a);
@@ -236,6 +251,10 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
                     + rdf_covariance(b.k0, b.k1, slope_cov, e_along, axis_q))
              + view_covariance(g_x, g_y, e_along, axis_q); /* 0 without FLAG_VIEW_SPREAD */
   variance = circular_variance(cov);
+  float share = 1.0;
+  if (has_flag(FLAG_HORIZON)) {
+    share = swept_share(q_a, axis_q, theta_q, h, u0, l_a, alpha, cov);
+  }
   float s2 = variance, a_used = alpha;
   vec2 p0, p1; /* the table's plane: true distances at the ends */
   equidistant_ends(h, u0, u1, p0, p1);
@@ -249,11 +268,7 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
   }
   float blur = sqrt(s2) / max(a_used, 1e-12);
   float weight = clamp(blur / u_band.z, 0.0, 1.0);
-  float coverage = exact + weight * (blurred - exact);
-  if (has_flag(FLAG_HORIZON)) {
-    coverage *= visible_share(safe_normalize(q_a + q_b), l_a, alpha, cov, e_along, axis_q);
-  }
-  return coverage;
+  return exact + weight * (share * blurred - exact);
 }
 
 /* The shutter fraction of the first inner end: the middle (FLAG_SPLIT), or the first

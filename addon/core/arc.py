@@ -110,6 +110,33 @@ def arc_fraction(r0, axis, theta, light, alpha):
     return np.where(moving, fraction, point_hit)
 
 
+def above_horizon(r0, axis, theta):
+    """(a, b): the angles along the arc between which it lies above the horizon (z > 0);
+    a = b where it lies wholly below.  On the arc's great circle z = R cos(phi - psi), with
+    psi = atan2(e2.z, r0.z): the half circle about psi.  An arc of theta <= pi meets it
+    in one piece."""
+    e2 = np.cross(axis, r0)
+    psi = np.arctan2(e2[..., 2], r0[..., 2])
+    a = b = np.zeros(np.shape(theta))
+    for m in (-1.0, 0.0, 1.0):
+        lo = np.maximum(0.0, psi - 0.5 * np.pi + TWO_PI * m)
+        hi = np.minimum(theta, psi + 0.5 * np.pi + TWO_PI * m)
+        seen = hi > lo
+        a, b = np.where(seen, lo, a), np.where(seen, hi, b)
+    return a, b
+
+
+def visible_arc_fraction(r0, axis, theta, light, alpha):
+    """``arc_fraction`` of only the part of the arc above the horizon (``above_horizon``):
+    a reflection below it meets the sea again, not the light."""
+    a, b = above_horizon(r0, axis, theta)
+    moving = theta > ZERO_ARC
+    part = arc_fraction(rotate_about(r0, axis, a), axis, b - a, light, alpha)
+    part = part * (b - a) / np.where(moving, theta, 1.0)
+    point = arc_fraction(r0, axis, theta, light, alpha) * (r0[..., 2] > 0.0)
+    return np.where(moving, part, point)
+
+
 def arc_foot(r0, axis, light):
     """The point of the arc's great circle nearest the light, from which
     ``arc_coordinates`` measures u: the light projected on the circle's plane (r0 when

@@ -395,6 +395,38 @@ def visible_share(q, light_dir, alpha, lobe):
     return np.where(inside, horizon_share(x0, y0, sx, sy, horizon, radius), 1.0)
 
 
+def swept_share(q_a, axis_q, theta_q, h, u0, light_dir, alpha, cov):
+    """``visible_share`` of the lobe swept along its arc over a segment of the shutter.
+
+    The blurred coverage integrates the lobe along the arc from q_a (``arc_coordinates``'
+    h and u0, its covariance ``cov`` in the basis (axis_q x foot, axis_q)), and over a long
+    arc the lobe's share at any one point says little: an arc that crosses the disk from
+    below the horizon to above it has its midpoint anywhere along it.  Only the part of
+    the arc whose lobe reaches the disk (within the light's radius and SUPPORT_K spreads,
+    as ``horizon_share``'s band) counts, so the lobe is taken at that part's middle, with
+    the part's length added along the arc as a box's variance, length^2 / 12.  On a
+    long arc that is the disk's chord swept; on a short one the lobe at the arc's middle
+    (the midpoint's share, as 0.12.4 took it).
+
+    Measured in numpy against seeded references of 64^2 x 8 samples a lit pixel (two
+    seeds averaged; docs/accuracy.md, "Lights at the horizon"): the calm sea under a
+    sun 0.53 degrees wide, 0.2 degrees up (320x180), its frame's light 0.959 -> 0.987 of
+    the reference's, relative L2 0.062 -> 0.045; 0.1 degrees up 0.954 -> 0.983, 0.074 ->
+    0.058.  Gauss-Legendre over the part (2, 3, 4 nodes, each a share) gave 0.990, 0.986,
+    0.988 at 0.2 degrees and 0.995, 0.982, 0.989 at 0.1, at that many times the cost.
+    It is an approximation: over ``tests/core/test_horizon.py``'s swept lobes it is off
+    the share summed along the whole arc by 0.058 on average and 0.18 at most (the
+    midpoint's share by 0.102 and 0.45)."""
+    spread = np.sqrt(np.maximum(np.trace(cov, axis1=-2, axis2=-1), 0.0))
+    reach = np.sqrt(np.maximum((alpha + SUPPORT_K * spread) ** 2 - h * h, 0.0))
+    lo = np.clip(-u0 - reach, 0.0, theta_q)
+    hi = np.clip(-u0 + reach, 0.0, theta_q)
+    q = arc.rotate_about(q_a, axis_q, 0.5 * (lo + hi))
+    swept = np.array(cov, copy=True)
+    swept[..., 0, 0] = swept[..., 0, 0] + (hi - lo) ** 2 / 12.0
+    return visible_share(q, light_dir, alpha, (swept, np.cross(axis_q, q), axis_q))
+
+
 def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, settings, table,
                      view=None, spread=0.0, centres=None, horizon=False):
     """Time fraction in the light over one segment and the RDF variance, per pixel, and
@@ -406,8 +438,8 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
     ``view`` the view's spread over the pixel (``rdf.view_spread``) and ``spread`` its
     trace, as shade_cell computed them once for every segment (the GLSL's ShutterEnd).
     With ``horizon`` (``Light.crosses_horizon``) only the light above the horizon counts:
-    the coverage times ``horizon_share`` of the lobe at its centres' midpoint (of the
-    exact arc, by its midpoint's side, where there is no lobe)."""
+    the exact arc's part above it (``arc.visible_arc_fraction``), and the blurred
+    coverage times the swept lobe's share (``swept_share``)."""
     (l_a, alpha_a), (l_b, alpha_b) = cone_a, cone_b
     q_a, q_b, k_a, k_b = (r_a, r_b, jac_a, jac_b) if centres is None else centres
     if moves:
@@ -419,9 +451,8 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
     if slope_cov is None:
         if settings.early_out:
             far = unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
-        exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
-        if horizon:
-            exact = exact * visible_share(normalize(r_a + r_b), l_a, alpha, None)
+        exact = (arc.visible_arc_fraction if horizon else arc.arc_fraction)(r_a, axis, theta,
+                                                                           l_a, alpha)
         skipped = np.where(far, SKIPPED_LOBE, SKIPPED_NONE).astype(np.int8)
         return np.where(far, 0.0, exact), np.zeros_like(exact), skipped
     axis_q, theta_q = arc.arc_from_endpoints(q_a, q_b)
@@ -429,7 +460,8 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
         trace = np.maximum(lobe_trace(k_a, slope_cov), lobe_trace(k_b, slope_cov)) + spread
         far = (unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
                & unreachable(q_a, q_b, theta_q, l_a, alpha, trace))
-    exact = arc.arc_fraction(r_a, axis, theta, l_a, alpha)
+    exact = (arc.visible_arc_fraction if horizon else arc.arc_fraction)(r_a, axis, theta, l_a,
+                                                                       alpha)
     h, u0, u1 = arc.arc_coordinates(q_a, axis_q, theta_q, l_a)
     foot = arc.arc_foot(q_a, axis_q, l_a)
     e_along = np.cross(axis_q, foot)
@@ -438,6 +470,7 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
     if view is not None:  # the reflection's own spread over the pixel
         cov = cov + rdf.view_covariance(*view, e_along, axis_q)
     variance = rdf.circular_variance(cov)
+    share = swept_share(q_a, axis_q, theta_q, h, u0, l_a, alpha, cov) if horizon else 1.0
     p0, p1 = arc.equidistant_ends(h, u0, u1)  # the table's plane: true distances at the ends
     if settings.use_elliptical:
         s2, a_used, p0, p1 = rdf.elliptical_rescale(cov, alpha, p0, p1)
@@ -454,10 +487,7 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
     weight = np.clip(blur / BLEND_SIGMA, 0.0, 1.0)
     has_band = (np.trace(slope_cov, axis1=-2, axis2=-1) + spread) > COVARIANCE_EPS
     weight = np.where(has_band, weight, 0.0)
-    coverage = exact + weight * (blurred - exact)
-    if horizon:
-        coverage = coverage * visible_share(normalize(q_a + q_b), l_a, alpha,
-                                             (cov, e_along, axis_q))
+    coverage = exact + weight * (share * blurred - exact)
     variance = np.where(has_band, variance, 0.0)
     # as the GLSL, which skips the lobe where it is out of reach and reports no variance
     coverage = np.where(far, 0.0, coverage)

@@ -130,14 +130,19 @@ def test_the_shutters_arcs_twins_agree(gpu_ready, name, segments):
     assert_variances_agree(gpu_out, cpu_out)
 
 
-@pytest.mark.parametrize("mode", ["TEMPORAL", "FULL", "FULL_ELLIPTICAL"])
-def test_a_light_across_the_horizon_twins_agree(gpu_ready, mode):
+@pytest.mark.parametrize("mode, light", [
+    ("TEMPORAL", "wide"), ("FULL", "wide"), ("FULL_ELLIPTICAL", "wide"),
+    ("TEMPORAL", "sun"), ("FULL_ELLIPTICAL", "sun")])
+def test_a_light_across_the_horizon_twins_agree(gpu_ready, mode, light):
     """A sun 2 degrees wide half a degree up over the calm sea, a fifth of its disk
-    below the horizon (FLAG_HORIZON, method.horizon_share): the twins agree, and the
-    cut is no small part of the frame's light (without it numpy gives a fifth more in
-    the filtered modes)."""
-    scene = dataclasses.replace(SCENES["calm"](), light=sun(0.5, azimuth_deg=7.0,
-                                                            diameter_deg=2.0))
+    below the horizon (FLAG_HORIZON, method.horizon_share), and the sun's own 0.53
+    degrees 0.2 degrees up, where the shutter's arcs are long against the disk
+    (arc.visible_arc_fraction, method.swept_share): the twins agree, and the cut is no
+    small part of the frame's light (without it numpy gives a fifth more in the filtered
+    modes under the wide one, 9 % more under the sun)."""
+    elevation, diameter, more = {"wide": (0.5, 2.0, 1.1), "sun": (0.2, 0.53, 1.05)}[light]
+    scene = dataclasses.replace(SCENES["calm"](), light=sun(elevation, azimuth_deg=7.0,
+                                                            diameter_deg=diameter))
     assert scene.light.crosses_horizon
     size = POINT_SIZE if mode in POINT_MODES else (4 * SIZE[0], 4 * SIZE[1])
     frame, cam = core_frame(scene, mode, size)
@@ -148,7 +153,7 @@ def test_a_light_across_the_horizon_twins_agree(gpu_ready, mode):
     if mode != "TEMPORAL":
         whole = render(frame.waves, cam, frame.light, frame.t0, frame.t1,
                        dataclasses.replace(settings, horizon=False))["coverage"]
-        assert whole.sum() > 1.1 * cpu_out["coverage"].sum()
+        assert whole.sum() > more * cpu_out["coverage"].sum()
 
 
 def assert_variances_agree(gpu_out, cpu_out):
