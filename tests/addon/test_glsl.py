@@ -139,7 +139,7 @@ def test_a_light_across_the_horizon_twins_agree(gpu_ready, mode, light):
     degrees 0.2 degrees up, where the shutter's arcs are long against the disk
     (arc.visible_arc_fraction, method.swept_share): the twins agree, and the cut is no
     small part of the frame's light (without it numpy gives a fifth more in the filtered
-    modes under the wide one, 9 % more under the sun)."""
+    modes under the wide one, 7 % more under the sun)."""
     elevation, diameter, more = {"wide": (0.5, 2.0, 1.1), "sun": (0.2, 0.53, 1.05)}[light]
     scene = dataclasses.replace(SCENES["calm"](), light=sun(elevation, azimuth_deg=7.0,
                                                             diameter_deg=diameter))
