@@ -25,7 +25,13 @@ import numpy as np
 import pytest
 
 from addon.core import Settings, Waves, rdf
-from addon.core.arc import equidistant_ends
+from addon.core.arc import (
+    arc_coordinates,
+    arc_fraction,
+    arc_from_endpoints,
+    equidistant_ends,
+    visible_arc_fraction,
+)
 from addon.core.geometry import (
     light_cone,
     normalize,
@@ -41,6 +47,7 @@ from addon.core.method import (
     lobe_centre,
     rim_weight,
     shade_cell,
+    swept_share,
     visible_share,
     within_reach,
 )
@@ -554,3 +561,71 @@ def test_visible_share_twins_agree(gpu_ready):
           f"farther; {parted:.2%} of points part")
     assert diff[near].max() <= 1e-4 and diff[spread].max() <= 1e-2
     assert np.isin(gpu[point], (0.0, 1.0)).all() and parted <= 1e-3
+
+
+# Shutter arcs from r0 to r1 (OUT: which of the two) about a light 0.3 of its radius above
+# the horizon, each end from 3 radii below it to 3 above, the arcs from a point to 8 radii
+# long: the exact arc's part above the horizon (arc.visible_arc_fraction), and the share
+# of a lobe swept along the same arc (method.swept_share), its spread from a tenth of the
+# light's radius to twice it
+ARCS = """
+void main()
+{
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  float u = (float(p.x % 64) + 0.5) / 64.0, v = (float(p.y % 64) + 0.5) / 64.0;
+  float w = (float(p.x / 64) + 0.5) / 4.0, t = (float(p.y / 64) + 0.5) / 4.0;
+  float alpha = 0.0092, elevation = 0.3 * alpha;
+  vec3 l = vec3(cos(elevation) * cos(0.3), cos(elevation) * sin(0.3), sin(elevation));
+  float up0 = alpha * (-3.0 + 6.0 * u), up1 = alpha * (-3.0 + 6.0 * v);
+  float az0 = 0.3 + alpha * (-1.5 + 3.0 * w), az1 = 0.3 + alpha * (1.5 - 3.0 * t);
+  vec3 r0 = vec3(cos(up0) * cos(az0), cos(up0) * sin(az0), sin(up0));
+  vec3 r1 = vec3(cos(up1) * cos(az1), cos(up1) * sin(az1), sin(up1));
+  vec3 axis;
+  float theta, h, u0, u1;
+  arc_from_endpoints(r0, r1, axis, theta);
+  arc_coordinates(r0, axis, theta, l, h, u0, u1);
+  float spread = alpha * pow(20.0, w - 0.77);
+  mat2 cov = spread * spread * mat2(1.0, 0.3, 0.3, 0.6);
+  out_data = vec4(visible_arc_fraction(r0, axis, theta, l, alpha),
+                  swept_share(r0, axis, theta, h, u0, l, alpha, cov), 1.0, 1.0);
+  out_glint = vec4(OUT, 1.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+}
+"""
+
+
+def test_the_horizons_arcs_twins_agree(gpu_ready):
+    """The exact arc's part above the horizon (arc.visible_arc_fraction) and a lobe's
+    share swept along the arc (method.swept_share) on a grid of arcs across a light on
+    the horizon, the numpy twin taking the GLSL's own float32 ends: within 5e-4 (measured
+    7.1e-5 and 3.1e-5).  Arcs cut where they meet the light, wholly above and wholly
+    below it are all there, and shares cut and under 0.01."""
+    size, calm, full = (256, 256), SCENES["calm"](), Settings("FULL")
+    data = render_scene_probe(ARCS.replace("OUT", "r0"), calm, full, size)
+    r0 = data["glint"].astype(np.float64)
+    r1 = render_scene_probe(ARCS.replace("OUT", "r1"), calm, full, size)["glint"]
+    r1 = r1.astype(np.float64)
+    alpha, elevation = 0.0092, 0.3 * 0.0092
+    light = np.array([np.cos(elevation) * np.cos(0.3), np.cos(elevation) * np.sin(0.3),
+                      np.sin(elevation)])
+    axis, theta = arc_from_endpoints(r0, r1)
+    h, u0, _ = arc_coordinates(r0, axis, theta, light)
+    px = np.arange(size[0])
+    w = ((px // 64 + 0.5) / 4.0)[None, :] * np.ones((size[1], 1))
+    spread = alpha * 20.0 ** (w - 0.77)
+    cov = (spread ** 2)[..., None, None] * np.array([[1.0, 0.3], [0.3, 0.6]])
+    exact = visible_arc_fraction(r0, axis, theta, light, alpha)
+    share = swept_share(r0, axis, theta, h, u0, light, alpha, cov)
+    whole = arc_fraction(r0, axis, theta, light, alpha)  # the cases: cut, whole, none
+    lit = whole > 1e-3
+    assert (lit & (exact > 1e-3) & (exact < whole - 1e-3)).mean() > 0.05
+    assert (lit & (exact == whole)).mean() > 0.05 and (lit & (exact == 0.0)).mean() > 0.05
+    cut = (share > 0.01) & (share < 0.99)
+    assert cut.mean() > 0.2 and (share < 0.01).mean() > 0.05
+    exact_diff = np.abs(data["coverage"] - exact)
+    share_diff = np.abs(data["variance"] - share)
+    print(f"\nthe horizon's arcs: {lit.mean():.0%} lit, {cut.mean():.0%} of shares cut; the "
+          f"worst difference {exact_diff.max():.1e} (exact arc), {share_diff.max():.1e} "
+          "(share)")
+    assert exact_diff.max() <= 5e-4 and share_diff.max() <= 5e-4
