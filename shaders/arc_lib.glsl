@@ -110,10 +110,9 @@ float visible_arc_fraction(vec3 r0, vec3 axis, float theta, vec3 light, float al
 {
   float a, b;
   above_horizon(r0, axis, theta, a, b);
-  float part = arc_fraction(rotate_about(r0, axis, a), axis, b - a, light, alpha)
-               * (b - a) / max(theta, ZERO_ARC);
-  float point = r0.z > 0.0 ? arc_fraction(r0, axis, theta, light, alpha) : 0.0;
-  return theta > ZERO_ARC ? part : point;
+  /* a point has a, b within ZERO_ARC of 0: the part is the point, counted above it */
+  float share = theta > ZERO_ARC ? (b - a) / theta : (r0.z > 0.0 ? 1.0 : 0.0);
+  return arc_fraction(rotate_about(r0, axis, a), axis, b - a, light, alpha) * share;
 }
 
 vec3 arc_foot(vec3 r0, vec3 axis, vec3 light)

@@ -79,13 +79,36 @@ float within_reach(vec2 offset, mat2 slope_cov)
                           CENTRE_REACH_NONE * CENTRE_REACH_NONE, m2);
 }
 
-/* Where the lobe is centred and the Jacobian that shapes it, linearised at the slope that
- * mirrors the view into the product of the lobe (variance sigma2) and the light's disk
- * (method.lobe_centre, which derives it). */
-void lobe_centre(vec3 incident, vec2 slopes, float sigma2, mat2 slope_cov,
-                 inout ShutterEnd end)
+/* Where lobe_centre linearises the mirror: the mean of the product of the lobe's Gaussian
+ * (about r, covariance J Sigma J^T and the view's spread) and the light's disk as a
+ * Gaussian of variance a2, r + C (C + a2 I)^-1 d in the plane tangent at r, in the frame
+ * along the light's offset d and across it (method.lobe_target, which derives it). */
+vec3 lobe_target(vec3 r, vec3 j0, vec3 j1, mat2 slope_cov, vec3 g_x, vec3 g_y,
+                 float sigma2, vec3 l, float a2)
 {
-  vec3 target = safe_normalize(sigma2 * end.l + 0.25 * end.alpha * end.alpha * end.r);
+  vec3 d = l - r;
+  float radial = dot(d, r);
+  vec3 d_t = d - radial * r;
+  float len = length(d_t);
+  vec3 e1 = d_t / max(len, 1e-30);
+  vec3 e2 = cross(r, e1);
+  mat2 cov = rdf_covariance(j0, j1, slope_cov, e1, e2) + view_covariance(g_x, g_y, e1, e2);
+  float a = cov[0][0], b = cov[0][1], c = cov[1][1];
+  float det = max((a + a2) * (c + a2) - b * b, 1e-30);
+  float along = (a * (c + a2) - b * b) / det; /* K = C (C + a2 I)^-1, its first column */
+  float across = b * a2 / det;
+  float w = sigma2 / max(sigma2 + a2, 1e-30);
+  return safe_normalize(r + len * (along * e1 + across * e2) + w * radial * r);
+}
+
+/* Where the lobe is centred and the Jacobian that shapes it, linearised at the slope that
+ * mirrors the view into lobe_target (method.lobe_centre, which derives it); sigma2 the
+ * lobe's variance a direction, (g_x, g_y) the view's spread. */
+void lobe_centre(vec3 incident, vec2 slopes, float sigma2, mat2 slope_cov, vec3 g_x,
+                 vec3 g_y, inout ShutterEnd end)
+{
+  vec3 target = lobe_target(end.r, end.j0, end.j1, slope_cov, g_x, g_y, sigma2, end.l,
+                            0.25 * end.alpha * end.alpha);
   vec3 half_dir = safe_normalize(target - incident);
   float up = smoothstep(CENTRE_FROM, CENTRE_FULL, half_dir.z);
   vec2 s_star = -half_dir.xy / max(half_dir.z, CENTRE_FROM);
@@ -102,9 +125,9 @@ void lobe_centre(vec3 incident, vec2 slopes, float sigma2, mat2 slope_cov,
 }
 
 /* The end of view ray incident and point-sampled slopes, the light's cone there given;
- * slope_cov and the view's spread (its trace) for the lobe's centre. */
+ * slope_cov and the view's spread (g_x, g_y; spread its trace) for the lobe's centre. */
 ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float alpha,
-                       mat2 slope_cov, float spread)
+                       mat2 slope_cov, vec3 g_x, vec3 g_y, float spread)
 {
   ShutterEnd end;
   end.r = reflect_dir(incident, surface_normal(slopes));
@@ -121,7 +144,7 @@ ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float 
   end.k0 = end.j0;
   end.k1 = end.j1;
   if (jacobian && has_flag(FLAG_LOBE_CENTRE) && !has_flag(FLAG_NO_GLINT)) {
-    lobe_centre(incident, slopes, 0.5 * end.trace, slope_cov, end);
+    lobe_centre(incident, slopes, 0.5 * end.trace, slope_cov, g_x, g_y, end);
   }
   return end;
 }
@@ -208,6 +231,14 @@ float swept_share(vec3 q_a, vec3 axis_q, float theta_q, float h, float u0, vec3 
   return visible_share(q, l, alpha, swept, cross(axis_q, q), axis_q);
 }
 
+/* The exact arc's time in the light: all of it, or with FLAG_HORIZON only its part above
+ * the horizon (method.exact_coverage). */
+float exact_coverage(vec3 r0, vec3 axis, float theta, vec3 light, float alpha)
+{
+  return has_flag(FLAG_HORIZON) ? visible_arc_fraction(r0, axis, theta, light, alpha)
+                                : arc_fraction(r0, axis, theta, light, alpha);
+}
+
 /* One segment of the shutter, between two of its ends (method.segment_coverage, which
  * takes the fractions and slopes and computes the cones and Jacobians itself). */
 float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec3 g_y,
@@ -228,8 +259,7 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
     if (far) {
       return 0.0;
     }
-    return has_flag(FLAG_HORIZON) ? visible_arc_fraction(r_a, axis, theta, l_a, alpha)
-                                  : arc_fraction(r_a, axis, theta, l_a, alpha);
+    return exact_coverage(r_a, axis, theta, l_a, alpha);
   }
   vec3 axis_q; /* the lobe's arc: from centre to centre */
   float theta_q;
@@ -241,8 +271,7 @@ float segment_coverage(ShutterEnd a, ShutterEnd b, mat2 slope_cov, vec3 g_x, vec
       return 0.0; /* variance 0 too, in both twins: the lobe is not evaluated */
     }
   }
-  float exact = has_flag(FLAG_HORIZON) ? visible_arc_fraction(r_a, axis, theta, l_a, alpha)
-                                       : arc_fraction(r_a, axis, theta, l_a, alpha);
+  float exact = exact_coverage(r_a, axis, theta, l_a, alpha);
   float h, u0, u1;
   arc_coordinates(q_a, axis_q, theta_q, l_a, h, u0, u1);
   vec3 foot = arc_foot(q_a, axis_q, l_a);
@@ -325,13 +354,14 @@ void point_sampled(vec2 k, float a, float phase, vec4 turn, float start_shift,
  * where the view holds: renormalised, its rounding alone would make a still pixel's
  * arcs float32's few ulps long, not points. */
 ShutterEnd inner_end(PixelRay ray, float f, vec3 incident_a, vec3 incident, vec2 slopes,
-                     bool jacobians, ShutterEnd end_a, mat2 slope_cov, float spread)
+                     bool jacobians, ShutterEnd end_a, mat2 slope_cov, vec3 g_x, vec3 g_y,
+                     float spread)
 {
   vec3 incident_f = has_flag(FLAG_VIEW_MOVES)
                     ? normalize(incident_a + f * (incident - incident_a)) : incident;
   vec3 l;
   float alpha = cone_at(ray.hit, u_times.z + f * (u_times.w - u_times.z), end_a, l);
-  return shutter_end(incident_f, slopes, jacobians, l, alpha, slope_cov, spread);
+  return shutter_end(incident_f, slopes, jacobians, l, alpha, slope_cov, g_x, g_y, spread);
 }
 
 /* What the environment pass reuses of a pixel's lobe (method.shade_cell's "lobe"). */
@@ -411,10 +441,10 @@ vec2 shade_cell(PixelRay ray, out Lobe lobe)
   vec3 l_a, l_b;
   float alpha_a = light_cone(ray.hit, u_times.z, l_a);
   ShutterEnd end_a = shutter_end(incident_a, slopes_a, jacobians, l_a, alpha_a, slope_cov,
-                                 spread);
+                                 g_x, g_y, spread);
   float alpha_b = cone_at(ray.hit, u_times.w, end_a, l_b);
   ShutterEnd end_b = shutter_end(incident, slopes_b, jacobians, l_b, alpha_b, slope_cov,
-                                 spread);
+                                 g_x, g_y, spread);
   bool blurred_path = classify && (slope_cov[0][0] + slope_cov[1][1] + spread)
                                   > COVARIANCE_EPS;
   float variance = 0.0, coverage = 0.0;
@@ -422,13 +452,13 @@ vec2 shade_cell(PixelRay ray, out Lobe lobe)
     if (has_flag(FLAG_SPLIT)) { /* two or three arcs, met at the inner ends' reflections */
       float f = inner_fraction();
       ShutterEnd end_m = inner_end(ray, f, incident_a, incident, slopes_m, jacobians, end_a,
-                                   slope_cov, spread);
+                                   slope_cov, g_x, g_y, spread);
       float variance_m, variance_b = 0.0, variance_n = 0.0;
       coverage = segment_coverage(end_a, end_m, slope_cov, g_x, g_y, blurred_path,
                                   variance_m);
       if (has_flag(FLAG_SPLIT3)) {
         ShutterEnd end_n = inner_end(ray, 1.0 - f, incident_a, incident, slopes_n, jacobians,
-                                     end_a, slope_cov, spread);
+                                     end_a, slope_cov, g_x, g_y, spread);
         coverage += segment_coverage(end_m, end_n, slope_cov, g_x, g_y, blurred_path,
                                      variance_n);
         end_m = end_n;

@@ -130,11 +130,11 @@ def visible_arc_fraction(r0, axis, theta, light, alpha):
     """``arc_fraction`` of only the part of the arc above the horizon (``above_horizon``):
     a reflection below it meets the sea again, not the light."""
     a, b = above_horizon(r0, axis, theta)
-    moving = theta > ZERO_ARC
-    part = arc_fraction(rotate_about(r0, axis, a), axis, b - a, light, alpha)
-    part = part * (b - a) / np.where(moving, theta, 1.0)
-    point = arc_fraction(r0, axis, theta, light, alpha) * (r0[..., 2] > 0.0)
-    return np.where(moving, part, point)
+    # a point (theta <= ZERO_ARC) has a, b within ZERO_ARC of 0: the part is the point
+    # itself, which counts where it lies above the horizon
+    share = np.where(theta > ZERO_ARC, (b - a) / np.maximum(theta, ZERO_ARC),
+                     r0[..., 2] > 0.0)
+    return arc_fraction(rotate_about(r0, axis, a), axis, b - a, light, alpha) * share
 
 
 def arc_foot(r0, axis, light):

@@ -263,7 +263,53 @@ def within_reach(offset, slope_cov):
     return 1.0 - rdf.smoothstep(CENTRE_REACH_FULL ** 2, CENTRE_REACH_NONE ** 2, m2)
 
 
-def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha, slope_cov):
+def lobe_target(reflection, jacobian, slope_cov, view, sigma2, light_dir, a2):
+    """Where ``lobe_centre`` linearises the mirror: the mean of the product of the lobe's
+    Gaussian (about the reflection, covariance J Sigma J^T and the view's spread) and the
+    light's disk taken as a Gaussian of its variance a2 = alpha^2 / 4 a direction, in the
+    plane tangent at the reflection: r + C (C + a2 I)^-1 d for the light's offset d.
+
+    The lobe is often long and thin: a grazing view turns the reflection's azimuth by a
+    slope across the view tens of times less than its elevation by one along it.  Its
+    trace alone (0.12.5 and before: the target (sigma2 l + a2 r) normalised, this with C
+    = sigma2 I) moved the target all the way to a light beside the lobe, across the
+    lobe's narrow side, where J was linearised far from the facets that do reach the
+    disk.  Measured under the dusk's sphere light lowered to z = 4 m (its far reflection
+    near the horizon, 240x135, one instant, one cell a pixel, no view spread), against
+    the lobe's own slope Gaussian mirrored exactly (2 x 10^5 draws a pixel): the rows
+    83 to 240 m out 1.06 to 1.20 of it with the trace, 0.995 to 1.017 with C; the mean's
+    own linearisation 0.995 to 1.011.  The offset is split along d (e1) and across it
+    (e2, which takes K's off-diagonal term), so no other axis is needed; where the
+    light is the reflection, d is 0 and so is the step.  The part of d along r keeps
+    the trace's weight, as before: for C = sigma2 I this is 0.12.5's target exactly.
+
+    Whole frames against seeded references (64^2 x 8 samples a lit pixel, two seeds
+    averaged), light over the reference's: the dusk's light at z = 6, 4, 2 and 0 m
+    1.039, 1.051, 1.040, 1.035 -> 1.003, 1.006, 0.998, 1.005 (240x135); the grazing sea
+    under a sun 0.3 degrees up 1.012 -> 1.001.  The bench's scenes over their 8 frames
+    (320x180): relative L2 the same to 0.3 % but the moving light's 1.3 % lower and the
+    dusk's 1.2 % higher (0.0687 -> 0.0695, its light 1.000 -> 0.996), whose far rows the
+    trace's target had lit 1 to 10 % above their own Gaussian's light."""
+    d = light_dir - reflection
+    radial = np.sum(d * reflection, -1)
+    d_t = d - radial[..., None] * reflection
+    length = np.linalg.norm(d_t, axis=-1)
+    e1 = d_t / np.maximum(length, 1e-30)[..., None]
+    e2 = np.cross(reflection, e1)
+    cov = rdf.rdf_covariance(jacobian, slope_cov, e1, e2)
+    if view is not None:
+        cov = cov + rdf.view_covariance(*view, e1, e2)
+    a, b, c = cov[..., 0, 0], cov[..., 0, 1], cov[..., 1, 1]
+    det = np.maximum((a + a2) * (c + a2) - b * b, 1e-300)
+    along = (a * (c + a2) - b * b) / det  # K = C (C + a2 I)^-1, its first column
+    across = b * a2 / det
+    w = sigma2 / np.maximum(sigma2 + a2, 1e-300)
+    step = (length * along)[..., None] * e1 + (length * across)[..., None] * e2
+    return normalize(reflection + step + (w * radial)[..., None] * reflection)
+
+
+def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha, slope_cov,
+                view=None):
     """(centre, Jacobian): where the lobe's Gaussian in reflection space is centred and
     the mirror's Jacobian dr/ds that shapes it, at one shutter end (beyond the paper, #25).
 
@@ -275,10 +321,12 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
     that mirrors the view into a target t, r(s') ~ t + J(s*) (s' - s*), the lobe is
     centred on t + J(s*) (s - s*) with covariance J(s*) Sigma J(s*)^T, and its density at
     t is the Gaussian's exact density of mirrored directions there.  The target is the
-    product of the lobe (variance ``sigma2`` a direction) and the light's disk taken as
-    a Gaussian of its variance alpha^2 / 4: (sigma2 l + alpha^2 / 4 r) normalised, the
-    light's centre for a lobe much wider than it, the mean itself for one much narrower
-    (then s* = s and nothing changes).  s* is the half vector's slope; where the half
+    mean of the product of the lobe (its covariance, and ``view``'s spread (g_x, g_y) or
+    None) and the light's disk taken as a Gaussian of its variance alpha^2 / 4
+    (``lobe_target``): the light's centre for a lobe much wider than it in every
+    direction, the mean itself for one much narrower (then s* = s and nothing changes),
+    and between for a lobe wide one way and narrow the other.  ``sigma2`` is the lobe's
+    variance a direction (half its trace).  s* is the half vector's slope; where the half
     vector lies within ``CENTRE_FULL`` of the plane (facets steeper than 84 degrees, or
     facing away) the mean's linearisation takes over, wholly below ``CENTRE_FROM``.
 
@@ -301,9 +349,11 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
     references (docs/accuracy.md): the open sea's light 0.963 -> 0.985 of the
     reference's and its relative L2 0.198 -> 0.156, the grazing sun's 0.968 -> 1.000 and
     0.178 -> 0.119, the dusk's 0.996 -> 1.002 and 0.067 -> 0.058; the calm sea, the
-    moving light and the calm lake unchanged (to 0.0002)."""
+    moving light and the calm lake unchanged (to 0.0002).  The product's full covariance
+    (0.12.6, ``lobe_target``) in place of its trace: docs/accuracy.md, "A long lobe
+    beside a low light"."""
     a2 = 0.25 * alpha * alpha
-    target = normalize(sigma2[..., None] * light_dir + a2[..., None] * reflection)
+    target = lobe_target(reflection, jacobian, slope_cov, view, sigma2, light_dir, a2)
     half = normalize(target - incident)
     up = rdf.smoothstep(CENTRE_FROM, CENTRE_FULL, half[..., 2])[..., None]
     s_star = -half[..., :2] / np.maximum(half[..., 2:], CENTRE_FROM)
@@ -381,17 +431,14 @@ def _horizon_frame(q, light_dir, alpha):
 
 def visible_share(q, light_dir, alpha, lobe):
     """``horizon_share`` of a lobe centred on q, its covariance ``lobe`` = (cov, e0, e1) in
-    the basis e0, e1 (None: no spread, a point reflection)."""
+    the basis e0, e1."""
     inside, x0, y0, horizon, radius, across, up = _horizon_frame(q, light_dir, alpha)
-    if lobe is None:
-        sx = sy = np.zeros(np.shape(x0))
-    else:
-        cov, e0, e1 = lobe
+    cov, e0, e1 = lobe
 
-        def spread(axis):
-            v = np.stack([np.sum(axis * e0, -1), np.sum(axis * e1, -1)], -1)
-            return np.sqrt(np.maximum(np.einsum("...i,...ij,...j->...", v, cov, v), 0.0))
-        sx, sy = spread(across), spread(up)
+    def spread(axis):
+        v = np.stack([np.sum(axis * e0, -1), np.sum(axis * e1, -1)], -1)
+        return np.sqrt(np.maximum(np.einsum("...i,...ij,...j->...", v, cov, v), 0.0))
+    sx, sy = spread(across), spread(up)
     return np.where(inside, horizon_share(x0, y0, sx, sy, horizon, radius), 1.0)
 
 
@@ -427,6 +474,13 @@ def swept_share(q_a, axis_q, theta_q, h, u0, light_dir, alpha, cov):
     return visible_share(q, light_dir, alpha, (swept, np.cross(axis_q, q), axis_q))
 
 
+def exact_coverage(r0, axis, theta, light, alpha, horizon):
+    """The exact arc's time in the light: all of it (``arc.arc_fraction``), or with
+    ``horizon`` only its part above the horizon (``arc.visible_arc_fraction``)."""
+    return (arc.visible_arc_fraction if horizon else arc.arc_fraction)(r0, axis, theta, light,
+                                                                       alpha)
+
+
 def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, settings, table,
                      view=None, spread=0.0, centres=None, horizon=False):
     """Time fraction in the light over one segment and the RDF variance, per pixel, and
@@ -451,8 +505,7 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
     if slope_cov is None:
         if settings.early_out:
             far = unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
-        exact = (arc.visible_arc_fraction if horizon else arc.arc_fraction)(r_a, axis, theta,
-                                                                           l_a, alpha)
+        exact = exact_coverage(r_a, axis, theta, l_a, alpha, horizon)
         skipped = np.where(far, SKIPPED_LOBE, SKIPPED_NONE).astype(np.int8)
         return np.where(far, 0.0, exact), np.zeros_like(exact), skipped
     axis_q, theta_q = arc.arc_from_endpoints(q_a, q_b)
@@ -460,8 +513,7 @@ def segment_coverage(r_a, r_b, cone_a, cone_b, moves, slope_cov, jac_a, jac_b, s
         trace = np.maximum(lobe_trace(k_a, slope_cov), lobe_trace(k_b, slope_cov)) + spread
         far = (unreachable(r_a, r_b, theta, l_a, alpha, 0.0)
                & unreachable(q_a, q_b, theta_q, l_a, alpha, trace))
-    exact = (arc.visible_arc_fraction if horizon else arc.arc_fraction)(r_a, axis, theta, l_a,
-                                                                       alpha)
+    exact = exact_coverage(r_a, axis, theta, l_a, alpha, horizon)
     h, u0, u1 = arc.arc_coordinates(q_a, axis_q, theta_q, l_a)
     foot = arc.arc_foot(q_a, axis_q, l_a)
     e_along = np.cross(axis_q, foot)
@@ -621,7 +673,7 @@ def shade_cell(shot: Shot, rays):
              else [light_cone(light, rays.hit, fractions[0])] * len(fractions))
     centres = None
     if settings.use_lobe_centre and slope_cov is not None and not hidden:
-        centres = [lobe_centre(d, s, r, jac, 0.5 * trace, *cone, slope_cov)
+        centres = [lobe_centre(d, s, r, jac, 0.5 * trace, *cone, slope_cov, view)
                    for d, s, r, jac, trace, cone in zip(ray_dirs, mean_slopes, reflections,
                                                         jacobians, traces, cones, strict=True)]
     reported = np.zeros(n_pix)

@@ -45,6 +45,7 @@ from addon.core.method import (
     Shot,
     angle_between,
     lobe_centre,
+    lobe_target,
     rim_weight,
     shade_cell,
     swept_share,
@@ -397,7 +398,9 @@ CENTRE_INPUTS = """
   end.r = reflect_dir(incident, surface_normal(slopes));
   rdf_jacobian(incident, slopes, end.j0, end.j1);
   float c = 1e-4 * pow(10.0, 1.5 * (s.y + 1.0) - 0.5 * s.x);
-  lobe_centre(incident, slopes, sigma2, mat2(c, 0.3 * c, 0.3 * c, 0.6 * c), end);
+  vec3 g_x = sqrt(sigma2) * vec3(0.2 * s.y, 1.0, 0.1);
+  vec3 g_y = sqrt(sigma2) * vec3(0.3, -0.2 * s.x, 0.4);
+  lobe_centre(incident, slopes, sigma2, mat2(c, 0.3 * c, 0.3 * c, 0.6 * c), g_x, g_y, end);
 """
 CENTRE = """
 void main()
@@ -425,14 +428,21 @@ def centre_inputs(size):
     sigma2 = 0.25 * alpha * alpha * 10.0 ** (3.0 * sx + 0.5 * sy)
     c = 1e-4 * 10.0 ** (1.5 * (sy + 1.0) - 0.5 * sx)  # slopes' spread: s* in and out of reach
     slope_cov = np.stack([np.stack([c, 0.3 * c], -1), np.stack([0.3 * c, 0.6 * c], -1)], -2)
-    return incident, slopes, light, alpha, sigma2, slope_cov
+    root = np.sqrt(sigma2)[..., None]  # the view's spread, as large as the lobe
+    view = (root * np.stack([0.2 * sy, np.ones_like(sx), np.full_like(sx, 0.1)], -1),
+            root * np.stack([np.full_like(sx, 0.3), -0.2 * sx, np.full_like(sx, 0.4)], -1))
+    return incident, slopes, light, alpha, sigma2, slope_cov, view
 
 
-def centre_unreached(incident, slopes, reflection, light, alpha, sigma2, slope_cov):
+def centre_target(incident, slopes, light, alpha, sigma2, slope_cov, view):
+    return lobe_target(reflect_dir(incident, surface_normal(slopes)),
+                       rdf.rdf_jacobian(incident, slopes), slope_cov, view, sigma2, light,
+                       0.25 * alpha * alpha)
+
+
+def centre_unreached(incident, slopes, target, slope_cov):
     """1 - within_reach at the slope s* that lobe_centre would move to (0 where the half
     vector already keeps the mean)."""
-    target = normalize(sigma2[..., None] * light + 0.25 * (alpha * alpha)[..., None]
-                       * reflection)
     half = normalize(target - incident)
     s_star = -half[..., :2] / np.maximum(half[..., 2:], CENTRE_FROM)
     moves = half[..., 2] > CENTRE_FROM
@@ -445,24 +455,22 @@ def test_lobe_centre_twins_agree(gpu_ready):
     (of its size) within 1e-5 + 1e-6 / |target - incident| (measured: 4.5e-6 where that
     gap is over 0.05, at most 3.8e-7 / gap)."""
     data = render_scene_probe(CENTRE, SCENES["calm"](), Settings("FULL"), SIZE)
-    incident, slopes, light, alpha, sigma2, slope_cov = centre_inputs(SIZE)
+    incident, slopes, light, alpha, sigma2, slope_cov, view = centre_inputs(SIZE)
     reflection = reflect_dir(incident, surface_normal(slopes))
     jacobian = rdf.rdf_jacobian(incident, slopes)
     centre, jac = lobe_centre(incident, slopes, reflection, jacobian, sigma2, light, alpha,
-                              slope_cov)
+                              slope_cov, view)
+    target = centre_target(incident, slopes, light, alpha, sigma2, slope_cov, view)
     moved = np.degrees(np.arccos(np.clip(np.sum(centre * reflection, -1), -1.0, 1.0)))
     assert (moved < 1e-3).mean() > 0.15 and (moved > 5.0).mean() > 0.05  # the mean and far
     # and the reach (within_reach) stops the move in part of the grid, fades it in part
-    unreached = centre_unreached(incident, slopes, reflection, light, alpha, sigma2,
-                                 slope_cov)
+    unreached = centre_unreached(incident, slopes, target, slope_cov)
     assert (unreached == 1).mean() > 0.1 and ((unreached > 0) & (unreached < 1)).mean() > 0.01
     gpu_q = np.concatenate([data["coverage"][..., None], data["variance"][..., None],
                             data["glint"][..., :1]], -1)
     # the half vector is the normalised target - incident: where the two nearly cancel
     # (a facet seen edge on mirrors the view into itself, and the lobe is narrow) float32
     # rounds it by 6e-8 over their gap
-    target = (sigma2[..., None] * light + 0.25 * (alpha * alpha)[..., None] * reflection)
-    target /= np.linalg.norm(target, axis=-1, keepdims=True)
     gap = np.linalg.norm(target - incident, axis=-1)
     q_off = np.linalg.norm(gpu_q - centre, axis=-1)
     size = np.linalg.norm(jac, axis=(-2, -1))

@@ -88,7 +88,8 @@ def test_the_shares_plane_is_the_lights_gnomonic_one():
         for z, share in ((1e-4, 1.0), (-1e-4, 0.0)):
             q = np.array([np.cos(side * alpha), np.sin(side * alpha), z])
             q /= np.linalg.norm(q)
-            assert visible_share(q, light, alpha, None) == share
+            point = (np.zeros((2, 2)), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]))
+            assert visible_share(q, light, alpha, point) == share
 
 
 def test_which_lights_cross_the_horizon():

@@ -10,24 +10,37 @@ into (its Jacobian by central differences of reflect(v, n(s))).  The lobe from
 mean slope, does not (at a grazing view the map's stretch changes threefold between the
 mean and s*).
 """
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from addon.core import rdf
-from addon.core.geometry import normalize, reflect_dir
+from addon.core.geometry import (
+    light_cone,
+    normalize,
+    pixel_centres,
+    pixel_rays_of,
+    ray_frame,
+    reflect_dir,
+)
 from addon.core.method import (
     CENTRE_FROM,
     CENTRE_REACH_FULL,
     CENTRE_REACH_NONE,
     Settings,
+    Shot,
     lobe_centre,
+    lobe_target,
     render,
+    shade_cell,
     within_reach,
 )
 from addon.core.reference import reference, relative_l2
 from addon.core.scenes import SCENES, sun
+from addon.core.table import load_table
 from addon.core.waves import surface_normal
 
 
@@ -119,11 +132,14 @@ def test_narrow_lobe_keeps_the_mean():
     slopes = 0.1 * rng.normal(size=(50, 2))
     reflection, jacobian = mirror(incident, slopes), rdf.rdf_jacobian(incident, slopes)
     light = normalize(reflection + 0.02 * rng.normal(size=(50, 3)))
-    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, np.full(50, 1e-16),
-                              light, np.full(50, 0.01),
-                              np.broadcast_to(0.01 * np.eye(2), (50, 2, 2)))
+    slope_cov = np.broadcast_to(1e-12 * np.eye(2), (50, 2, 2))
+    sigma2 = 0.5 * np.trace(jacobian @ slope_cov @ np.swapaxes(jacobian, -1, -2), axis1=-2,
+                            axis2=-1)
+    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, sigma2, light,
+                              np.full(50, 0.01), slope_cov)
+    # the target moves by C (C + a2 I)^-1 d, a millionth of the light's offset here
     np.testing.assert_allclose(centre, reflection, atol=1e-9)
-    np.testing.assert_allclose(jac, jacobian, atol=1e-9)
+    np.testing.assert_allclose(jac, jacobian, atol=1e-7)
 
 
 def test_steep_half_vector_hands_back_to_the_mean():
@@ -190,3 +206,147 @@ def test_a_light_met_at_the_horizon_leaves_no_glow_along_it():
     assert got[horizon].sum() == pytest.approx(ref[horizon].sum(), rel=0.15)
     assert got.sum() / ref.sum() == pytest.approx(1.0, abs=0.03)
     assert relative_l2(got, ref) < 0.1
+
+
+def random_lobe(rng):
+    """A reflection, the mirror's Jacobian at a grazing to steep view, a slope covariance
+    from round to 30 times longer than wide, the view's spread and a light beside it."""
+    grazing, azimuth = rng.uniform(0.01, 1.0), rng.uniform(-1.0, 1.0)
+    incident = np.array([np.cos(grazing) * np.cos(azimuth),
+                         np.cos(grazing) * np.sin(azimuth), -np.sin(grazing)])
+    slopes = rng.normal(0.0, 0.1, 2)
+    spread, ratio, tilt = rng.uniform(0.005, 0.2), rng.uniform(1 / 30, 1.0), rng.uniform(0, 3)
+    rot = np.array([[np.cos(tilt), -np.sin(tilt)], [np.sin(tilt), np.cos(tilt)]])
+    slope_cov = rot @ np.diag([spread, ratio * spread]) ** 2 @ rot.T
+    reflection = mirror(incident, slopes)
+    jacobian = rdf.rdf_jacobian(incident, slopes)
+    view = tuple(rng.normal(0.0, rng.uniform(0.0, 0.02), 3) for _ in range(2))
+    light = normalize(reflection + rng.normal(0.0, rng.uniform(0.001, 0.3), 3))
+    a2 = 0.25 * rng.uniform(0.002, 0.05) ** 2
+    return reflection, jacobian, slope_cov, view, light, a2
+
+
+def test_the_target_is_the_mean_of_the_lobe_times_the_disk():
+    """``lobe_target`` against the product of two Gaussians in the plane tangent at the
+    reflection, in a basis of its own (``tangent_basis``, not the light's offset's) and
+    by ``np.linalg.solve``: C (C + a2 I)^-1 d.  The part of the offset along the
+    reflection keeps the trace's weight, as the isotropic target did."""
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        reflection, jacobian, slope_cov, view, light, a2 = random_lobe(rng)
+        basis = tangent_basis(reflection)
+        m = basis @ jacobian
+        cov = m @ slope_cov @ m.T + sum(np.outer(basis @ g, basis @ g) / 12.0 for g in view)
+        sigma2 = 0.5 * np.trace(cov)
+        d = light - reflection
+        step = basis.T @ (cov @ np.linalg.solve(cov + a2 * np.eye(2), basis @ d))
+        want = normalize(reflection + step + sigma2 / (sigma2 + a2) * np.dot(d, reflection)
+                         * reflection)
+        got = lobe_target(reflection, jacobian, slope_cov, view, sigma2, light, a2)
+        np.testing.assert_allclose(got, want, atol=1e-12)
+
+
+def test_the_targets_plane_part_is_the_weighted_mean_of_the_lobe():
+    """Monte Carlo, independently of any inverse: the lobe's points in the tangent plane
+    (N(0, C) about the reflection), each weighted by the disk's Gaussian about the light,
+    average to the target's offset in the plane, 5 x 10^5 points a lobe: within five of
+    the weighted mean's own standard errors (the product's spread over the effective
+    count of points)."""
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(40):
+        reflection, jacobian, slope_cov, view, light, a2 = random_lobe(rng)
+        basis = tangent_basis(reflection)
+        m = basis @ jacobian
+        cov = m @ slope_cov @ m.T + sum(np.outer(basis @ g, basis @ g) / 12.0 for g in view)
+        offset = basis @ (light - reflection)
+        x = rng.multivariate_normal(np.zeros(2), cov, 500_000)
+        log_w = -0.5 * np.sum((x - offset) ** 2, -1) / a2
+        w = np.exp(log_w - log_w.max())
+        effective = w.sum() ** 2 / np.sum(w * w)
+        if effective < 2000:
+            continue  # too few effective points to say anything
+        mc = (w[:, None] * x).sum(0) / w.sum()
+        sigma2 = 0.5 * np.trace(cov)
+        got = lobe_target(reflection, jacobian, slope_cov, view, sigma2, light, a2)
+        # the target is r (1 + w (d . r)) + the plane's part, normalised
+        radial = 1.0 + sigma2 / (sigma2 + a2) * np.dot(light - reflection, reflection)
+        plane = basis @ got * radial / np.dot(got, reflection)
+        # the weighted mean's own error: the product's spread over the effective count
+        product = cov @ np.linalg.solve(cov + a2 * np.eye(2), a2 * np.eye(2))
+        assert np.linalg.norm(plane - mc) < 5.0 * np.sqrt(np.trace(product) / effective)
+        checked += 1
+    assert checked >= 8
+
+
+def test_a_round_lobe_keeps_the_trace_target():
+    """For C = sigma2 I the target is 0.12.5's, (sigma2 l + a2 r) normalised."""
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        reflection, jacobian, _cov, _view, light, a2 = random_lobe(rng)
+        basis = tangent_basis(reflection)
+        m = basis @ jacobian
+        sigma2 = rng.uniform(1e-6, 1e-2)
+        round_cov = sigma2 * np.linalg.inv(m.T @ m)  # m round_cov m^T = sigma2 I
+        got = lobe_target(reflection, jacobian, round_cov, None, sigma2, light, a2)
+        np.testing.assert_allclose(got, normalize(sigma2 * light + a2 * reflection),
+                                   atol=1e-10)
+
+
+def low_dusk():
+    """The dusk's sphere light lowered to z = 4 m, its disk on the horizon: its far
+    reflection, 80 to 240 m out, is seen as grazing as the light comes in."""
+    scene = SCENES["dusk"]()
+    return dataclasses.replace(scene, light=dataclasses.replace(
+        scene.light, position=(300.0, -20.0, 4.0)))
+
+
+def test_a_long_lobe_beside_the_light_takes_its_own_gaussians_light():
+    """Seen grazing, the lobe is long in elevation and tens of times narrower in azimuth,
+    and the low light beside it is met by the facets across it.  Each of the low dusk's
+    far rows (one instant, one cell a pixel, no view spread) against that pixel's own
+    slope Gaussian mirrored exactly (10^5 draws a pixel): measured 0.997 to 1.017 with
+    the product's target; 1.11 to 1.20 with the trace's (0.12.5), which moved the
+    target across the lobe's narrow side all the way to the light's centre."""
+    scene = low_dusk()
+    camera = scene.camera(240, 135)
+    px, py = pixel_centres(camera)
+    rays = pixel_rays_of(ray_frame(camera, px, py))
+    waves = scene.waves.subset(np.argsort(scene.waves.wavenumber, kind="stable"))
+    settings = Settings("FULL_ELLIPTICAL", refine=1, view_spread=False, early_out=False)
+    shot = Shot(waves, scene.light, scene.t1, scene.t1, settings,
+                load_table(settings.table_shape), None, tuple(camera.position[:2]))
+    rng = np.random.default_rng(0)
+    cols = np.arange(116, 131)
+    for row in (72, 73, 74, 75):
+        sub = type(rays)(**{n: getattr(rays, n)[row, cols]
+                            for n in ("origin", "direction", "hit", "dpdx", "dpdy")},
+                         valid=rays.valid[row, cols])
+        out = shade_cell(shot, sub)
+        lobe = out["lobe"]
+        normal = normalize(lobe.reflections[-1] - lobe.incident)
+        mean = -normal[:, :2] / normal[:, 2:]
+        light, alpha = light_cone(scene.light, sub.hit, 1.0)
+        exact = 0.0
+        for p in range(len(cols)):
+            s = rng.multivariate_normal(mean[p], lobe.slope_cov[p], 100_000)
+            r = mirror(np.broadcast_to(lobe.incident[p], (len(s), 3)), s)
+            exact += np.mean((np.arccos(np.clip(r @ light[p], -1.0, 1.0)) < alpha[p])
+                             & (r[:, 2] > 0.0))
+        assert exact > 0.3  # lit: several pixels of the row
+        assert out["coverage"].sum() / exact == pytest.approx(1.0, abs=0.03)
+
+
+def test_the_low_dusk_lights_what_the_reference_does():
+    """The same frame whole, at the bake's defaults, against a seeded reference of 64^2 x
+    8 samples a lit pixel: measured the frame's light 1.006 of the reference's and
+    relative L2 0.152 (0.12.5: 1.051 and 0.163; two seeds of the reference agree to
+    0.0002 in light)."""
+    scene = low_dusk()
+    camera = scene.camera(240, 135)
+    args = (scene.waves, camera, scene.light, scene.t0, scene.t1)
+    ref = reference(*args, spatial=64, temporal=8, seed=0).coverage
+    got = render(*args, Settings("FULL_ELLIPTICAL"))["coverage"]
+    assert (ref > 0.01).sum() >= 200
+    assert got.sum() / ref.sum() == pytest.approx(1.0, abs=0.02)
+    assert relative_l2(got, ref) < 0.158

@@ -68,5 +68,8 @@ def test_a_still_start_is_the_still_view():
     settings = Settings("FULL_ELLIPTICAL")
     one = render(scene.waves, cam, scene.light, scene.t0, scene.t1, settings)
     two = render(scene.waves, cam, scene.light, scene.t0, scene.t1, settings, camera_start=cam)
+    # the moving path renormalises each end's view ray between its two rays: the
+    # reflections part by an ulp or two, and the lobe's centre by 6e-15, which moved one
+    # pixel's coverage by 2.1e-12 (0.12.6)
     for name in ("coverage", "variance", "alpha"):
-        np.testing.assert_allclose(two[name], one[name], rtol=0, atol=1e-12, err_msg=name)
+        np.testing.assert_allclose(two[name], one[name], rtol=0, atol=1e-10, err_msg=name)
