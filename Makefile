@@ -3,8 +3,9 @@ PYTHON ?= python3.11
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
-# make test's pytest processes (pytest-xdist): 13.5 minutes on this project's 2 cores
-# (a clean clone, 2026-12-24, on a slow day; the 12 slowest are printed)
+# make test's pytest processes (pytest-xdist): 8 to 13.5 minutes on this project's 2
+# cores (clean clones and working trees, 2026-12-24: 7:58, 10:11, 11:17 and, on a slow
+# day, 13:28; the 12 slowest are printed)
 TEST_WORKERS ?= 2
 
 .PHONY: setup test test-viewport test-slow test-all test-matrix lint demo package bench bench-quick bench-profile gpu-timing gpu-timing-prep clean
