@@ -226,6 +226,15 @@ def random_lobe(rng):
     return reflection, jacobian, slope_cov, view, light, a2
 
 
+def lobe_in_plane(reflection, jacobian, slope_cov, view):
+    """(basis, covariance): the lobe's covariance in the plane tangent at the reflection,
+    in ``tangent_basis``'s frame, the view's spread a box pixel's (variance 1/12 a step),
+    each by plain matrix products."""
+    basis = tangent_basis(reflection)
+    m = basis @ jacobian
+    return basis, m @ slope_cov @ m.T + sum(np.outer(basis @ g, basis @ g) / 12.0 for g in view)
+
+
 def test_the_target_is_the_mean_of_the_lobe_times_the_disk():
     """``lobe_target`` against the product of two Gaussians in the plane tangent at the
     reflection, in a basis of its own (``tangent_basis``, not the light's offset's) and
@@ -234,9 +243,7 @@ def test_the_target_is_the_mean_of_the_lobe_times_the_disk():
     rng = np.random.default_rng(7)
     for _ in range(300):
         reflection, jacobian, slope_cov, view, light, a2 = random_lobe(rng)
-        basis = tangent_basis(reflection)
-        m = basis @ jacobian
-        cov = m @ slope_cov @ m.T + sum(np.outer(basis @ g, basis @ g) / 12.0 for g in view)
+        basis, cov = lobe_in_plane(reflection, jacobian, slope_cov, view)
         sigma2 = 0.5 * np.trace(cov)
         d = light - reflection
         step = basis.T @ (cov @ np.linalg.solve(cov + a2 * np.eye(2), basis @ d))
@@ -256,9 +263,7 @@ def test_the_targets_plane_part_is_the_weighted_mean_of_the_lobe():
     checked = 0
     for _ in range(40):
         reflection, jacobian, slope_cov, view, light, a2 = random_lobe(rng)
-        basis = tangent_basis(reflection)
-        m = basis @ jacobian
-        cov = m @ slope_cov @ m.T + sum(np.outer(basis @ g, basis @ g) / 12.0 for g in view)
+        basis, cov = lobe_in_plane(reflection, jacobian, slope_cov, view)
         offset = basis @ (light - reflection)
         x = rng.multivariate_normal(np.zeros(2), cov, 500_000)
         log_w = -0.5 * np.sum((x - offset) ** 2, -1) / a2
