@@ -83,8 +83,8 @@ float within_reach(vec2 offset, mat2 slope_cov)
  * (about r, covariance J Sigma J^T and the view's spread) and the light's disk as a
  * Gaussian of variance a2, r + C (C + a2 I)^-1 d in the plane tangent at r, in the frame
  * along the light's offset d and across it (method.lobe_target, which derives it). */
-vec3 lobe_target(vec3 r, vec3 j0, vec3 j1, mat2 slope_cov, vec3 g_x, vec3 g_y,
-                 float sigma2, vec3 l, float a2)
+vec3 lobe_target(vec3 r, vec3 j0, vec3 j1, mat2 slope_cov, vec3 g_x, vec3 g_y, vec3 l,
+                 float a2)
 {
   vec3 d = l - r;
   float radial = dot(d, r);
@@ -94,20 +94,23 @@ vec3 lobe_target(vec3 r, vec3 j0, vec3 j1, mat2 slope_cov, vec3 g_x, vec3 g_y,
   vec3 e2 = cross(r, e1);
   mat2 cov = rdf_covariance(j0, j1, slope_cov, e1, e2) + view_covariance(g_x, g_y, e1, e2);
   float a = cov[0][0], b = cov[0][1], c = cov[1][1];
-  float det = max((a + a2) * (c + a2) - b * b, 1e-30);
-  float along = (a * (c + a2) - b * b) / det; /* K = C (C + a2 I)^-1, its first column */
+  /* K = I - a2 (C + a2 I)^-1, its first column: within [0, 1] along and 1/2 across
+   * however nearly C is rank one (method.lobe_target) */
+  float det = max(a2 * (a + c + a2) + max(a * c - b * b, 0.0), 1e-30);
+  float along = 1.0 - a2 * (c + a2) / det;
   float across = b * a2 / det;
-  float w = sigma2 / max(sigma2 + a2, 1e-30);
+  float half_trace = 0.5 * (a + c);
+  float w = half_trace / max(half_trace + a2, 1e-30);
   return safe_normalize(r + len * (along * e1 + across * e2) + w * radial * r);
 }
 
 /* Where the lobe is centred and the Jacobian that shapes it, linearised at the slope that
- * mirrors the view into lobe_target (method.lobe_centre, which derives it); sigma2 the
- * lobe's variance a direction, (g_x, g_y) the view's spread. */
-void lobe_centre(vec3 incident, vec2 slopes, float sigma2, mat2 slope_cov, vec3 g_x,
-                 vec3 g_y, inout ShutterEnd end)
+ * mirrors the view into lobe_target (method.lobe_centre, which derives it); (g_x, g_y)
+ * the view's spread. */
+void lobe_centre(vec3 incident, vec2 slopes, mat2 slope_cov, vec3 g_x, vec3 g_y,
+                 inout ShutterEnd end)
 {
-  vec3 target = lobe_target(end.r, end.j0, end.j1, slope_cov, g_x, g_y, sigma2, end.l,
+  vec3 target = lobe_target(end.r, end.j0, end.j1, slope_cov, g_x, g_y, end.l,
                             0.25 * end.alpha * end.alpha);
   vec3 half_dir = safe_normalize(target - incident);
   float up = smoothstep(CENTRE_FROM, CENTRE_FULL, half_dir.z);
@@ -144,7 +147,7 @@ ShutterEnd shutter_end(vec3 incident, vec2 slopes, bool jacobian, vec3 l, float 
   end.k0 = end.j0;
   end.k1 = end.j1;
   if (jacobian && has_flag(FLAG_LOBE_CENTRE) && !has_flag(FLAG_NO_GLINT)) {
-    lobe_centre(incident, slopes, 0.5 * end.trace, slope_cov, g_x, g_y, end);
+    lobe_centre(incident, slopes, slope_cov, g_x, g_y, end);
   }
   return end;
 }

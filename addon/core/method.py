@@ -263,7 +263,7 @@ def within_reach(offset, slope_cov):
     return 1.0 - rdf.smoothstep(CENTRE_REACH_FULL ** 2, CENTRE_REACH_NONE ** 2, m2)
 
 
-def lobe_target(reflection, jacobian, slope_cov, view, sigma2, light_dir, a2):
+def lobe_target(reflection, jacobian, slope_cov, view, light_dir, a2):
     """Where ``lobe_centre`` linearises the mirror: the mean of the product of the lobe's
     Gaussian (about the reflection, covariance J Sigma J^T and the view's spread) and the
     light's disk taken as a Gaussian of its variance a2 = alpha^2 / 4 a direction, in the
@@ -281,7 +281,9 @@ def lobe_target(reflection, jacobian, slope_cov, view, sigma2, light_dir, a2):
     own linearisation 0.995 to 1.011.  The offset is split along d (e1) and across it
     (e2, which takes K's off-diagonal term), so no other axis is needed; where the
     light is the reflection, d is 0 and so is the step.  The part of d along r keeps
-    the trace's weight, as before: for C = sigma2 I this is 0.12.5's target exactly.
+    the trace's weight, sigma2 / (sigma2 + a2) with sigma2 half of C's trace, as before:
+    for C = sigma2 I this is 0.12.5's target exactly.  (0.12.6 passed sigma2 in, half
+    the lobe's trace in 3-D, which C's projection onto the tangent plane keeps to 2e-4.)
 
     Whole frames against seeded references (64^2 x 8 samples a lit pixel, two seeds
     averaged), light over the reference's: the dusk's light at z = 6, 4, 2 and 0 m
@@ -300,15 +302,21 @@ def lobe_target(reflection, jacobian, slope_cov, view, sigma2, light_dir, a2):
     if view is not None:
         cov = cov + rdf.view_covariance(*view, e1, e2)
     a, b, c = cov[..., 0, 0], cov[..., 0, 1], cov[..., 1, 1]
-    det = np.maximum((a + a2) * (c + a2) - b * b, 1e-300)
-    along = (a * (c + a2) - b * b) / det  # K = C (C + a2 I)^-1, its first column
+    # K = C (C + a2 I)^-1 = I - a2 (C + a2 I)^-1, its first column.  Written so, with C's
+    # determinant ac - b^2 (>= 0) held apart and kept from going negative, |K| stays
+    # within [0, 1] along and 1/2 across in float32 (the GLSL) where C is nearly rank one
+    # and far wider than a small light; formed as C (C + a2 I)^-1 the two cancelling
+    # products there put K off by up to 1e22 (tests/addon/test_glsl_probes.py)
+    det = np.maximum(a2 * (a + c + a2) + np.maximum(a * c - b * b, 0.0), 1e-300)
+    along = 1.0 - a2 * (c + a2) / det
     across = b * a2 / det
-    w = sigma2 / np.maximum(sigma2 + a2, 1e-300)
+    half_trace = 0.5 * (a + c)
+    w = half_trace / np.maximum(half_trace + a2, 1e-300)
     step = (length * along)[..., None] * e1 + (length * across)[..., None] * e2
     return normalize(reflection + step + (w * radial)[..., None] * reflection)
 
 
-def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha, slope_cov,
+def lobe_centre(incident, slopes, reflection, jacobian, light_dir, alpha, slope_cov,
                 view=None):
     """(centre, Jacobian): where the lobe's Gaussian in reflection space is centred and
     the mirror's Jacobian dr/ds that shapes it, at one shutter end (beyond the paper, #25).
@@ -325,10 +333,10 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
     None) and the light's disk taken as a Gaussian of its variance alpha^2 / 4
     (``lobe_target``): the light's centre for a lobe much wider than it in every
     direction, the mean itself for one much narrower (then s* = s and nothing changes),
-    and between for a lobe wide one way and narrow the other.  ``sigma2`` is the lobe's
-    variance a direction (half its trace).  s* is the half vector's slope; where the half
-    vector lies within ``CENTRE_FULL`` of the plane (facets steeper than 84 degrees, or
-    facing away) the mean's linearisation takes over, wholly below ``CENTRE_FROM``.
+    and between for a lobe wide one way and narrow the other.  s* is the half vector's
+    slope; where the half vector lies within ``CENTRE_FULL`` of the plane (facets steeper
+    than 84 degrees, or facing away) the mean's linearisation takes over, wholly below
+    ``CENTRE_FROM``.
 
     So it does where s* lies past ``CENTRE_REACH_FULL`` of the slopes' standard
     deviations from s (``within_reach``, wholly past ``CENTRE_REACH_NONE``).  There the
@@ -353,7 +361,7 @@ def lobe_centre(incident, slopes, reflection, jacobian, sigma2, light_dir, alpha
     (0.12.6, ``lobe_target``) in place of its trace: docs/accuracy.md, "A long lobe
     beside a low light"."""
     a2 = 0.25 * alpha * alpha
-    target = lobe_target(reflection, jacobian, slope_cov, view, sigma2, light_dir, a2)
+    target = lobe_target(reflection, jacobian, slope_cov, view, light_dir, a2)
     half = normalize(target - incident)
     up = rdf.smoothstep(CENTRE_FROM, CENTRE_FULL, half[..., 2])[..., None]
     s_star = -half[..., :2] / np.maximum(half[..., 2:], CENTRE_FROM)
@@ -673,9 +681,9 @@ def shade_cell(shot: Shot, rays):
              else [light_cone(light, rays.hit, fractions[0])] * len(fractions))
     centres = None
     if settings.use_lobe_centre and slope_cov is not None and not hidden:
-        centres = [lobe_centre(d, s, r, jac, 0.5 * trace, *cone, slope_cov, view)
-                   for d, s, r, jac, trace, cone in zip(ray_dirs, mean_slopes, reflections,
-                                                        jacobians, traces, cones, strict=True)]
+        centres = [lobe_centre(d, s, r, jac, *cone, slope_cov, view)
+                   for d, s, r, jac, cone in zip(ray_dirs, mean_slopes, reflections,
+                                                 jacobians, cones, strict=True)]
     reported = np.zeros(n_pix)
     for j in range(0 if hidden else len(reflections) - 1):
         cov_j, var_j, skip_j = segment_coverage(

@@ -400,7 +400,7 @@ CENTRE_INPUTS = """
   float c = 1e-4 * pow(10.0, 1.5 * (s.y + 1.0) - 0.5 * s.x);
   vec3 g_x = sqrt(sigma2) * vec3(0.2 * s.y, 1.0, 0.1);
   vec3 g_y = sqrt(sigma2) * vec3(0.3, -0.2 * s.x, 0.4);
-  lobe_centre(incident, slopes, sigma2, mat2(c, 0.3 * c, 0.3 * c, 0.6 * c), g_x, g_y, end);
+  lobe_centre(incident, slopes, mat2(c, 0.3 * c, 0.3 * c, 0.6 * c), g_x, g_y, end);
 """
 CENTRE = """
 void main()
@@ -434,9 +434,9 @@ def centre_inputs(size):
     return incident, slopes, light, alpha, sigma2, slope_cov, view
 
 
-def centre_target(incident, slopes, light, alpha, sigma2, slope_cov, view):
+def centre_target(incident, slopes, light, alpha, slope_cov, view):
     return lobe_target(reflect_dir(incident, surface_normal(slopes)),
-                       rdf.rdf_jacobian(incident, slopes), slope_cov, view, sigma2, light,
+                       rdf.rdf_jacobian(incident, slopes), slope_cov, view, light,
                        0.25 * alpha * alpha)
 
 
@@ -455,12 +455,12 @@ def test_lobe_centre_twins_agree(gpu_ready):
     (of its size) within 1e-5 + 1e-6 / |target - incident| (measured: 4.5e-6 where that
     gap is over 0.05, at most 3.8e-7 / gap)."""
     data = render_scene_probe(CENTRE, SCENES["calm"](), Settings("FULL"), SIZE)
-    incident, slopes, light, alpha, sigma2, slope_cov, view = centre_inputs(SIZE)
+    incident, slopes, light, alpha, _sigma2, slope_cov, view = centre_inputs(SIZE)
     reflection = reflect_dir(incident, surface_normal(slopes))
     jacobian = rdf.rdf_jacobian(incident, slopes)
-    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, sigma2, light, alpha,
-                              slope_cov, view)
-    target = centre_target(incident, slopes, light, alpha, sigma2, slope_cov, view)
+    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, light, alpha, slope_cov,
+                              view)
+    target = centre_target(incident, slopes, light, alpha, slope_cov, view)
     moved = np.degrees(np.arccos(np.clip(np.sum(centre * reflection, -1), -1.0, 1.0)))
     assert (moved < 1e-3).mean() > 0.15 and (moved > 5.0).mean() > 0.05  # the mean and far
     # and the reach (within_reach) stops the move in part of the grid, fades it in part
@@ -481,6 +481,109 @@ def test_lobe_centre_twins_agree(gpu_ready):
     print(f"\nlobe_centre: centre {q_off[gap > 0.05].max():.1e} rad and Jacobian "
           f"{k_off[gap > 0.05].max():.1e} of its size where the gap is over 0.05; the worst "
           f"{worst:.2f} of the bound")
+    assert worst <= 1.0
+
+
+# method.lobe_target where the lobe is nearly rank one and far wider than a small light,
+# decoded from the pixel's integer coordinates: the light's radius 1e-5 to 1e-2 rad (a),
+# the slopes' long axis turned 0.4 rad a step (b), their long spread 0.02 to 0.32 (c),
+# their thin variance 1e-2, 1e-5 or 1e-8 of the long one (d % 3) and the view's spread none or
+# 1e-4 rad a pixel (d / 3); the light 0.02 rad from the reflection
+DEGENERATE_INPUTS = """
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  float a = float(p.x % 12), b = float(p.x / 12), c = float(p.y % 9);
+  int d = p.y / 9;
+  float alpha = 1e-5 * pow(10.0, 3.0 * a / 11.0);
+  float turn = 0.1 + 0.4 * b;
+  float long_var = 0.0004 * pow(2.0, c);
+  float thin_var = long_var * pow(10.0, -2.0 - 3.0 * float(d % 3));
+  vec2 u = vec2(cos(turn), sin(turn));
+  mat2 slope_cov = long_var * outerProduct(u, u) + thin_var * mat2(1.0);
+  vec3 incident = normalize(vec3(1.0, 0.1, -0.1));
+  vec2 slopes = vec2(0.02, 0.01);
+  vec3 r = reflect_dir(incident, surface_normal(slopes));
+  vec3 j0, j1;
+  rdf_jacobian(incident, slopes, j0, j1);
+  float view = d / 3 == 0 ? 0.0 : 1e-4;
+  vec3 g_x = view * vec3(0.0, 1.0, 0.0), g_y = view * vec3(0.3, 0.1, 1.0);
+  vec3 t1 = normalize(cross(r, vec3(0.0, 0.0, 1.0))), t2 = cross(r, t1);
+  float phi = 0.7 * b + 0.3 * a;
+  vec3 l = normalize(r + 0.02 * (cos(phi) * t1 + sin(phi) * t2));
+"""
+DEGENERATE = """
+void main()
+{
+""" + DEGENERATE_INPUTS + """
+  vec3 target = lobe_target(r, j0, j1, slope_cov, g_x, g_y, l, 0.25 * alpha * alpha);
+  out_data = vec4(target.xy, 1.0, 1.0);
+  out_glint = vec4(target.z, 0.0, 0.0, 1.0);
+  out_env = vec4(0.0);
+  out_water = vec4(0.0);
+}
+"""
+
+
+def degenerate_inputs(size):
+    """DEGENERATE_INPUTS in numpy, float64."""
+    px, py = np.meshgrid(np.arange(size[0]), np.arange(size[1]))
+    a, b, c, d = px % 12, px // 12, py % 9, py // 9
+    alpha = 1e-5 * 10.0 ** (3.0 * a / 11.0)
+    turn = 0.1 + 0.4 * b
+    long_var = 0.0004 * 2.0 ** c
+    thin_var = long_var * 10.0 ** (-2.0 - 3.0 * (d % 3))
+    u = np.stack([np.cos(turn), np.sin(turn)], -1)
+    slope_cov = (long_var[..., None, None] * u[..., :, None] * u[..., None, :]
+                 + thin_var[..., None, None] * np.eye(2))
+    incident = np.broadcast_to(normalize(np.array([1.0, 0.1, -0.1])), (*px.shape, 3))
+    slopes = np.broadcast_to(np.array([0.02, 0.01]), (*px.shape, 2))
+    r = reflect_dir(incident, surface_normal(slopes))
+    view = np.where(d // 3 == 0, 0.0, 1e-4)[..., None]
+    g = (view * np.array([0.0, 1.0, 0.0]), view * np.array([0.3, 0.1, 1.0]))
+    t1 = normalize(np.cross(r, [0.0, 0.0, 1.0]))
+    t2 = np.cross(r, t1)
+    phi = (0.7 * b + 0.3 * a)[..., None]
+    light = normalize(r + 0.02 * (np.cos(phi) * t1 + np.sin(phi) * t2))
+    return r, rdf.rdf_jacobian(incident, slopes), slope_cov, g, light, 0.25 * alpha * alpha
+
+
+def test_a_nearly_rank_one_lobe_keeps_its_target_in_float32(gpu_ready):
+    """``lobe_target`` in float32 where the lobe is nearly rank one (waves from one way,
+    its thin variance down to 1e-8 of its long one) and up to 8 x 10^9 times the
+    variance of a light 1e-5 to 1e-2 rad across.  There float32 cannot hold the thin
+    side: the slopes' covariance rounds by 6e-8 of the long variance, which is more than
+    the thin one.  What it can keep is the target within the lobe's reach of the light:
+    K = C (C + a2 I)^-1 has its eigenvalues in [0, 1], so the step from the reflection
+    is at most the light's offset, and float32 keeps that to its rounding (along in
+    [0, 1], across within 1/2; measured 1.00015).  Formed as C (C + a2 I)^-1 (0.12.6) the two
+    cancelling products gave targets that are not numbers on this grid.  Where the sum
+    of the thin variance and the light's exceeds float32's rounding of the long one (its
+    margin), the target is float64's within 3e-6 rad (float32's own directions) and
+    twice the offset over the margin (measured: the worst 0.62 of that bound; 0.12.6's
+    form 0.97 where it was a number)."""
+    data = render_scene_probe(DEGENERATE, SCENES["calm"](), Settings("FULL"), SIZE)
+    r, jacobian, slope_cov, view, light, a2 = degenerate_inputs(SIZE)
+    want = lobe_target(r, jacobian, slope_cov, view, light, a2)
+    got = np.concatenate([data["coverage"][..., None], data["variance"][..., None],
+                          data["glint"][..., :1]], -1)
+    offset = np.linalg.norm(light - r, axis=-1)
+    cos_got = np.sum(got * r, -1)
+    step_got = np.linalg.norm(got / cos_got[..., None] - r, axis=-1)  # in the tangent plane
+    assert np.isfinite(got).all()
+    reach = float(np.max(step_got / offset))
+    # the lobe's covariance in the plane (as lobe_target builds it): its eigenvalues
+    basis = np.stack([normalize(np.cross(r, [0.0, 0.0, 1.0])), np.zeros_like(r)], -2)
+    basis[..., 1, :] = np.cross(r, basis[..., 0, :])
+    m = basis @ jacobian
+    cov = m @ slope_cov @ np.swapaxes(m, -1, -2) + rdf.view_covariance(*view, basis[..., 0, :],
+                                                                        basis[..., 1, :])
+    eig = np.linalg.eigvalsh(cov)
+    margin = (eig[..., 0] + a2) / (6e-8 * eig[..., 1])  # the thin side over float32's rounding
+    assert (margin < 1.0).mean() > 0.04 and (margin > 100.0).mean() > 0.5
+    err = np.linalg.norm(got - want, axis=-1)
+    worst = float(np.max((err / (3e-6 + 2.0 * offset / margin))[margin > 1.0]))
+    print(f"\nlobe_target in float32: the step at most {reach:.5f} of the light's offset; "
+          f"where float32 holds the thin side, the worst {worst:.2f} of the bound")
+    assert reach <= 1.001
     assert worst <= 1.0
 
 

@@ -101,9 +101,8 @@ def test_wide_lobe_has_the_mirrored_density_at_the_light(grazing, azimuth, mx, m
     basis = tangent_basis(light)
     reflection = mirror(incident, mean)
     jacobian = rdf.rdf_jacobian(incident, mean)
-    sigma2 = 0.5 * np.trace(jacobian @ slope_cov @ jacobian.T)
-    centre, jac = lobe_centre(incident, mean, reflection, jacobian, np.asarray(sigma2), light,
-                              np.asarray(1e-6), slope_cov)  # a light a millionth of the lobe
+    centre, jac = lobe_centre(incident, mean, reflection, jacobian, light, np.asarray(1e-6),
+                              slope_cov)  # a light a millionth of the lobe
     exact = mirrored_density(incident, mean, slope_cov, s_star, basis)
     got = lobe_density(centre, jac, slope_cov, light, basis)
     assert got == pytest.approx(exact, rel=2e-4)
@@ -116,11 +115,10 @@ def test_the_paper_lobe_misses_that_density_at_a_grazing_view():
     light = mirror(incident, s_star)
     basis = tangent_basis(light)
     reflection, jacobian = mirror(incident, mean), rdf.rdf_jacobian(incident, mean)
-    sigma2 = np.asarray(0.5 * np.trace(jacobian @ slope_cov @ jacobian.T))
     exact = mirrored_density(incident, mean, slope_cov, s_star, basis)
     paper = lobe_density(reflection, jacobian, slope_cov, light, basis)
-    centre, jac = lobe_centre(incident, mean, reflection, jacobian, sigma2, light,
-                              np.asarray(1e-6), slope_cov)
+    centre, jac = lobe_centre(incident, mean, reflection, jacobian, light, np.asarray(1e-6),
+                              slope_cov)
     assert abs(paper / exact - 1.0) > 0.3
     assert lobe_density(centre, jac, slope_cov, light, basis) == pytest.approx(exact, rel=2e-4)
 
@@ -133,10 +131,8 @@ def test_narrow_lobe_keeps_the_mean():
     reflection, jacobian = mirror(incident, slopes), rdf.rdf_jacobian(incident, slopes)
     light = normalize(reflection + 0.02 * rng.normal(size=(50, 3)))
     slope_cov = np.broadcast_to(1e-12 * np.eye(2), (50, 2, 2))
-    sigma2 = 0.5 * np.trace(jacobian @ slope_cov @ np.swapaxes(jacobian, -1, -2), axis1=-2,
-                            axis2=-1)
-    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, sigma2, light,
-                              np.full(50, 0.01), slope_cov)
+    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, light, np.full(50, 0.01),
+                              slope_cov)
     # the target moves by C (C + a2 I)^-1 d, a millionth of the light's offset here
     np.testing.assert_allclose(centre, reflection, atol=1e-9)
     np.testing.assert_allclose(jac, jacobian, atol=1e-7)
@@ -151,8 +147,8 @@ def test_steep_half_vector_hands_back_to_the_mean():
     light = normalize(np.array([-1.0, 0.0, 0.02]))
     half = normalize(light - incident)
     assert half[2] < CENTRE_FROM
-    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, np.asarray(0.1), light,
-                              np.asarray(0.01), 0.01 * np.eye(2))
+    centre, jac = lobe_centre(incident, slopes, reflection, jacobian, light, np.asarray(0.01),
+                              0.01 * np.eye(2))
     np.testing.assert_array_equal(centre, reflection)
     np.testing.assert_array_equal(jac, jacobian)
 
@@ -249,7 +245,7 @@ def test_the_target_is_the_mean_of_the_lobe_times_the_disk():
         step = basis.T @ (cov @ np.linalg.solve(cov + a2 * np.eye(2), basis @ d))
         want = normalize(reflection + step + sigma2 / (sigma2 + a2) * np.dot(d, reflection)
                          * reflection)
-        got = lobe_target(reflection, jacobian, slope_cov, view, sigma2, light, a2)
+        got = lobe_target(reflection, jacobian, slope_cov, view, light, a2)
         np.testing.assert_allclose(got, want, atol=1e-12)
 
 
@@ -273,7 +269,7 @@ def test_the_targets_plane_part_is_the_weighted_mean_of_the_lobe():
             continue  # too few effective points to say anything
         mc = (w[:, None] * x).sum(0) / w.sum()
         sigma2 = 0.5 * np.trace(cov)
-        got = lobe_target(reflection, jacobian, slope_cov, view, sigma2, light, a2)
+        got = lobe_target(reflection, jacobian, slope_cov, view, light, a2)
         # the target is r (1 + w (d . r)) + the plane's part, normalised
         radial = 1.0 + sigma2 / (sigma2 + a2) * np.dot(light - reflection, reflection)
         plane = basis @ got * radial / np.dot(got, reflection)
@@ -293,7 +289,7 @@ def test_a_round_lobe_keeps_the_trace_target():
         m = basis @ jacobian
         sigma2 = rng.uniform(1e-6, 1e-2)
         round_cov = sigma2 * np.linalg.inv(m.T @ m)  # m round_cov m^T = sigma2 I
-        got = lobe_target(reflection, jacobian, round_cov, None, sigma2, light, a2)
+        got = lobe_target(reflection, jacobian, round_cov, None, light, a2)
         np.testing.assert_allclose(got, normalize(sigma2 * light + a2 * reflection),
                                    atol=1e-10)
 
