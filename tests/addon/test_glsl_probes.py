@@ -431,7 +431,7 @@ def centre_inputs(size):
     root = np.sqrt(sigma2)[..., None]  # the view's spread, as large as the lobe
     view = (root * np.stack([0.2 * sy, np.ones_like(sx), np.full_like(sx, 0.1)], -1),
             root * np.stack([np.full_like(sx, 0.3), -0.2 * sx, np.full_like(sx, 0.4)], -1))
-    return incident, slopes, light, alpha, sigma2, slope_cov, view
+    return incident, slopes, light, alpha, slope_cov, view
 
 
 def centre_target(incident, slopes, light, alpha, slope_cov, view):
@@ -455,7 +455,7 @@ def test_lobe_centre_twins_agree(gpu_ready):
     (of its size) within 1e-5 + 1e-6 / |target - incident| (measured: 4.5e-6 where that
     gap is over 0.05, at most 3.8e-7 / gap)."""
     data = render_scene_probe(CENTRE, SCENES["calm"](), Settings("FULL"), SIZE)
-    incident, slopes, light, alpha, _sigma2, slope_cov, view = centre_inputs(SIZE)
+    incident, slopes, light, alpha, slope_cov, view = centre_inputs(SIZE)
     reflection = reflect_dir(incident, surface_normal(slopes))
     jacobian = rdf.rdf_jacobian(incident, slopes)
     centre, jac = lobe_centre(incident, slopes, reflection, jacobian, light, alpha, slope_cov,
@@ -524,7 +524,7 @@ void main()
 
 
 def degenerate_inputs(size):
-    """DEGENERATE_INPUTS in numpy, float64."""
+    """DEGENERATE_INPUTS in numpy, float64, and the tangent frame (t1, t2) at r."""
     px, py = np.meshgrid(np.arange(size[0]), np.arange(size[1]))
     a, b, c, d = px % 12, px // 12, py % 9, py // 9
     alpha = 1e-5 * 10.0 ** (3.0 * a / 11.0)
@@ -543,7 +543,8 @@ def degenerate_inputs(size):
     t2 = np.cross(r, t1)
     phi = (0.7 * b + 0.3 * a)[..., None]
     light = normalize(r + 0.02 * (np.cos(phi) * t1 + np.sin(phi) * t2))
-    return r, rdf.rdf_jacobian(incident, slopes), slope_cov, g, light, 0.25 * alpha * alpha
+    return (r, rdf.rdf_jacobian(incident, slopes), slope_cov, g, light, 0.25 * alpha * alpha,
+            (t1, t2))
 
 
 def test_a_nearly_rank_one_lobe_keeps_its_target_in_float32(gpu_ready):
@@ -561,7 +562,7 @@ def test_a_nearly_rank_one_lobe_keeps_its_target_in_float32(gpu_ready):
     twice the offset over the margin (measured: the worst 0.62 of that bound; 0.12.6's
     form 0.97 where it was a number)."""
     data = render_scene_probe(DEGENERATE, SCENES["calm"](), Settings("FULL"), SIZE)
-    r, jacobian, slope_cov, view, light, a2 = degenerate_inputs(SIZE)
+    r, jacobian, slope_cov, view, light, a2, frame = degenerate_inputs(SIZE)
     want = lobe_target(r, jacobian, slope_cov, view, light, a2)
     got = np.concatenate([data["coverage"][..., None], data["variance"][..., None],
                           data["glint"][..., :1]], -1)
@@ -571,11 +572,7 @@ def test_a_nearly_rank_one_lobe_keeps_its_target_in_float32(gpu_ready):
     assert np.isfinite(got).all()
     reach = float(np.max(step_got / offset))
     # the lobe's covariance in the plane (as lobe_target builds it): its eigenvalues
-    basis = np.stack([normalize(np.cross(r, [0.0, 0.0, 1.0])), np.zeros_like(r)], -2)
-    basis[..., 1, :] = np.cross(r, basis[..., 0, :])
-    m = basis @ jacobian
-    cov = m @ slope_cov @ np.swapaxes(m, -1, -2) + rdf.view_covariance(*view, basis[..., 0, :],
-                                                                        basis[..., 1, :])
+    cov = rdf.rdf_covariance(jacobian, slope_cov, *frame) + rdf.view_covariance(*view, *frame)
     eig = np.linalg.eigvalsh(cov)
     margin = (eig[..., 0] + a2) / (6e-8 * eig[..., 1])  # the thin side over float32's rounding
     assert (margin < 1.0).mean() > 0.04 and (margin > 100.0).mean() > 0.5
