@@ -9,14 +9,13 @@
 void main()
 {
 #ifdef GLINT_DATA
-  if (has_flag(FLAG_JITTER)) { /* a pass of the supersampler: its own sample per pixel */
-    bool valid;
+  if (has_flag(FLAG_JITTER)) { /* the supersampler's passes: their own samples per pixel */
     vec3 env, water;
-    vec3 shade = valid_or_zero(jittered_coverage(gl_FragCoord.xy, valid, env, water), valid);
-    out_glint = vec4(shade.x * shade.z * u_radiance.rgb, valid ? 1.0 : 0.0);
-    out_data = vec4(shade, 1.0);
-    out_env = vec4(valid_or_zero(env, valid), 1.0);
-    out_water = vec4(valid_or_zero(water, valid), 1.0);
+    vec4 sum = jittered_coverage(gl_FragCoord.xy, env, water);
+    out_glint = vec4(sum.y * u_radiance.rgb, sum.w);
+    out_data = vec4(sum.x, 0.0, sum.z, u_sample.x);
+    out_env = vec4(env, u_sample.x);
+    out_water = vec4(water, u_sample.x);
     return;
   }
 #endif

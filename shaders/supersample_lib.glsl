@@ -1,8 +1,9 @@
-/* Twin of addon/core/supersample.py: one pass of the strongest plain supersampler, the
- * benchmark's baseline.  The pass's 3-D Halton point (x, y, shutter fraction) comes in
- * u_sample.xyz; each pixel turns it by its own toroidal shift, so that every sample of
- * every pixel has its own position and its own time.  u_sample.w is the shutter's
- * length in seconds: the waves' phases are folded at its end (pack_waves, t_b = 0).
+/* Twin of addon/core/supersample.py: a run of passes of the strongest plain supersampler,
+ * the benchmark's baseline, in one draw.  The draw's u_sample.x passes have their 3-D
+ * Halton points (x, y, shutter fraction) in u_points; each pixel turns every one by its
+ * own toroidal shift, so that every sample of every pixel has its own position and its
+ * own time, and sums them.  u_sample.w is the shutter's length in seconds: the waves'
+ * phases are folded at its end (pack_waves, t_b = 0).
  * Needs: HASH_SCALE (from Python), geometry_lib, waves_lib, optics_lib, env_lib and
  * method_lib's light_cone. */
 
@@ -42,39 +43,45 @@ bool light_hit(vec3 r, vec3 l_dir, float alpha)
   return inside && r.z > 0.0;
 }
 
-/* The pass's point sample at a pixel: (coverage 0 or 1, 0, Fresnel factor), and with
- * FLAG_ENV the mirror's environment and water. */
-vec3 jittered_coverage(vec2 pixel, out bool valid, out vec3 env, out vec3 water)
+/* The draw's passes at a pixel (numpy's jittered_coverage, one a pass), summed: (hits,
+ * hits times their facets' Fresnel factors, Fresnel factors, samples on the ocean),
+ * and with FLAG_ENV the mirror's environment and water.  A sample off the ocean (above
+ * the horizon, or off its rectangle) adds nothing; the renderer divides the sums by the
+ * samples of all the draws (renderer.render_accumulated). */
+vec4 jittered_coverage(vec2 pixel, out vec3 env, out vec3 water)
 {
-  vec3 u = jittered_sample(u_sample.xyz, pixel_shift(ivec2(pixel)));
-  PixelRay ray = pixel_ray(pixel + u.xy - 0.5, vec3(0.0), vec3(0.0));
-  valid = ray.valid && in_extent(ray.hit.xy);
-  float t = (u.z - 1.0) * u_sample.w;
-  vec2 slopes = vec2(0.0);
-  for (int i = 0; i < u_wave_count; i++) {
-    vec2 k;
-    float omega, amplitude, phase0;
-    vec4 turn;
-    wave_fetch(i, k, omega, amplitude, phase0, turn);
-    slopes += amplitude * cos(local_phase(k, omega, phase0, ray.hit.xy, t)) * k;
-  }
-  vec3 incident = normalize(ray.direction);
-  vec3 normal = surface_normal(slopes);
-  vec3 r = reflect_dir(incident, normal);
-  vec3 l_dir;
-  float alpha = light_cone(ray.hit, u.z, l_dir);
-  float fres = facet_fresnel(incident, normal);
+  vec3 shift = pixel_shift(ivec2(pixel));
+  vec4 sum = vec4(0.0);
   env = vec3(0.0);
   water = vec3(0.0);
-  if (has_flag(FLAG_ENV)) {
-    env = environment_segment(r, r, vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), mat2(0.0),
-                              false, true, incident, true);
-    water = water_radiance(fres, l_dir, alpha);
+  for (int n = 0; n < int(u_sample.x); n++) {
+    vec3 u = jittered_sample(u_points[n].xyz, shift);
+    PixelRay ray = pixel_ray(pixel + u.xy - 0.5, vec3(0.0), vec3(0.0));
+    if (!(ray.valid && in_extent(ray.hit.xy))) {
+      continue;
+    }
+    float t = (u.z - 1.0) * u_sample.w;
+    vec2 slopes = vec2(0.0);
+    for (int i = 0; i < u_wave_count; i++) {
+      vec2 k;
+      float omega, amplitude, phase0;
+      vec4 turn;
+      wave_fetch(i, k, omega, amplitude, phase0, turn);
+      slopes += amplitude * cos(local_phase(k, omega, phase0, ray.hit.xy, t)) * k;
+    }
+    vec3 incident = normalize(ray.direction);
+    vec3 normal = surface_normal(slopes);
+    vec3 r = reflect_dir(incident, normal);
+    vec3 l_dir;
+    float alpha = light_cone(ray.hit, u.z, l_dir);
+    float fres = facet_fresnel(incident, normal);
+    float hit = light_hit(r, l_dir, alpha) ? 1.0 : 0.0;
+    sum += vec4(hit, hit * fres, fres, 1.0);
+    if (has_flag(FLAG_ENV)) {
+      env += environment_segment(r, r, vec3(0.0), vec3(0.0), vec3(0.0), vec3(0.0), mat2(0.0),
+                                 false, true, incident, true);
+      water += water_radiance(fres, l_dir, alpha);
+    }
   }
-  return vec3(light_hit(r, l_dir, alpha) ? 1.0 : 0.0, 0.0, fres);
-}
-
-vec3 valid_or_zero(vec3 value, bool valid)
-{
-  return valid ? value : vec3(0.0);
+  return sum;
 }

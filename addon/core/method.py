@@ -306,7 +306,8 @@ def lobe_target(reflection, jacobian, slope_cov, view, light_dir, a2):
     # determinant ac - b^2 (>= 0) held apart and kept from going negative, |K| stays
     # within [0, 1] along and 1/2 across in float32 (the GLSL) where C is nearly rank one
     # and far wider than a small light; formed as C (C + a2 I)^-1 the two cancelling
-    # products there put K off by up to 1e22 (tests/addon/test_glsl_probes.py)
+    # products there put K off by up to 1e22 in float32 numpy, and the GLSL's target
+    # at NaN (test_a_nearly_rank_one_lobe_keeps_its_target_in_float32)
     det = np.maximum(a2 * (a + c + a2) + np.maximum(a * c - b * b, 0.0), 1e-300)
     along = 1.0 - a2 * (c + a2) / det
     across = b * a2 / det

@@ -10,9 +10,11 @@ noise, not a pattern repeated in every pixel.  At 512 samples this has 512 disti
 positions and 512 distinct instants, where a regular 8 x 8 grid crossed with 8 times
 (``render.frame.supersample_frames``, kept as the weaker second row) has 64 and 8.
 
-A pass costs what point sampling costs: the GPU draws it once per sample, with the
-pass's Halton point as a uniform, and each pixel adds its shift (``supersample_lib
-.glsl``, the twin of the functions here, under the same names).
+The GPU takes a run of passes in one draw (``supersample_lib.glsl``, the twin of the
+functions here, under the same names): each pixel loops over the run's Halton points,
+adds its shift to each and sums the samples, so that a sample costs its own work and
+not a draw's.  A run holds at most ``samples_per_draw`` passes, which keeps a pixel's
+loops within llvmpipe's budget (``rdf.LOOP_BUDGET``).
 
 A sample hits the light when its mirror reflection lies inside the light's cone at its
 time: the test of the brute-force reference (``reference._light_hits``), so that the
@@ -23,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import environment
+from . import environment, rdf
 from .geometry import (
     Camera,
     Light,
@@ -39,6 +41,13 @@ from .waves import Waves, fold_phases, surface_normal
 
 HALTON_BASES = (2, 3, 5)  # x, y within the pixel; the shutter fraction
 HASH_SCALE = 2.0 ** -24  # a hash word's top 24 bits as a float in [0, 1), exact in float32
+DRAW_SAMPLES = 64  # the passes one draw takes at most: a draw's own cost spread thin
+
+
+def samples_per_draw(wave_count: int) -> int:
+    """The passes one draw of the supersampler takes: ``DRAW_SAMPLES``, or fewer where
+    a pixel's loops over them and their waves would pass ``rdf.LOOP_BUDGET``."""
+    return max(1, min(DRAW_SAMPLES, rdf.LOOP_BUDGET // (int(wave_count) + 2)))
 
 
 def radical_inverse(index: int, base: int) -> float:

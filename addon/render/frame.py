@@ -2,9 +2,9 @@
 
 ``uniforms`` turns a ``Frame`` (core objects and the camera's matrices) into the
 uniform block, the packed waves and the surface's vertices that the GLSL reads;
-``jittered_frames`` turns one frame into the passes of the strongest plain
-supersampler (``core.supersample``), ``supersample_frames`` into those of a regular
-grid of offsets crossed with fixed times.
+``jittered_frames`` turns one frame into the draws of the strongest plain
+supersampler (``core.supersample``: a run of its passes each), ``supersample_frames``
+into the passes of a regular grid of offsets crossed with fixed times.
 The renderer (``renderer.py``) binds them through Blender's ``gpu`` module; the
 benchmark's standalone GPU timing (``tests/bench/gl_timing.py``) binds the very
 same arrays through moderngl on a machine without Blender.
@@ -87,7 +87,7 @@ class Frame:
     env: environment.EnvMap | None = None   # the World, prefiltered; None: no env/water
     water_color: tuple = (0.0, 0.0, 0.0)    # the body's albedo
     display: str = "GLINT"                  # viewport variant: COMBINED or GLINT
-    jitter: tuple | None = None  # a supersampler's pass: its Halton point (core.supersample)
+    jitter: tuple | None = None  # a supersampler's draw: (first pass, passes), core.supersample
     view_start: np.ndarray | None = None  # the view at the shutter's start, when it moves
 
 
@@ -293,9 +293,10 @@ def uniforms(frame: Frame):
         [env_map.levels, env_map.sigma0, env_map.yaw, 0.0],
         [*frame.water_color, 0.0],
         [*env_map.irradiance, 0.0],
-        [*(frame.jitter or (0.0, 0.0, 0.0)), frame.t1 - frame.t0],
+        [samples_of(frame), 0.0, 0.0, frame.t1 - frame.t0],
         extent,
         np.linalg.inv(vp_start).T.ravel(),
+        pass_points(frame).ravel(),
     ]).astype(np.float32)
     packed = pack_waves(waves, origin, t_ref, t_b - t_a, max(len(times) - 1, 1))
     slots = source.wave_slots(len(waves), flags if SWITCHES["specialize"] else None)
@@ -325,15 +326,39 @@ def jitter_projection(projection, dx, dy, width, height):
     return shift @ projection
 
 
-def jittered_frames(frame: Frame, samples: int, first: int = 0) -> list:
+def samples_of(frame: Frame) -> int:
+    """The point samples a pixel of a draw sums: its passes for a supersampler's draw
+    (``jittered_frames``), one for any other."""
+    return 1 if frame.jitter is None else int(frame.jitter[1])
+
+
+def pass_points(frame: Frame) -> np.ndarray:
+    """A supersampler's draw's Halton points (``core.supersample.pass_point``), a row
+    (x, y, s, 0) each, zero past its passes: the uniform block's ``points``."""
+    points = np.zeros((supersample.DRAW_SAMPLES, 4), np.float32)
+    if frame.jitter is not None:
+        first, count = frame.jitter
+        for row, index in enumerate(range(first, first + count)):
+            points[row, :3] = supersample.pass_point(index)
+    return points
+
+
+def jittered_frames(frame: Frame, samples: int, first: int = 0,
+                    per_draw: int | None = None) -> list:
     """The passes ``first`` .. ``first + samples - 1`` of the strongest plain supersampler
-    (``core.supersample``): every pass a point sample at each pixel's own position and
-    time, from the pass's Halton point turned by the pixel's shift.  The point samples
-    are evaluated over the frame's whole shutter, its phases folded at the end."""
+    (``core.supersample``), ``per_draw`` a draw (``supersample.samples_per_draw`` of the
+    frame's waves where None): every pass a point sample at each pixel's own position
+    and time, from the pass's Halton point turned by the pixel's shift, and a draw's
+    pixel sums its passes.  The point samples are evaluated over the frame's whole
+    shutter, its phases folded at the end."""
+    most = supersample.samples_per_draw(len(frame.waves))
+    per_draw = most if per_draw is None else per_draw
+    if not 1 <= per_draw <= most:
+        raise ValueError(f"a draw takes 1 to {most} passes of these waves, not {per_draw}")
     point = replace(frame.settings, mode="OFF", elliptical=None, footprint=None)
     return [replace(frame, settings=point, frame_time=None,
-                    jitter=tuple(float(v) for v in supersample.pass_point(index)))
-            for index in range(first, first + samples)]
+                    jitter=(index, min(per_draw, first + samples - index)))
+            for index in range(first, first + samples, per_draw)]
 
 
 def supersample_frames(frame: Frame, spatial: int, temporal: int) -> list:

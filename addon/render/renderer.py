@@ -37,6 +37,7 @@ from .frame import (  # noqa: F401  (the rest re-exported: renderer.Frame and so
     jittered_frames,
     masks_branches,
     padded_atlas,
+    samples_of,
     supersample_frames,
     surface_vertices,
     uniforms,
@@ -259,18 +260,22 @@ def render_accumulated(frames, resources=RESOURCES) -> dict:
     """The mean of several frames' passes, summed on the GPU and read back once.
 
     All frames share a size; supersampling passes them with jittered
-    projections and frame times (``supersample_frames``).
+    projections and frame times (``supersample_frames``), or as draws that each sum a
+    run of the Halton supersampler's passes (``jittered_frames``): the mean is over
+    every draw's samples (``samples_of``).
     """
     w, h = int(frames[0].width), int(frames[0].height)
+    samples = sum(samples_of(frame) for frame in frames)
     fb, _targets = pass_framebuffer(w, h)
     with fb.bind():
         fb.clear(color=(0.0, 0.0, 0.0, 0.0))
         gpu.state.depth_test_set("NONE")
-        gpu.state.blend_set("ADDITIVE" if len(frames) > 1 else "NONE")
+        # plain sums (ONE, ONE): "ADDITIVE" would weigh each colour by its alpha
+        gpu.state.blend_set("ADDITIVE_PREMULT" if len(frames) > 1 else "NONE")
         for frame in frames:
             draw(frame, "data", resources)
         gpu.state.blend_set("NONE")
-        glint, data = (read_rgba(fb, w, h, slot) / len(frames) for slot in (0, 1))
+        glint, data = (read_rgba(fb, w, h, slot) / samples for slot in (0, 1))
         passes = {"glint": glint[..., :3].astype(np.float64),
                   "alpha": glint[..., 3].astype(np.float64),
                   "coverage": data[..., 0].astype(np.float64),
@@ -278,7 +283,7 @@ def render_accumulated(frames, resources=RESOURCES) -> dict:
                   "fresnel": data[..., 2].astype(np.float64)}
         if frames[0].env is not None:
             for slot, name in ((2, "env"), (3, "water")):
-                passes[name] = (read_rgba(fb, w, h, slot)[..., :3] / len(frames)).astype(
+                passes[name] = (read_rgba(fb, w, h, slot)[..., :3] / samples).astype(
                     np.float64)
             passes["combined"] = passes["glint"] + passes["env"] + passes["water"]
     return passes

@@ -18,13 +18,14 @@ LIBS = ("waves_lib.glsl", "geometry_lib.glsl", "optics_lib.glsl", "rdf_lib.glsl"
         "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl", "method_lib.glsl",
         "supersample_lib.glsl")
 VIEWPORT_LIBS = ("display_lib.glsl",)  # the viewport variant's own
-# The per-draw parameters travel in one std140 uniform block (304 bytes, past
-# the 128 bytes of push constants every backend guarantees).  The macros keep
-# the GLSL's names for them.
+# The per-draw parameters travel in one std140 uniform block (1,328 bytes, past
+# the 128 bytes of push constants every backend guarantees; 1,024 of them are a
+# supersampler's draw's Halton points).  The macros keep the GLSL's names for them.
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
                  ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"),
-                 ("vec4", "jitter"), ("vec4", "extent"), ("mat4", "inv_vp_start"))
+                 ("vec4", "jitter"), ("vec4", "extent"), ("mat4", "inv_vp_start"),
+                 ("vec4", f"points[{supersample.DRAW_SAMPLES}]"))
 PARAMS_TYPEDEF = "struct GlintParams {\n" + "".join(
     f"  {kind} {name};\n" for kind, name in PARAMS_FIELDS) + "};\n"
 PARAMS_MACROS = """
@@ -43,6 +44,7 @@ PARAMS_MACROS = """
 #define u_sample u_params.jitter
 #define u_extent u_params.extent
 #define u_inv_vp_start u_params.inv_vp_start
+#define u_points u_params.points
 """
 GENERIC = """
 #define GLINT_GENERIC

@@ -480,8 +480,9 @@ CPU_ONLY = {  # core functions with no per-pixel GLSL twin, and why
     "display": {"lut_radiance", "lut_nodes"},  # the table's nodes, filled on the CPU
     "environment": {"latlong_directions", "row_elevations", "blur_rows", "blur_columns",
                     "spherical_blur", "horizontal_irradiance", "prefilter", "constant"},
-    # the pass's Halton point is a uniform; the mean of the passes is the GPU's blending
-    "supersample": {"radical_inverse", "pass_point", "supersample"},
+    # a draw's Halton points are uniforms and its passes a loop in jittered_coverage; how
+    # many a draw takes is the renderer's choice; the mean of the draws is the blending
+    "supersample": {"radical_inverse", "pass_point", "supersample", "samples_per_draw"},
 }
 TWINNED_MODULES = ("waves", "geometry", "arc", "rdf", "table", "method", "environment",
                    "display", "supersample", "optics")
@@ -564,6 +565,57 @@ def test_halton_passes_are_the_numpy_twins(gpu_ready, name):
         # pick unrelated points of a wave, as in every point-sampled mode)
         lit = (gpu_out["coverage"] > 0) | (cpu["coverage"] > 0)
         assert np.mean(gpu_out["coverage"][lit] == cpu["coverage"][lit]) >= 0.9
+
+
+def test_a_draw_of_many_halton_passes_sums_what_they_draw_one_by_one(gpu_ready):
+    """The baseline's draws each loop over a run of passes: one draw of 12, three of 4 and
+    twelve of 1 give the same samples, so the same means to rounding, and the alpha pass
+    is each pixel's share of samples on the sea (numpy's), not the first draw's."""
+    from addon.core.supersample import supersample
+    scene = SCENES["dusk"]()
+    frame, cam = core_frame(scene, "OFF", POINT_SIZE)
+    outs = [renderer.render_accumulated(renderer.jittered_frames(frame, 12, per_draw=n))
+            for n in (12, 4, 1)]
+    cpu = supersample(scene.waves, cam, scene.light, scene.t0, scene.t1, 12)
+    assert outs[0]["coverage"].sum() * 12 >= 50, "too few hits to compare"
+    for out in outs[1:]:
+        for what in ("coverage", "glint", "fresnel", "alpha"):
+            np.testing.assert_allclose(out[what], outs[0][what], rtol=0, atol=2e-6,
+                                       err_msg=what)
+    share = outs[0]["alpha"]
+    assert np.sum((share > 0) & (share < 1)) >= 100  # the horizon's row: in part on the sea
+    assert np.mean(np.isclose(share, cpu["alpha"], atol=1e-6)) >= 0.999
+
+
+def test_the_halton_draws_cover_each_pass_once_within_the_loop_budget():
+    """``jittered_frames`` cuts the passes into runs of at most a draw's share; each
+    draw's uniform block holds its runs' Halton points and zeros past them."""
+    from addon.core import rdf, supersample
+    from addon.render.frame import pass_points, samples_of, uniforms
+    from addon.render.source import PARAMS_FIELDS
+    scene = SCENES["calm"]()
+    frame, _ = core_frame(scene, "OFF")
+    draws = renderer.jittered_frames(frame, 150, 7)
+    per = supersample.samples_per_draw(len(scene.waves))
+    assert per == supersample.DRAW_SAMPLES
+    assert [d.jitter for d in draws] == [(7, 64), (71, 64), (135, 22)]
+    assert sum(samples_of(d) for d in draws) == 150 and samples_of(frame) == 1
+    points = pass_points(draws[2])
+    np.testing.assert_array_equal(points[:22, :3], [supersample.pass_point(i)
+                                                    for i in range(135, 157)])
+    assert not points[22:].any() and not points[:, 3].any()
+    floats = sum(16 if kind == "mat4" else 4 for kind, _ in PARAMS_FIELDS[:-1])
+    params = uniforms(draws[2])[0]
+    assert params.size == floats + 4 * supersample.DRAW_SAMPLES
+    np.testing.assert_array_equal(params[floats:].reshape(-1, 4), points)
+    for n in (0, 65):
+        with pytest.raises(ValueError, match="passes of these waves"):
+            renderer.jittered_frames(frame, 8, per_draw=n)
+    for waves in (0, 8, 1000, 30000, 10 ** 6):  # a pixel's loops: each pass, its waves
+        per = supersample.samples_per_draw(waves)
+        assert 1 <= per <= supersample.DRAW_SAMPLES
+        assert per == 1 or per * (waves + 2) <= rdf.LOOP_BUDGET
+        assert per == supersample.DRAW_SAMPLES or (per + 1) * (waves + 2) > rdf.LOOP_BUDGET
 
 
 def test_halton_env_twins_agree_where_nothing_aliases(gpu_ready):

@@ -3,15 +3,17 @@
     python -m tests.bench.bench [--quick] [--out DIR]
 
 Every method draws through the same GPU pipeline (the add-on's renderer; Mesa
-llvmpipe here).  Supersampling is N x N regular sub-pixel offsets x M frame
-times, point-sampled, summed on the GPU and read back once.  Errors are
-against the core's brute-force reference (its own noise is reported next to
-them); times are medians of runs in this one process, so ratios hold.  A time
-is the GPU work of a frame's draws: a supersampling time is its pass count
-times the median time of one pass's draw (the passes are identical draws),
-which keeps 8x8x8 at 1280x720 affordable; Glint's is one draw.  Reading the
-passes back, which the bake does once a frame whatever the method, is timed
-apart (``readback_ms``): added to every method it only flattens the ratios.
+llvmpipe here).  Supersampling is point samples, the Halton supersampler's
+(``core.supersample``) or N x N regular sub-pixel offsets x M frame times,
+summed on the GPU and read back once.  Errors are against the core's
+brute-force reference (its own noise is reported next to them); times are
+medians of runs in this one process, so ratios hold.  A time is the GPU work
+of a frame's draws: a supersampling time is its pass count times what one pass
+costs among many (``pass_draws``: a run of passes drawn and read back once, its
+time shared out), which keeps 8x8x8 at 1280x720 affordable; Glint's is one
+draw.  Reading the passes back, which the bake does once a frame whatever the
+method, is timed apart (``readback_ms``): added to every method it only
+flattens the ratios.
 
 ``--retime`` measures the times again for an existing summary.json (all
 methods in one process) and rewrites the outputs, keeping the errors.
@@ -37,7 +39,7 @@ import gpu
 import numpy as np
 
 from addon.cli import run_and_exit
-from addon.core import Settings
+from addon.core import Settings, supersample
 from addon.core.rdf import SHARP_SHARES
 from addon.core.reference import relative_l2
 from addon.core.scenes import SCENES, sky_map
@@ -93,39 +95,57 @@ CONFIGS = {
 REF_DEFAULT = (24, None, None)
 
 
+def halton_run(scene, size, env=None) -> list:
+    """The Halton supersampler's draw as it renders: one draw of as many passes as a draw
+    takes (``supersample.samples_per_draw``: each pixel loops over them), timed per pass
+    (``timed_runs``).  On llvmpipe at 320x180 a pass there cost 0.4 to 0.8 of point
+    sampling's draw, where a shader of one pass (0.12.7's, without the loop) cost 0.5 to
+    1.0 drawn 64 times and read back once, and 0.8 to 1.0 waiting on its own readback,
+    0.12.7's charge (docs/performance.md)."""
+    frame = frame_of(scene, GLINT["point"], size, env)
+    per = supersample.samples_per_draw(len(scene.waves))
+    return renderer.jittered_frames(frame, per, per)
+
+
 def pass_draws(scene, names, size, env=None) -> dict:
-    """One draw of each distinct kind the methods take, label -> (frame, switches): every
-    Glint variant, a pass of the Halton supersampler (``halton_pass``) and one of the
-    grid (``grid_pass``), and point sampling, which the others are paired with."""
-    draws = {"point": frame_of(scene, GLINT["point"], size, env)}
+    """The draws of each distinct kind the methods take, label -> (frames, switches):
+    every Glint variant (one draw), a run of the Halton supersampler's passes
+    (``halton_run``: ``halton_pass``), the grid's eight of ``ss_2x2x2`` (``grid_pass``),
+    and point sampling, which the others are paired with."""
+    draws = {"point": [frame_of(scene, GLINT["point"], size, env)]}
     for name in names:
         if name in GLINT:
-            draws[name] = frame_of(scene, GLINT[name], size, env)
+            draws[name] = [frame_of(scene, GLINT[name], size, env)]
         elif name.startswith("halton_"):
-            draws["halton_pass"] = method_frames(scene, "halton_2", size, env)[1]
+            draws["halton_pass"] = halton_run(scene, size, env)
         elif name.startswith("ss_"):
-            draws["grid_pass"] = method_frames(scene, "ss_2x2x2", size, env)[1]
-    return {label: (frame, {}) for label, frame in draws.items()}
+            draws["grid_pass"] = method_frames(scene, "ss_2x2x2", size, env)
+    return {label: (frames, {}) for label, frames in draws.items()}
 
 
-def draw_label(name) -> str:
-    return ("halton_pass" if name.startswith("halton_") else "grid_pass"
-            if name.startswith("ss_") else name)
+def pass_ratio_of(name, medians) -> float:
+    """The median ratio of a method's pass to point sampling's draw (``medians``: label
+    -> median of ``pass_draws``' per-run ratios): the Halton supersampler's
+    ``halton_pass``, the grid's ``grid_pass``."""
+    return medians["halton_pass" if name.startswith("halton_") else "grid_pass"
+                   if name.startswith("ss_") else name]
 
 
 def methods_ms(scene, names, size, runs, env=None) -> dict:
     """Each method's frame time, paired with point sampling's: every distinct draw
     (``pass_draws``) timed one after another in each of ``runs`` runs, and a method's
-    time is its pass count times the median of its draw's per-run ratio to point
-    sampling's, times point sampling's median.  A ratio of neighbours in time is what
-    this shared VM's drift disturbs least; ``pass_ratio`` keeps the ratios' spread.
+    time is its pass count times the median of its pass's per-run ratio to point
+    sampling's draw (``pass_ratio_of``), times point sampling's median.  A ratio of
+    neighbours in time is what this shared VM's drift disturbs least; ``pass_ratio``
+    keeps the ratios' spread.
     Reading the passes back is the bake's cost, the same for every method, and is timed
     apart (``readback_ms``): the viewport reads nothing back."""
     times = timed_runs(pass_draws(scene, names, size, env), size, runs)
     point = np.asarray(times["point"])
     ratio = {label: np.asarray(t) / point for label, t in times.items()}
+    medians = {label: float(np.median(r)) for label, r in ratio.items()}
     return {"point_ms": spread(point), "pass_ratio": {k: spread(v) for k, v in ratio.items()},
-            "ms": {name: passes_of(name) * float(np.median(ratio[draw_label(name)]))
+            "ms": {name: passes_of(name) * pass_ratio_of(name, medians)
                    * float(np.median(point)) for name in names}}
 
 
@@ -287,22 +307,32 @@ def timed_draws(cases, size, runs):
 
 
 def timed_runs(cases, size, runs):
-    """Every run's ms of one draw per case (``runs`` of them, after one untimed warm-up),
+    """Every run's ms of one pass per case (``runs`` of them, after one untimed warm-up),
     the cases drawn one after another in each run: run i of two cases are neighbours in
-    time, so their ratio is the one the machine's drift disturbs least."""
+    time, so their ratio is the one the machine's drift disturbs least.  A case is a
+    frame or a list of them, drawn back to back and read back once: its time is shared
+    out over the point samples its draws sum (``frame.samples_of``), so that a list of
+    one frame is that draw's time and a supersampler's its time a pass."""
     fb, _targets = renderer.pass_framebuffer(*size)
     times = {name: [] for name in cases}
     with fb.bind():
         gpu.state.depth_test_set("NONE")
         for _ in range(runs + 1):
-            for name, (frame, switches) in cases.items():
+            for name, (case, switches) in cases.items():
+                frames = case if isinstance(case, list) else [case]
+                samples = sum(renderer.samples_of(frame) for frame in frames)
+                # a run of draws adds up, as render_accumulated's does
+                gpu.state.blend_set("ADDITIVE_PREMULT" if len(frames) > 1 else "NONE")
                 with renderer.switched(**switches):
-                    renderer.draw(frame, "data")  # compile, upload: untimed
+                    for frame in frames:
+                        renderer.draw(frame, "data")  # compile, upload: untimed
                     fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                     start = time.perf_counter()
-                    renderer.draw(frame, "data")
+                    for frame in frames:
+                        renderer.draw(frame, "data")
                     fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
-                    times[name].append(time.perf_counter() - start)
+                    times[name].append((time.perf_counter() - start) / samples)
+                gpu.state.blend_set("NONE")
     return {name: [1000.0 * v for v in t[1:]] for name, t in times.items()}
 
 
@@ -341,12 +371,13 @@ def overhead_entry(scene, size, runs) -> dict:
     The median of these paired ratios is the headline's ``overhead_vs_point``; on this
     VM the ratio of two separately taken medians moved by up to 0.4 between runs of
     the whole benchmark, the paired ratios' quartiles show how far it can be trusted.
-    ``halton_pass`` is one pass of the Halton supersampler, paired the same way: with
+    ``halton_pass`` is a pass of the Halton supersampler among a draw's run of them
+    (``halton_run``), paired the same way: with
     the methods' ratios at the error size (``methods_ms``) it shows whether a ratio
     carries from one resolution to the other."""
     cases = {name: (frame_of(scene, GLINT[name], size), {})
              for name in ("point", *OVERHEAD_METHODS)}
-    cases["halton_pass"] = (method_frames(scene, "halton_2", size)[1], {})
+    cases["halton_pass"] = (halton_run(scene, size), {})
     ms = timed_runs(cases, size, runs)
     point = np.asarray(ms["point"])
     return {"point_ms": spread(point), **{
@@ -816,8 +847,8 @@ def headline(summary) -> dict:
         out["flicker_ratio_halton"][scene] = m[f"halton_{halton_counts(m)[-1]}"][
             "flicker_ratio"]
         eq = equal_error(halton_errors(entry), glint["rel_l2_coverage"])
-        ratio = entry["timing"]["pass_ratio"]
-        per_sample = ratio["halton_pass"]["median"] / ratio["glint_full_elliptical"]["median"]
+        medians = {k: v["median"] for k, v in entry["timing"]["pass_ratio"].items()}
+        per_sample = pass_ratio_of("halton_1", medians) / medians["glint_full_elliptical"]
         samples = figure(eq, "samples")
         key = {"samples": "speedup", "samples_at_least": "speedup_at_least",
                "samples_at_most": "speedup_at_most"}[next(iter(eq))]
@@ -1032,13 +1063,15 @@ def _baseline_text(summary) -> list[str]:
     lines += ["", "The baseline is the strongest plain supersampler (`addon/core/supersample.py`):"
               " every sample of a pixel has its own position and its own time, the 3-D Halton "
               "points in bases 2, 3 and 5 under a per-pixel toroidal shift, one sample a pass "
-              "on the GPU. Its samples at Glint's error are interpolated in log-log between "
+              f"and up to {supersample.DRAW_SAMPLES} passes a draw on the GPU (each pixel "
+              "loops over them). Its samples at Glint's error are interpolated in log-log "
+              "between "
               f"the powers of two that bracket it (where Glint beats {largest} samples, the "
               "sequence goes on, doubling, until it reaches Glint's error or "
               f"{(summary.get('halton_beyond_counts') or [largest])[-1]} samples"
               f"{beyond_text(summary)}); the "
-              "speedup is those samples times the "
-              "pass's time over Glint's, both paired with point sampling run by run at the "
+              "speedup is those samples times a pass's time within such a draw over "
+              "Glint's draw, both paired with point sampling run by run at the "
               f"error size ({summary['error_size'][0]}x{summary['error_size'][1]}), where "
               "the errors are measured. The half size's samples come from references of "
               "their own. The regular grid (N x N offsets x N times, one offset for every "

@@ -39,7 +39,15 @@ import numpy as np
 from addon.core.scenes import SCENES, glitter
 from addon.core.table import load_table
 from addon.render import source
-from addon.render.frame import BLACK, DEVICE, block_counts, masks_branches, padded_atlas, uniforms
+from addon.render.frame import (
+    BLACK,
+    DEVICE,
+    block_counts,
+    masks_branches,
+    padded_atlas,
+    samples_of,
+    uniforms,
+)
 from tests.bench.methods import (
     GLINT,
     OVERHEAD_METHODS,
@@ -183,9 +191,10 @@ class GLRenderer:
         for frame in frames:
             self.prepare(frame)(additive=len(frames) > 1)
         self.ctx.disable(self.gl.BLEND)
-        data = self.read(1) / len(frames)
+        samples = sum(samples_of(frame) for frame in frames)
+        data = self.read(1) / samples
         return {"coverage": data[..., 0], "variance": data[..., 1], "fresnel": data[..., 2],
-                "glint": self.read(0)[..., :3] / len(frames)}
+                "glint": self.read(0)[..., :3] / samples}
 
 
 def timed_runs(gl: GLRenderer, draws: dict, runs: int) -> dict:
@@ -227,16 +236,17 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
     size = tuple(int(v) for v in size)
     gl = gl or GLRenderer(*size)
     scene = glitter(GPU_TIMING["waves"])
-    names = [*GLINT, "halton_1", *supersampling(GPU_TIMING["ss"])]
+    names = [*GLINT, "halton_1", "halton_64", *supersampling(GPU_TIMING["ss"])]
     frames = {name: method_frames(scene, name, size) for name in names}
     draws = {name: gl.prepare(f[0]) for name, f in frames.items()}
     times = timed_runs(gl, draws, runs)
     clock = pick_clock(times)
     ms = {name: len(frames[name]) * float(np.median(times[name][clock])) for name in names}
     wall = {name: len(frames[name]) * float(np.median(times[name]["wall"])) for name in names}
-    for n in (64, 512):  # the Halton supersampler: n identical passes
-        ms[f"halton_{n}"] = n * ms["halton_1"]
-        wall[f"halton_{n}"] = n * wall["halton_1"]
+    # the Halton supersampler: 64 passes in as few draws as they take
+    # (supersample.samples_per_draw: one for these waves), and 512 as eight times that
+    ms["halton_512"] = 8 * ms["halton_64"]
+    wall["halton_512"] = 8 * wall["halton_64"]
     paired = timed_runs(gl, {name: draws[name] for name in ("point", *OVERHEAD_METHODS)},
                         3 * runs)
     point = np.asarray(paired["point"][clock])

@@ -50,7 +50,8 @@ def supersampling(counts) -> list:
 
 
 def passes_of(name) -> int:
-    """The draws one frame of a method takes."""
+    """The passes one frame of a method takes: a Halton supersampler's N (in runs of up
+    to ``supersample.DRAW_SAMPLES`` a draw), a grid's N^2 M, one for Glint's modes."""
     if name.startswith("halton_"):
         return int(name.split("_")[1])
     if name.startswith("ss_"):
@@ -66,8 +67,9 @@ def frame_of(scene, settings, size, env=None):
 
 
 def method_frames(scene, name, size, env=None):
-    """The draws one frame of a method takes: one for Glint's modes, N a Halton
-    supersampler's, N^2 M a grid's."""
+    """The draws one frame of a method takes: one for Glint's modes, a Halton
+    supersampler's N passes in runs of a draw each (``jittered_frames``), N^2 M a
+    grid's."""
     if name in GLINT:
         return [frame_of(scene, GLINT[name], size, env)]
     if name.startswith("halton_"):

@@ -66,16 +66,17 @@ def test_bench_quick_writes_summary_report_and_plots(tmp_path):
             assert all(e > target for e in errors.values())
         else:
             assert errors[min(errors)] <= target
-        ratio = entry["timing"]["pass_ratio"]
+        medians = {k: v["median"] for k, v in entry["timing"]["pass_ratio"].items()}
+        halton = medians["halton_pass"]  # a pass among a draw's run of them
         samples = speed.get("samples", speed.get("samples_at_least",
                                                  speed.get("samples_at_most")))
         value = next(v for k, v in speed.items() if k.startswith("speedup"))
-        assert value == pytest.approx(samples * ratio["halton_pass"]["median"]
-                                      / ratio["glint_full_elliptical"]["median"])
-        for name, m in methods.items():  # a method's time is its passes at its draw's ratio
-            draw = bench.draw_label(name)
+        assert value == pytest.approx(samples * halton / medians["glint_full_elliptical"])
+        for name, m in methods.items():  # a method's time is its passes at its pass's ratio
+            ratio = (halton if name.startswith("halton_") else
+                     medians["grid_pass" if name.startswith("ss_") else name])
             assert m["ms_per_frame"] == pytest.approx(
-                m["passes"] * ratio[draw]["median"] * entry["timing"]["point_ms"]["median"])
+                m["passes"] * ratio * entry["timing"]["point_ms"]["median"])
     cost = summary["cost_model"]["methods"]
     assert set(cost) == {"point", "glint_uncut", "glint_full_elliptical"}
     assert all(len(e["ms"]) == len(summary["cost_model"]["counts"]) for e in cost.values())
