@@ -16,6 +16,8 @@ The first test pins the cap itself, the second the bound's effect on the frame; 
 counts' twins are compared count for count in test_glsl_probes.py.
 """
 
+import dataclasses
+
 import bpy  # noqa: F401  (pinned: its absence fails, it never skips; it brings gpu)
 import gpu
 import numpy as np
@@ -95,3 +97,24 @@ def test_a_sea_of_many_waves_keeps_its_cells_light(gpu_ready):
     assert cpu_out["coverage"].sum() > 0.5  # lit: 1.20 in numpy
     assert abs(light - 1.0) <= 2e-3, light
     assert_twins_agree(gpu_out, cpu_out, "FULL_ELLIPTICAL")  # every twin test's bounds
+
+
+def test_the_supersamplers_longest_draw_keeps_every_sample(gpu_ready):
+    """A draw of the Halton supersampler loops over its passes and each pass over the
+    waves: at the most waves an ocean may have (1,024) a draw takes 63 passes
+    (``supersample.samples_per_draw``), 63 x 1,026 steps within the cap, and gives what
+    63 draws of one pass give."""
+    from addon.core import supersample
+    frame, _ = core_frame(glitter(1024), "OFF")
+    assert supersample.samples_per_draw(1024) == 63
+    (run,) = renderer.jittered_frames(frame, 63)
+    one_by_one = renderer.render_accumulated(renderer.jittered_frames(frame, 63, per_draw=1))
+    together = renderer.render_accumulated([run])
+    assert one_by_one["coverage"].sum() * 63 >= 20, "too few hits to compare"
+    for what in ("coverage", "glint", "fresnel", "alpha"):
+        np.testing.assert_allclose(together[what], one_by_one[what], rtol=0, atol=2e-6,
+                                   err_msg=what)
+    if on_llvmpipe():  # the same 64 passes past the cap lose their last samples' waves
+        past = renderer.render_accumulated([dataclasses.replace(run, jitter=(0, 64))])
+        assert not np.allclose(past["fresnel"] * 64, renderer.render_accumulated(
+            renderer.jittered_frames(frame, 64, per_draw=1))["fresnel"] * 64, atol=1e-5)
