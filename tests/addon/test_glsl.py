@@ -570,7 +570,8 @@ def test_halton_passes_are_the_numpy_twins(gpu_ready, name):
 def test_a_draw_of_many_halton_passes_sums_what_they_draw_one_by_one(gpu_ready):
     """The baseline's draws each loop over a run of passes: one draw of 12, three of 4 and
     twelve of 1 give the same samples, so the same means to rounding, and the alpha pass
-    is each pixel's share of samples on the sea (numpy's), not the first draw's."""
+    is each pixel's share of samples on the sea (numpy's), not the zero that "ADDITIVE"
+    blending left it at."""
     from addon.core.supersample import supersample
     scene = SCENES["dusk"]()
     frame, cam = core_frame(scene, "OFF", POINT_SIZE)

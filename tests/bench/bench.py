@@ -98,10 +98,10 @@ REF_DEFAULT = (24, None, None)
 def halton_run(scene, size, env=None) -> list:
     """The Halton supersampler's draw as it renders: one draw of as many passes as a draw
     takes (``supersample.samples_per_draw``: each pixel loops over them), timed per pass
-    (``timed_runs``).  On llvmpipe at 320x180 a pass there cost 0.4 to 0.8 of point
+    (``timed_runs``).  On llvmpipe at 320x180 a pass there cost 0.4 to 0.9 of point
     sampling's draw, where a shader of one pass (0.12.7's, without the loop) cost 0.5 to
     1.0 drawn 64 times and read back once, and 0.8 to 1.0 waiting on its own readback,
-    0.12.7's charge (docs/performance.md)."""
+    0.12.7's charge (docs/performance.md, "The baseline's pass, as it renders")."""
     frame = frame_of(scene, GLINT["point"], size, env)
     per = supersample.samples_per_draw(len(scene.waves))
     return renderer.jittered_frames(frame, per, per)
