@@ -102,9 +102,8 @@ def halton_run(scene, size, env=None) -> list:
     sampling's draw, where a shader of one pass (0.12.7's, without the loop) cost 0.5 to
     1.0 drawn 64 times and read back once, and 0.8 to 1.0 waiting on its own readback,
     0.12.7's charge (docs/performance.md, "The baseline's pass, as it renders")."""
-    frame = frame_of(scene, GLINT["point"], size, env)
-    per = supersample.samples_per_draw(len(scene.waves))
-    return renderer.jittered_frames(frame, per, per)
+    return method_frames(scene, f"halton_{supersample.samples_per_draw(len(scene.waves))}",
+                         size, env)
 
 
 def pass_draws(scene, names, size, env=None) -> dict:
