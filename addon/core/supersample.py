@@ -41,7 +41,7 @@ from .waves import Waves, fold_phases, surface_normal
 
 HALTON_BASES = (2, 3, 5)  # x, y within the pixel; the shutter fraction
 HASH_SCALE = 2.0 ** -24  # a hash word's top 24 bits as a float in [0, 1), exact in float32
-DRAW_SAMPLES = 64  # the passes one draw takes at most: a draw's own cost spread thin
+DRAW_SAMPLES = 256  # the passes one draw takes at most: a draw's own cost spread thin
 
 
 def samples_per_draw(wave_count: int) -> int:

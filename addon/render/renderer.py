@@ -256,6 +256,19 @@ def render_offscreen(frame: Frame, resources=RESOURCES) -> dict:
     return render_accumulated([frame], resources)
 
 
+def draw_summed(frames, resources=RESOURCES) -> None:
+    """Draws ``frames``' data passes into the bound framebuffer, adding up: a list of
+    several is summed (ONE, ONE: "ADDITIVE_PREMULT"; "ADDITIVE" would weigh each colour
+    by its alpha and keep the framebuffer's), one is drawn as it is.  The blend is
+    "NONE" again afterwards."""
+    gpu.state.blend_set("ADDITIVE_PREMULT" if len(frames) > 1 else "NONE")
+    try:
+        for frame in frames:
+            draw(frame, "data", resources)
+    finally:
+        gpu.state.blend_set("NONE")
+
+
 def render_accumulated(frames, resources=RESOURCES) -> dict:
     """The mean of several frames' passes, summed on the GPU and read back once.
 
@@ -270,11 +283,7 @@ def render_accumulated(frames, resources=RESOURCES) -> dict:
     with fb.bind():
         fb.clear(color=(0.0, 0.0, 0.0, 0.0))
         gpu.state.depth_test_set("NONE")
-        # plain sums (ONE, ONE): "ADDITIVE" would weigh each colour by its alpha
-        gpu.state.blend_set("ADDITIVE_PREMULT" if len(frames) > 1 else "NONE")
-        for frame in frames:
-            draw(frame, "data", resources)
-        gpu.state.blend_set("NONE")
+        draw_summed(frames, resources)
         glint, data = (read_rgba(fb, w, h, slot) / samples for slot in (0, 1))
         passes = {"glint": glint[..., :3].astype(np.float64),
                   "alpha": glint[..., 3].astype(np.float64),

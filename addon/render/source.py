@@ -18,9 +18,10 @@ LIBS = ("waves_lib.glsl", "geometry_lib.glsl", "optics_lib.glsl", "rdf_lib.glsl"
         "arc_lib.glsl", "table_lib.glsl", "env_lib.glsl", "method_lib.glsl",
         "supersample_lib.glsl")
 VIEWPORT_LIBS = ("display_lib.glsl",)  # the viewport variant's own
-# The per-draw parameters travel in one std140 uniform block (1,328 bytes, past
-# the 128 bytes of push constants every backend guarantees; 1,024 of them are a
-# supersampler's draw's Halton points).  The macros keep the GLSL's names for them.
+# The per-draw parameters travel in one std140 uniform block (4,400 bytes: past the
+# 128 bytes of push constants every backend guarantees, within the 16 KiB of a uniform
+# block every one does; 4,096 of them are a supersampler's draw's Halton points).
+# The macros keep the GLSL's names for them.
 PARAMS_FIELDS = (("mat4", "inv_vp"), ("mat4", "mvp"), ("vec4", "size_count"), ("vec4", "times"),
                  ("vec4", "light_a"), ("vec4", "light_b"), ("vec4", "band"), ("vec4", "radiance"),
                  ("vec4", "grid"), ("vec4", "env_info"), ("vec4", "water"), ("vec4", "sky"),

@@ -596,20 +596,20 @@ def test_the_halton_draws_cover_each_pass_once_within_the_loop_budget():
     from addon.render.source import PARAMS_FIELDS
     scene = SCENES["calm"]()
     frame, _ = core_frame(scene, "OFF")
-    draws = renderer.jittered_frames(frame, 150, 7)
+    draws = renderer.jittered_frames(frame, 600, 7)
     per = supersample.samples_per_draw(len(scene.waves))
-    assert per == supersample.DRAW_SAMPLES
-    assert [d.jitter for d in draws] == [(7, 64), (71, 64), (135, 22)]
-    assert sum(samples_of(d) for d in draws) == 150 and samples_of(frame) == 1
+    assert per == supersample.DRAW_SAMPLES == 256
+    assert [d.jitter for d in draws] == [(7, 256), (263, 256), (519, 88)]
+    assert sum(samples_of(d) for d in draws) == 600 and samples_of(frame) == 1
     points = pass_points(draws[2])
-    np.testing.assert_array_equal(points[:22, :3], [supersample.pass_point(i)
-                                                    for i in range(135, 157)])
-    assert not points[22:].any() and not points[:, 3].any()
+    np.testing.assert_array_equal(points[:88, :3], [supersample.pass_point(i)
+                                                    for i in range(519, 607)])
+    assert not points[88:].any() and not points[:, 3].any()
     floats = sum(16 if kind == "mat4" else 4 for kind, _ in PARAMS_FIELDS[:-1])
     params = uniforms(draws[2])[0]
     assert params.size == floats + 4 * supersample.DRAW_SAMPLES
     np.testing.assert_array_equal(params[floats:].reshape(-1, 4), points)
-    for n in (0, 65):
+    for n in (0, per + 1):
         with pytest.raises(ValueError, match="passes of these waves"):
             renderer.jittered_frames(frame, 8, per_draw=n)
     for waves in (0, 8, 1000, 30000, 10 ** 6):  # a pixel's loops: each pass, its waves

@@ -320,18 +320,13 @@ def timed_runs(cases, size, runs):
             for name, (case, switches) in cases.items():
                 frames = case if isinstance(case, list) else [case]
                 samples = sum(renderer.samples_of(frame) for frame in frames)
-                # a run of draws adds up, as render_accumulated's does
-                gpu.state.blend_set("ADDITIVE_PREMULT" if len(frames) > 1 else "NONE")
                 with renderer.switched(**switches):
-                    for frame in frames:
-                        renderer.draw(frame, "data")  # compile, upload: untimed
+                    renderer.draw_summed(frames)  # compile, upload: untimed
                     fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                     start = time.perf_counter()
-                    for frame in frames:
-                        renderer.draw(frame, "data")
+                    renderer.draw_summed(frames)  # as render_accumulated draws them
                     fb.read_color(0, 0, 1, 1, 4, 0, "FLOAT")
                     times[name].append((time.perf_counter() - start) / samples)
-                gpu.state.blend_set("NONE")
     return {name: [1000.0 * v for v in t[1:]] for name, t in times.items()}
 
 

@@ -236,17 +236,15 @@ def gpu_timing(size=GPU_TIMING["size"], runs=GPU_TIMING["runs"], out_dir=RESULTS
     size = tuple(int(v) for v in size)
     gl = gl or GLRenderer(*size)
     scene = glitter(GPU_TIMING["waves"])
-    names = [*GLINT, "halton_1", "halton_64", *supersampling(GPU_TIMING["ss"])]
+    # the Halton supersampler's 512 passes come in runs of supersample.samples_per_draw
+    # (256 for these waves): each of its draws is timed as its first
+    names = [*GLINT, "halton_1", "halton_64", "halton_512", *supersampling(GPU_TIMING["ss"])]
     frames = {name: method_frames(scene, name, size) for name in names}
     draws = {name: gl.prepare(f[0]) for name, f in frames.items()}
     times = timed_runs(gl, draws, runs)
     clock = pick_clock(times)
     ms = {name: len(frames[name]) * float(np.median(times[name][clock])) for name in names}
     wall = {name: len(frames[name]) * float(np.median(times[name]["wall"])) for name in names}
-    # the Halton supersampler: 64 passes in as few draws as they take
-    # (supersample.samples_per_draw: one for these waves), and 512 as eight times that
-    ms["halton_512"] = 8 * ms["halton_64"]
-    wall["halton_512"] = 8 * wall["halton_64"]
     paired = timed_runs(gl, {name: draws[name] for name in ("point", *OVERHEAD_METHODS)},
                         3 * runs)
     point = np.asarray(paired["point"][clock])
