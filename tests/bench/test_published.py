@@ -51,6 +51,8 @@ def test_the_claims_follow_the_figures(summary):
     for name in ("glitter", "moving_light"):
         eqs[name] = {"samples_at_least": cap, "speedup_at_least": 150.0}
     eqs["dusk"] = {"samples": 840.0, "speedup": 28.0}
+    for name in ("grazing", "calm_lake"):  # over the target whatever the published run says
+        eqs[name] = {"samples": 3000.0, "speedup": 120.0}
     changed["scenes"]["grazing"]["methods"]["halton_512"]["rel_l2_coverage"] = 0.0
     text = bench.headline_claims(changed)
     assert text.startswith(f"equals the strongest supersampler at 700 to more than {cap:,}")
