@@ -98,10 +98,11 @@ REF_DEFAULT = (24, None, None)
 def halton_run(scene, size, env=None) -> list:
     """The Halton supersampler's draw as it renders: one draw of as many passes as a draw
     takes (``supersample.samples_per_draw``: each pixel loops over them), timed per pass
-    (``timed_runs``).  On llvmpipe at 320x180 a pass there cost 0.4 to 0.9 of point
-    sampling's draw, where a shader of one pass (0.12.7's, without the loop) cost 0.5 to
-    1.0 drawn 64 times and read back once, and 0.8 to 1.0 waiting on its own readback,
-    0.12.7's charge (docs/performance.md, "The baseline's pass, as it renders")."""
+    (``timed_runs``).  On llvmpipe at 320x180 a pass in a draw of 64 (0.12.8) cost 0.4 to
+    0.9 of point sampling's draw, where a shader of one pass (0.12.7's, without the loop)
+    cost 0.5 to 1.0 drawn 64 times and read back once, and 0.8 to 1.0 waiting on its own
+    readback, 0.12.7's charge (docs/performance.md, "The baseline's pass, as it
+    renders"); in a draw of 256 (0.12.9's run) 0.38 to 0.66."""
     return method_frames(scene, f"halton_{supersample.samples_per_draw(len(scene.waves))}",
                          size, env)
 
